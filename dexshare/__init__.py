@@ -1,0 +1,49 @@
+"""dexshare: teleoperated demonstration collection with a learned assistant sharing control.
+
+The public API is the handful of names in ``__all__``; heavy backends (pinocchio, torch, mediapipe, mujoco,
+meshcat) are imported only when a name that needs them is first used, so ``import dexshare`` stays fast.
+
+Layers, data flowing one way (one sub-package each):
+
+- ``dexshare.robot``: the robot registry (URDF + ``robots/<name>/robot.yaml``).
+- ``dexshare.hand``: hand keypoints, estimators, filters.
+- ``dexshare.retarget``: keypoints -> robot joints.
+- ``dexshare.blend``: shared control (human action + agent -> executed action).
+- ``dexshare.agents``: the diffusion assistive agent and baselines.
+- ``dexshare.sim``: MuJoCo tasks.
+- ``dexshare.learn``: operators, datasets, the joint-learning loop.
+- ``dexshare.viz``: meshcat views.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from dexshare.errors import DexshareError
+
+__version__ = "0.1.0"
+
+# name -> module that defines it; resolved on first attribute access (PEP 562).
+_LAZY: dict[str, str] = {
+    "RobotConfig": "dexshare.robot",
+    "RobotModel": "dexshare.robot.model",
+    "list_robots": "dexshare.robot",
+    "load_robot": "dexshare.robot",
+    "register_robot": "dexshare.robot",
+}
+
+__all__ = ["DexshareError", "__version__", *sorted(_LAZY)]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dexshare' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -1,0 +1,52 @@
+"""The ``dexshare`` command line. Each layer contributes its commands in a module of this package.
+
+Commands are imported only when invoked (:class:`LazyGroup`), so ``dexshare --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+import click
+
+
+class LazyGroup(click.Group):
+    """A click group whose sub-commands are ``"module:attribute"`` strings imported on first use."""
+
+    def __init__(self, *args: Any, lazy: dict[str, str] | None = None, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.lazy = dict(lazy or {})
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        """Eager and lazy sub-command names, sorted."""
+        return sorted(set(super().list_commands(ctx)) | set(self.lazy))
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        """Import a lazy sub-command on first use."""
+        if cmd_name in self.lazy:
+            module, attr = self.lazy[cmd_name].split(":")
+            cmd = getattr(importlib.import_module(module), attr)
+            if not isinstance(cmd, click.Command):
+                raise TypeError(f"{self.lazy[cmd_name]} is not a click command")
+            return cmd
+        return super().get_command(ctx, cmd_name)
+
+
+# Sub-commands of `dexshare`, one line each; layers add theirs here.
+COMMANDS: dict[str, str] = {
+    "bench": "dexshare.cli.bench:bench",
+    "demo": "dexshare.cli.demo:demo",
+    "robots": "dexshare.cli.robots:robots",
+}
+
+# Sub-commands of `dexshare bench`, one line each; every benchmark prints one JSON line with --json.
+BENCHMARKS: dict[str, str] = {
+    "fk": "dexshare.cli.bench:bench_fk",
+}
+
+
+@click.group(cls=LazyGroup, lazy=COMMANDS, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="dexshare")
+def main() -> None:
+    """dexshare: teleoperation with a learned assistant sharing control."""

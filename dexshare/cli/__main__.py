@@ -1,0 +1,3 @@
+from dexshare.cli import main
+
+main()

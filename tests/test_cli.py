@@ -1,0 +1,47 @@
+import json
+
+import click
+from click.testing import CliRunner
+
+from dexshare.cli import main
+
+
+def _walk(group: click.Group, ctx: click.Context, prefix: list[str]):
+    for name in group.list_commands(ctx):
+        cmd = group.get_command(ctx, name)
+        yield [*prefix, name], cmd
+        if isinstance(cmd, click.Group):
+            yield from _walk(cmd, click.Context(cmd, parent=ctx), [*prefix, name])
+
+
+def test_every_subcommand_has_help():
+    runner = CliRunner()
+    ctx = click.Context(main)
+    seen = 0
+    for path, cmd in _walk(main, ctx, []):
+        result = runner.invoke(main, [*path, "--help"])
+        assert result.exit_code == 0, (path, result.output)
+        assert "Usage:" in result.output and (cmd.help or "").split("\n")[0][:20] in result.output
+        seen += 1
+    assert seen >= 4
+
+
+def test_demo_runs_end_to_end():
+    result = CliRunner().invoke(main, ["demo", "--json", "--frames", "5"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output.strip().splitlines()[-1])
+    assert data["human_hand_motion"]["max_fk_disagreement_m"] < 1e-9
+    motion = data["human_hand_motion"]
+    assert motion["mean_tip_distance_grasp_mm"] < motion["mean_tip_distance_open_mm"]
+
+
+def test_bench_fk_json():
+    result = CliRunner().invoke(main, ["bench", "fk", "--robot", "allegro_right", "--samples", "50", "--json"])
+    assert result.exit_code == 0, result.output
+    row = json.loads(result.output)["results"][0]
+    assert row["max_pin_vs_yourdfpy_m"] < 1e-6 and row["ms_per_fk"] > 0
+
+
+def test_unknown_robot_is_a_clean_cli_error():
+    result = CliRunner().invoke(main, ["bench", "fk", "--robot", "nope", "--samples", "1"])
+    assert result.exit_code != 0 and "UnknownRobotError" in result.output and "allegro_right" in result.output
