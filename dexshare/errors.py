@@ -136,3 +136,274 @@ class JointNotFoundError(RobotError, LookupError):
 
 class InvalidJointsError(RobotError, ValueError):
     """A joint vector has the wrong shape or non-finite values."""
+
+
+# ------------------------------------------------------------------------------------------------------- sim
+class UnknownTaskError(UnknownNameError):
+    """No simulated task of that name is registered."""
+
+    kind = "task"
+
+
+class SimError(DexshareError):
+    """A simulated task cannot do what was asked."""
+
+
+class InvalidActionError(SimError, ValueError):
+    """An action has the wrong shape, a non-finite value, or (with ``strict_actions``) is out of its bounds."""
+
+    def __init__(self, message: str, *, task: str = "", action: object = None) -> None:
+        self.task = task
+        self.action = action
+        super().__init__(f"task {task!r}: {message}" if task else message)
+
+
+class TaskNotResetError(SimError, RuntimeError):
+    """``step`` or ``render`` was called before ``reset``."""
+
+
+# ------------------------------------------------------------------------------------ hand and retargeting
+class HandError(DexshareError):
+    """Hand keypoints, estimators or filters cannot work with what they were given."""
+
+
+class InvalidKeypointsError(HandError, ValueError):
+    """Hand keypoints have the wrong shape or non-finite values (expected (21, 3) finite [m])."""
+
+
+class HandednessError(HandError, ValueError):
+    """Keypoints of one hand were given to a robot (or a frame fit) of the other side without mirroring."""
+
+    def __init__(self, given: str, expected: str, *, hint: str = "") -> None:
+        self.given = given
+        self.expected = expected
+        super().__init__(
+            f"got {given} hand keypoints for a {expected} hand; valid choices: {expected} keypoints, or "
+            f"mirror=True to mirror them" + (f" ({hint})" if hint else "")
+        )
+
+
+class HandModelNotFoundError(HandError, FileNotFoundError):
+    """No MediaPipe hand-landmarker model bundle was found; the message names every place looked at."""
+
+    def __init__(self, looked: Iterable[str]) -> None:
+        self.looked = tuple(looked)
+        super().__init__(
+            "no MediaPipe hand model (hand_landmarker.task) found; looked at, in order: " + "; ".join(self.looked)
+        )
+
+
+class ModelDownloadError(HandError, OSError):
+    """Downloading the hand model failed (network error or checksum mismatch)."""
+
+
+class VideoSourceError(HandError, OSError):
+    """A video file, camera or image folder cannot be opened or read."""
+
+    def __init__(self, source: str, message: str, *, frame: int | None = None) -> None:
+        self.source = source
+        self.frame = frame
+        where = f" at frame {frame}" if frame is not None else ""
+        super().__init__(f"{source}{where}: {message}")
+
+
+class RetargetError(DexshareError):
+    """A retargeter cannot be built or run for this robot."""
+
+
+# ------------------------------------------------------------------------------ shared control: agents, blenders
+class SharedControlError(DexshareError):
+    """Root of the errors of the shared-control layer (``dexshare.blend``, ``dexshare.agents``)."""
+
+
+class ShapeMismatchError(SharedControlError, ValueError):
+    """An array (action, state, batch) has the wrong shape; the message gives the shapes that are accepted."""
+
+    def __init__(self, name: str, shape: tuple[int, ...], expected: Iterable[str]) -> None:
+        self.name = name
+        self.shape = tuple(shape)
+        self.expected = tuple(expected)
+        super().__init__(f"{name} has shape {self.shape}; valid shapes: {', '.join(self.expected)}")
+
+
+class StateDimensionError(ShapeMismatchError):
+    """A state's last dimension is not the state dimension the agent was fitted on."""
+
+
+class NonFiniteError(SharedControlError, ValueError):
+    """An input array holds NaN or infinite values (nothing is silently replaced)."""
+
+    def __init__(self, name: str, count: int) -> None:
+        self.name = name
+        self.count = count
+        super().__init__(f"{name} holds {count} non-finite value(s) (NaN or inf); valid: finite numbers only")
+
+
+class InvalidGammaError(SharedControlError, ValueError):
+    """A control ratio γ (the agent's share) is outside [0, 1] or not a number; it is never clipped."""
+
+    def __init__(self, value: object, *, expected: str = "a finite number in [0, 1] (0 = human alone, 1 = agent)"):
+        self.value = value
+        super().__init__(f"control ratio gamma = {value!r} is invalid: expected {expected}")
+
+
+class NotFittedError(SharedControlError, RuntimeError):
+    """An agent was asked to act, sample or save before ``fit`` (or ``load``)."""
+
+
+class IncompatibleAgentError(SharedControlError, TypeError):
+    """A blender was given an agent it cannot use (the message says which agents or settings are valid)."""
+
+
+class CheckpointError(SharedControlError):
+    """An agent checkpoint folder (``config.json`` + ``model.safetensors``) cannot be read."""
+
+    def __init__(self, message: str, *, path: str = "") -> None:
+        self.path = path
+        super().__init__(f"{path}: {message}" if path else message)
+
+
+class CheckpointMismatchError(CheckpointError):
+    """A checkpoint does not match what was expected: agent kind, config fields or tensor shapes."""
+
+
+class DistributedTrainingError(SharedControlError, RuntimeError):
+    """Data-parallel training cannot run as configured (e.g. a batch not divisible by the world size)."""
+
+
+class UnknownAgentError(UnknownNameError):
+    """No agent of that kind is registered."""
+
+    kind = "agent"
+
+
+class UnknownBlenderError(UnknownNameError):
+    """No blender of that name is registered."""
+
+    kind = "blender"
+
+
+# ------------------------------------------------------------------------------------------------------- viz
+class VizError(DexshareError):
+    """A view cannot draw what it was given, or its viewer cannot be reached."""
+
+
+class InvalidViewInputError(VizError, ValueError):
+    """An array given to a view has the wrong shape or non-finite values; the message says what was expected."""
+
+    def __init__(self, what: str, value: object, expected: str) -> None:
+        self.what = what
+        self.expected = expected
+        shape = getattr(value, "shape", None)
+        given = f"an array of shape {shape}" if shape is not None else repr(value)
+        super().__init__(f"{what}: expected {expected}, got {given}")
+
+
+class ViewerServerError(VizError, RuntimeError):
+    """The meshcat server did not start, or does not answer a command."""
+
+
+class BrowserError(VizError, RuntimeError):
+    """Headless Chromium failed to render a page (the message carries its output)."""
+
+
+# ------------------------------------------------------------------------------- learn: datasets, operators
+class DatasetError(DexshareError):
+    """A dexshare / LeRobot v3.0 dataset cannot be written or read."""
+
+
+class DatasetNotFoundError(DatasetError, FileNotFoundError):
+    """The folder does not hold a dataset (no ``meta/info.json``)."""
+
+    def __init__(self, root: str, *, hint: str = "") -> None:
+        self.root = root
+        super().__init__(f"no dataset at {root} (meta/info.json is missing)" + (f"; {hint}" if hint else ""))
+
+
+class DatasetCorruptError(DatasetError):
+    """The files of a dataset disagree with each other (the message says which and how)."""
+
+    def __init__(self, root: str, problem: str) -> None:
+        self.root = root
+        self.problem = problem
+        super().__init__(f"dataset {root} is inconsistent: {problem}")
+
+
+class DatasetLockedError(DatasetError):
+    """Another writer holds the dataset's lock; only one writer may append at a time."""
+
+    def __init__(self, root: str) -> None:
+        self.root = root
+        super().__init__(f"dataset {root} is open for writing by another DatasetWriter (lock file .dexshare.lock)")
+
+
+class DatasetMismatchError(DatasetError, ValueError):
+    """An existing dataset was reopened with a different fps, robot type or feature set."""
+
+    def __init__(self, root: str, what: str, existing: object, given: object) -> None:
+        self.root = root
+        self.what = what
+        self.existing = existing
+        self.given = given
+        super().__init__(f"dataset {root} has {what} {existing!r}, but the writer was given {given!r}")
+
+
+class UnknownFeatureError(DatasetError, KeyError):
+    """A frame or query names a feature the dataset does not have."""
+
+    def __init__(self, feature: str, valid: Iterable[str]) -> None:
+        self.feature = feature
+        self.valid = tuple(valid)
+        super().__init__(f"unknown feature {feature!r}; valid features: {_choices(self.valid)}")
+
+    def __str__(self) -> str:  # KeyError would quote the whole message
+        return str(self.args[0])
+
+
+class MissingFeatureError(DatasetError, ValueError):
+    """A frame lacks a feature that every frame of the dataset must have."""
+
+    def __init__(self, feature: str, required: Iterable[str]) -> None:
+        self.feature = feature
+        self.required = tuple(required)
+        super().__init__(f"frame lacks feature {feature!r}; every frame needs: {_choices(self.required)}")
+
+
+class InvalidFrameError(DatasetError, ValueError):
+    """A frame value has the wrong shape or type, or is not finite."""
+
+    def __init__(self, feature: str, value: object, expected: str) -> None:
+        self.feature = feature
+        self.value = value
+        self.expected = expected
+        super().__init__(f"feature {feature!r}: got {value}; expected {expected}")
+
+
+class EpisodeStateError(DatasetError, RuntimeError):
+    """A writer call came out of order (ending an empty episode, writing after close)."""
+
+
+class EpisodeNotFoundError(DatasetError, IndexError):
+    """An episode index is outside the dataset."""
+
+    def __init__(self, index: object, total: int) -> None:
+        self.index = index
+        self.total = total
+        valid = f"0 .. {total - 1}" if total else "(none: the dataset has no episodes)"
+        super().__init__(f"episode {index!r} does not exist; valid episode indices: {valid}")
+
+
+class UnknownOperatorError(UnknownNameError):
+    """No operator of that name is registered."""
+
+    kind = "operator"
+
+
+class InvalidActionError(DexshareError, ValueError):
+    """An operator produced (or was given) an action or keypoints of the wrong shape, or non-finite values."""
+
+    def __init__(self, what: str, value: object, expected: str) -> None:
+        self.what = what
+        self.value = value
+        self.expected = expected
+        super().__init__(f"{what}: got {value}; expected {expected}")

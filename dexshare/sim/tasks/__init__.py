@@ -1,0 +1,10 @@
+"""The six built-in tasks, one module each (scene files in ``assets/tasks/``)."""
+
+from __future__ import annotations
+
+from dexshare.sim.mujoco_task import MujocoTask
+from dexshare.sim.tasks.gripper_drawer import GripperDrawer
+from dexshare.sim.tasks.gripper_pick_place import GripperPickPlace
+from dexshare.sim.tasks.gripper_push_cube import GripperPushCube
+
+BUILTIN_TASKS: tuple[type[MujocoTask], ...] = (GripperPickPlace, GripperDrawer, GripperPushCube)
