@@ -1,0 +1,42 @@
+"""Operators, LeRobot v3.0 datasets and (later) the joint-learning loop.
+
+Names are resolved on first use so that importing this package stays light (pyarrow is imported only by
+the dataset code when it runs).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_LAZY: dict[str, str] = {
+    "ActionReplayOperator": "dexshare.learn.operators",
+    "DatasetWriter": "dexshare.learn.dataset",
+    "DexshareDataset": "dexshare.learn.dataset",
+    "EpisodeInfo": "dexshare.learn.dataset",
+    "Feature": "dexshare.learn.lerobot_format",
+    "LaggyPilot": "dexshare.learn.operators",
+    "NoisyPilot": "dexshare.learn.operators",
+    "Operator": "dexshare.learn.operators",
+    "OperatorAction": "dexshare.learn.operators",
+    "OperatorWrapper": "dexshare.learn.operators",
+    "dexshare_features": "dexshare.learn.lerobot_format",
+    "list_operators": "dexshare.learn.operators",
+    "make_operator": "dexshare.learn.operators",
+    "register_operator": "dexshare.learn.operators",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dexshare.learn' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
