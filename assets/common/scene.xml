@@ -1,6 +1,7 @@
 <!-- dexshare: the shared part of every task scene (physics options, table, lights, cameras).
      World frame: +z up, table top at z = 0, the robot works from above; the "front" camera looks along +x. -->
 <mujoco model="dexshare_scene">
+  <compiler angle="radian" autolimits="true"/>
   <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10" gravity="0 0 -9.81"/>
   <size memory="20M"/>
   <visual>
