@@ -31,6 +31,8 @@ _LAZY: dict[str, str] = {
     "list_robots": "dexshare.robot",
     "load_robot": "dexshare.robot",
     "register_robot": "dexshare.robot",
+    "Task": "dexshare.sim",
+    "list_tasks": "dexshare.sim",
 }
 
 __all__ = ["DexshareError", "__version__", *sorted(_LAZY)]

@@ -38,10 +38,12 @@ COMMANDS: dict[str, str] = {
     "bench": "dexshare.cli.bench:bench",
     "demo": "dexshare.cli.demo:demo",
     "robots": "dexshare.cli.robots:robots",
+    "tasks": "dexshare.cli.tasks:tasks",
 }
 
 # Sub-commands of `dexshare bench`, one line each; every benchmark prints one JSON line with --json.
 BENCHMARKS: dict[str, str] = {
+    "experts": "dexshare.cli.tasks:bench_experts",
     "fk": "dexshare.cli.bench:bench_fk",
 }
 

@@ -88,7 +88,7 @@ class HandDoor(MujocoTask):
 
             opened, hooked = const(HOOK_OPEN), const(HOOK_CLOSED)
             phases = [
-                Phase("approach", fixed(p0 + [0.0, 0.0, 0.08], R0), opened, tol=0.01),
+                Phase("approach", fixed(p0 + np.array([0.0, 0.0, 0.08]), R0), opened, tol=0.01),
                 Phase("descend", fixed(p0, R0), opened, tol=0.003),
                 Phase("hook", fixed(p0, R0), hooked, min_steps=12),
             ]
