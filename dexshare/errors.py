@@ -399,7 +399,7 @@ class UnknownOperatorError(UnknownNameError):
     kind = "operator"
 
 
-class InvalidActionError(DexshareError, ValueError):
+class OperatorActionError(DexshareError, ValueError):
     """An operator produced (or was given) an action or keypoints of the wrong shape, or non-finite values."""
 
     def __init__(self, what: str, value: object, expected: str) -> None:
