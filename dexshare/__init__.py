@@ -33,6 +33,9 @@ _LAZY: dict[str, str] = {
     "register_robot": "dexshare.robot",
     "Task": "dexshare.sim",
     "list_tasks": "dexshare.sim",
+    "HandKeypoints": "dexshare.hand",
+    "SyntheticHand": "dexshare.hand.synthetic",
+    "load_retargeter": "dexshare.retarget",
 }
 
 __all__ = ["DexshareError", "__version__", *sorted(_LAZY)]

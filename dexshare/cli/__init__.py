@@ -45,6 +45,7 @@ COMMANDS: dict[str, str] = {
 BENCHMARKS: dict[str, str] = {
     "experts": "dexshare.cli.tasks:bench_experts",
     "fk": "dexshare.cli.bench:bench_fk",
+    "retarget": "dexshare.cli.bench_retarget:bench_retarget",
 }
 
 

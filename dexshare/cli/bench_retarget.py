@@ -1,0 +1,90 @@
+"""``dexshare bench retarget``: retargeting speed, FK round trip and tracking error, one JSON line."""
+
+from __future__ import annotations
+
+import time
+
+import click
+import numpy as np
+
+from dexshare.cli._util import dexshare_errors, one_core, print_json
+
+
+def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> dict[str, object]:
+    robot = rt.robot
+    times, tip_err, violations, iters = [], [], 0, []
+    tips = [i for i, n in enumerate(rt.target_names) if n.split("-")[0] in robot.config.fingertips.values()]
+    for k in keypoints:
+        t0 = time.perf_counter()
+        res = rt.retarget(k)
+        times.append(time.perf_counter() - t0)
+        tip_err.append(float(res.error[tips].mean()))
+        iters.append(res.info["iterations"])
+        violations += int(not robot.within_limits(res.q, tol=0.0))
+    rng = np.random.default_rng(0)
+    first, held = [], []
+    for _ in range(roundtrip_samples):
+        q_true = robot.random_q(rng)
+        human = rt.human_keypoints_for(q_true)
+        rt.reset()
+        ref = rt.fingertip_positions(q_true)
+        for j in range(hold):
+            res = rt.retarget(human)
+            violations += int(not robot.within_limits(res.q, tol=0.0))
+            err = float(np.linalg.norm(rt.fingertip_positions(res.q) - ref, axis=1).mean())
+            if j == 0:
+                first.append(err)
+        held.append(err)
+    ms = np.array(times) * 1e3
+    return {
+        "median_ms": round(float(np.median(ms)), 4),
+        "p95_ms": round(float(np.percentile(ms, 95)), 4),
+        "mean_iterations": round(float(np.mean(iters)), 2),
+        "roundtrip_mean_mm": round(float(np.mean(held)) * 1e3, 4),
+        "roundtrip_max_mm": round(float(np.max(held)) * 1e3, 4),
+        "roundtrip_first_frame_mean_mm": round(float(np.mean(first)) * 1e3, 4),
+        "tip_vector_error_mm": round(float(np.mean(tip_err)) * 1e3, 3),
+        "joint_limit_violations": violations,
+    }
+
+
+@click.command("retarget")
+@click.option("--robot", "robot_name", default="allegro_right", show_default=True, help="A hand robot.")
+@click.option("--method", default="vector", show_default=True, help="vector, position or dexpilot.")
+@click.option(
+    "--keypoints",
+    "keypoints_file",
+    required=True,
+    type=click.Path(exists=True, dir_okay=False),
+    help="An .npy array (N, 21, 3) of right-hand keypoints in the canonical wrist frame [m].",
+)
+@click.option("--solvers", default="gn,placo", show_default=True, help="Comma-separated solvers to compare.")
+@click.option("--roundtrip-samples", default=100, show_default=True, help="Random in-limit q for the round trip.")
+@click.option("--hold", default=8, show_default=True, help="Frames each round-trip pose is held.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
+@dexshare_errors
+def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_samples, hold, as_json) -> None:
+    """Retarget recorded keypoints (warm start) and random FK round trips; time per frame on one core.
+
+    The round trip: random in-limit q -> the robot's keypoint frames mapped back to human keypoints ->
+    retarget from a reset, the pose held for --hold frames -> mean fingertip distance to FK(q).
+    """
+    from dexshare.hand.keypoints import HandKeypoints
+    from dexshare.retarget import load_retargeter
+
+    one_core()
+    data = np.load(keypoints_file)
+    rows = {}
+    for solver in solvers.split(","):
+        rt = load_retargeter(robot_name, method, solver=solver)
+        kps = [HandKeypoints(k, side="right") for k in data]
+        if rt.side == "left":
+            kps = [k.mirrored() for k in kps]
+        rows[solver] = _measure(rt, np.stack([k.positions for k in kps]), roundtrip_samples, hold)
+    main = rows[solvers.split(",")[0]]
+    out = {"robot": robot_name, "method": method, "frames": len(data), **main, "solvers": rows}
+    if as_json:
+        print_json(out)
+    else:
+        for name, r in rows.items():
+            click.echo(f"{name:6s} {r}")

@@ -1,0 +1,183 @@
+"""``HandKeypoints``: 21 MediaPipe landmarks [m] with their frame, side, confidence and time.
+
+Canonical wrist frame (README "Conventions"), fitted from the wrist (0), index MCP (5) and middle MCP (9):
+
+- origin at the wrist;
+- +z from the wrist to the middle MCP;
+- +x the palm normal pointing out of the palm (the side the fingers curl to), so that the index MCP lies in
+  the y-z plane; for a right hand ``x ∝ (index_mcp - wrist) × (middle_mcp - wrist)`` (made orthogonal to z),
+  for a left hand the opposite sign (the frame stays a proper rotation);
+- +y = z × x: radial (towards the thumb) for a right hand, ulnar for a left hand (its thumb lies on -y).
+
+Mirroring a hand in that frame flips y; mirroring it in a camera/world frame flips x (a horizontal image
+flip). Either turns a left hand into a right one, so that a right robot can follow a left operator.
+
+Degenerate inputs (all points at the wrist, collinear wrist/MCPs) still give a proper rotation: the fit
+falls back to the camera axes and says so in ``info["degenerate_frame"]``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from dexshare.errors import InvalidKeypointsError, UnknownChoiceError
+
+FRAMES = ("camera", "world", "wrist")
+SIDES = ("left", "right")
+NUM_KEYPOINTS = 21
+#: Keypoint index of each finger's base (thumb CMC, finger MCPs) and of its joints up to the tip.
+FINGER_KEYPOINTS: dict[str, tuple[int, ...]] = {
+    "thumb": (1, 2, 3, 4),
+    "index": (5, 6, 7, 8),
+    "middle": (9, 10, 11, 12),
+    "ring": (13, 14, 15, 16),
+    "pinky": (17, 18, 19, 20),
+}
+#: Finger of every keypoint index (the wrist, 0, belongs to none).
+KEYPOINT_FINGER: dict[int, str] = {i: f for f, idx in FINGER_KEYPOINTS.items() for i in idx}
+_EPS = 1e-9
+
+
+def check_keypoints(positions: Any, *, what: str = "keypoints") -> np.ndarray:
+    """Return ``positions`` as a float (21, 3) array; raise :class:`InvalidKeypointsError` on NaN/inf/shape."""
+    try:
+        arr = np.asarray(positions, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidKeypointsError(f"{what}: not a numeric array ({exc}); expected shape (21, 3) [m]") from None
+    if arr.shape != (NUM_KEYPOINTS, 3):
+        raise InvalidKeypointsError(f"{what}: expected shape (21, 3) [m] in MediaPipe order, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = sorted({int(i) for i in np.argwhere(~np.isfinite(arr))[:, 0]})
+        raise InvalidKeypointsError(f"{what}: non-finite values (NaN or inf) at keypoints {bad}; all must be finite")
+    return arr
+
+
+def fit_wrist_frame(positions: np.ndarray, side: str = "right") -> tuple[np.ndarray, bool]:
+    """The canonical wrist frame ``T_frame_wrist`` (4x4) of keypoints given in some frame, and a degenerate flag.
+
+    Args:
+        positions: (21, 3) keypoints [m] (checked).
+        side: ``right`` or ``left`` (decides the sign of the palm normal, see the module docstring).
+
+    Returns:
+        ``(T, degenerate)``: T's columns are the x, y, z axes and the wrist position; ``degenerate`` is True
+        when an axis could not be fitted from the points and a fallback axis was used.
+
+    """
+    if side not in SIDES:
+        raise UnknownChoiceError("hand side", side, SIDES)
+    p = check_keypoints(positions)
+    wrist, index, middle = p[0], p[5], p[9]
+    degenerate = False
+    z = middle - wrist
+    nz = float(np.linalg.norm(z))
+    if nz < 1e-6:
+        z, degenerate = np.array([0.0, 0.0, 1.0]), True
+    else:
+        z = z / nz
+    n = np.cross(index - wrist, middle - wrist)
+    if side == "left":
+        n = -n
+    x = n - z * float(n @ z)
+    nx = float(np.linalg.norm(x))
+    if nx < 1e-9 * max(1.0, nz * nz):
+        degenerate = True
+        # Any unit vector orthogonal to z: the camera axis least aligned with it.
+        axis = np.eye(3)[int(np.argmin(np.abs(z)))]
+        x = axis - z * float(axis @ z)
+        nx = float(np.linalg.norm(x))
+    x = x / nx
+    y = np.cross(z, x)
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, y, z, wrist
+    return T, degenerate
+
+
+@dataclass(frozen=True)
+class HandKeypoints:
+    """One hand: 21 MediaPipe keypoints [m] in a named frame.
+
+    Attributes:
+        positions: (21, 3) [m], MediaPipe order (``dexshare.robot.KEYPOINT_NAMES``).
+        frame: ``camera`` (camera frame of the estimator: x right, y down, z forward), ``world`` (any fixed
+            world frame) or ``wrist`` (the canonical wrist frame, see the module docstring).
+        side: ``right`` or ``left``: the operator's real hand.
+        confidence: (21,) per-point confidence or visibility in [0, 1] (1 where the source has none).
+        timestamp: [s].
+        T_ref_wrist: (4, 4) pose of the canonical wrist frame in the frame the keypoints came from (set by
+            :meth:`to_wrist`; identity for keypoints that started in the wrist frame).
+        ref_frame: the frame ``T_ref_wrist`` is expressed in.
+        info: free-form facts about how the keypoints were made (estimator score, flags such as
+            ``degenerate_frame`` or ``mirrored``).
+
+    """
+
+    positions: np.ndarray
+    frame: Literal["camera", "world", "wrist"] = "wrist"
+    side: Literal["left", "right"] = "right"
+    confidence: np.ndarray | None = None
+    timestamp: float = 0.0
+    T_ref_wrist: np.ndarray = field(default_factory=lambda: np.eye(4))
+    ref_frame: str = "wrist"
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "positions", check_keypoints(self.positions))
+        if self.frame not in FRAMES:
+            raise UnknownChoiceError("keypoint frame", self.frame, FRAMES)
+        if self.side not in SIDES:
+            raise UnknownChoiceError("hand side", self.side, SIDES)
+        conf = np.ones(NUM_KEYPOINTS) if self.confidence is None else np.asarray(self.confidence, dtype=float)
+        if conf.shape != (NUM_KEYPOINTS,) or not np.all(np.isfinite(conf)):
+            raise InvalidKeypointsError(f"confidence: expected 21 finite values in [0, 1], got shape {conf.shape}")
+        object.__setattr__(self, "confidence", conf)
+        T = np.asarray(self.T_ref_wrist, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise InvalidKeypointsError(f"T_ref_wrist: expected a finite 4x4 pose, got shape {T.shape}")
+        object.__setattr__(self, "T_ref_wrist", T)
+        if not np.isfinite(self.timestamp):
+            raise InvalidKeypointsError(f"timestamp: expected a finite time [s], got {self.timestamp}")
+        self.positions.setflags(write=False)
+
+    # ---------------------------------------------------------------------------------------- conversions
+    def to_wrist(self) -> HandKeypoints:
+        """The same hand in its canonical wrist frame; ``T_ref_wrist`` keeps the fitted wrist pose."""
+        if self.frame == "wrist":
+            return self
+        T, degenerate = fit_wrist_frame(self.positions, self.side)
+        local = (self.positions - T[:3, 3]) @ T[:3, :3]
+        info = {**self.info, "degenerate_frame": degenerate}
+        return dataclasses.replace(self, positions=local, frame="wrist", T_ref_wrist=T, ref_frame=self.frame, info=info)
+
+    def mirrored(self) -> HandKeypoints:
+        """The mirror image (a left hand becomes a right hand): y flips in the wrist frame, x in other frames."""
+        axis = 1 if self.frame == "wrist" else 0
+        flip = np.ones(3)
+        flip[axis] = -1.0
+        side: Literal["left", "right"] = "right" if self.side == "left" else "left"
+        info = {**self.info, "mirrored": not self.info.get("mirrored", False)}
+        # In the wrist frame the reference pose mirrors too: T' = S_x T S_y (S_x flips the reference frame's x,
+        # S_y the local y), a proper rotation again, so that wrist motions mirror with the fingers.
+        T_ref = self.T_ref_wrist
+        if self.frame == "wrist":
+            T_ref = np.diag([-1.0, 1.0, 1.0, 1.0]) @ T_ref @ np.diag([1.0, -1.0, 1.0, 1.0])
+        return dataclasses.replace(self, positions=self.positions * flip, side=side, T_ref_wrist=T_ref, info=info)
+
+    def as_side(self, side: str) -> HandKeypoints:
+        """These keypoints as a ``side`` hand: unchanged if already that side, mirrored otherwise."""
+        if side not in SIDES:
+            raise UnknownChoiceError("hand side", side, SIDES)
+        return self if self.side == side else self.mirrored()
+
+    @property
+    def wrist_pose(self) -> np.ndarray:
+        """``T_ref_wrist``: pose (4x4) of the canonical wrist frame in :attr:`ref_frame`."""
+        return self.T_ref_wrist
+
+    def fingertip_positions(self) -> np.ndarray:
+        """The five fingertips (thumb..pinky), shape (5, 3) [m]."""
+        return self.positions[[4, 8, 12, 16, 20]]

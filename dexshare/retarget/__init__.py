@@ -1,0 +1,77 @@
+"""Retargeting: human hand keypoints -> robot joints and actions.
+
+``load_retargeter(robot, method=...)`` builds one: ``vector``, ``position``, ``dexpilot`` for dexterous hands
+(``allegro_right``, ``allegro_left``, ``human_hand``), ``gripper`` for parallel grippers (``panda_gripper``),
+an arm (``panda_arm``) is not supported yet.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from dexshare.retarget.base import METHODS, RetargetConfig, Retargeter, RetargetResult
+from dexshare.retarget.solver import SOLVERS, SolverConfig
+
+__all__ = [
+    "METHODS",
+    "SOLVERS",
+    "RetargetConfig",
+    "RetargetResult",
+    "Retargeter",
+    "SolverConfig",
+    "default_method",
+    "load_retargeter",
+]
+
+_DEFAULT_METHOD = {"hand": "vector", "gripper": "gripper", "arm": "arm"}
+_KIND_METHODS = {"hand": ("vector", "position", "dexpilot"), "gripper": ("gripper",), "arm": ()}
+
+
+def default_method(kind: str) -> str:
+    """The default method for a robot kind (hand: vector, gripper: gripper, arm: arm)."""
+    return _DEFAULT_METHOD[kind]
+
+
+def load_retargeter(robot: Any, method: str | None = None, **options: Any) -> Retargeter:
+    """A retargeter for ``robot`` (a name, a ``robot.yaml`` path or a ``RobotModel``).
+
+    Args:
+        robot: which robot.
+        method: ``vector``, ``position``, ``dexpilot`` (hands), ``gripper``, ``arm``; default by robot kind.
+        options: fields of :class:`RetargetConfig` (``solver="placo"``, ``mirror=True``, ``scaling=...``,
+            ``self_collision=True``, ``solver_config=SolverConfig(...)``...).
+
+    Raises:
+        UnknownRobotError, UnknownChoiceError (method or solver not valid for this robot), UnknownFieldError.
+
+    """
+    from dataclasses import fields
+
+    from dexshare.errors import UnknownChoiceError, UnknownFieldError
+    from dexshare.robot import load_robot
+    from dexshare.robot.model import RobotModel
+
+    model = robot if isinstance(robot, RobotModel) else load_robot(robot)
+    if model.kind == "arm":
+        from dexshare.errors import RetargetError
+
+        raise RetargetError(
+            f"robot {model.name!r} is an arm: the arm IK retargeter is not implemented yet; valid robots: "
+            "hands (vector, position, dexpilot) and grippers (gripper)"
+        )
+    valid = _KIND_METHODS[model.kind]
+    method = method or _DEFAULT_METHOD[model.kind]
+    if method not in valid:
+        raise UnknownChoiceError(f"method for the {model.kind} robot {model.name!r}", method, valid)
+    names = [f.name for f in fields(RetargetConfig)]
+    for key in options:
+        if key not in names:
+            raise UnknownFieldError(key, [n for n in names if n != "method"])
+    config = RetargetConfig(method=method, **options)
+    if model.kind == "hand":
+        from dexshare.retarget.hand import HandRetargeter
+
+        return HandRetargeter(model, config)
+    from dexshare.retarget.gripper import GripperRetargeter
+
+    return GripperRetargeter(model, config)

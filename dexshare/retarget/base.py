@@ -1,0 +1,147 @@
+"""``Retargeter``: the plug point that turns human hand keypoints into robot joints (and actions)."""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from dexshare.errors import HandednessError, InvalidFieldError, UnknownChoiceError
+from dexshare.hand.keypoints import HandKeypoints
+from dexshare.retarget.solver import SOLVERS, SolverConfig
+
+if TYPE_CHECKING:
+    from dexshare.robot.model import RobotModel
+
+METHODS = ("vector", "position", "dexpilot", "gripper")
+
+
+@dataclass(frozen=True)
+class RetargetConfig:
+    """How to retarget.
+
+    Attributes:
+        method: ``vector``, ``position``, ``dexpilot`` (dexterous hands), ``gripper`` (parallel grippers),
+        solver: ``gn`` (pinocchio Gauss-Newton, default) or ``placo``.
+        mirror: mirror keypoints of the other hand instead of raising :class:`HandednessError`.
+        scaling: robot length / human length; ``None`` takes ``robot.yaml``'s ``scaling``.
+        solver_config: iterations, tolerance, smoothness and self-collision weights.
+        self_collision: keep fingertips of different fingers ``solver_config.collision_margin`` apart.
+        pinch_on_m, pinch_off_m: DexPilot hysteresis: a thumb-finger pair starts pinching when the human tips are
+            closer than ``pinch_on_m`` and stops when they are farther than ``pinch_off_m`` [m].
+        pinch_distance_m: target distance [m] between the robot's tip frames of a pinching pair.
+        pinch_weight: weight of a pinching pair's term relative to the others.
+
+    """
+
+    method: str = "vector"
+    solver: str = "gn"
+    mirror: bool = False
+    scaling: float | None = None
+    solver_config: SolverConfig = field(default_factory=SolverConfig)
+    self_collision: bool = False
+    pinch_on_m: float = 0.03
+    pinch_off_m: float = 0.045
+    pinch_distance_m: float = 0.0
+    pinch_weight: float = 5.0
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise UnknownChoiceError("retargeting method", self.method, METHODS)
+        if self.solver not in SOLVERS:
+            raise UnknownChoiceError("solver", self.solver, SOLVERS)
+        if self.scaling is not None and not (np.isfinite(self.scaling) and self.scaling > 0):
+            raise InvalidFieldError("scaling", self.scaling, "a positive number or None")
+        if not 0 < self.pinch_on_m < self.pinch_off_m:
+            raise InvalidFieldError("pinch_on_m", self.pinch_on_m, f"0 < pinch_on_m < pinch_off_m={self.pinch_off_m}")
+        if not (np.isfinite(self.pinch_distance_m) and self.pinch_distance_m >= 0):
+            raise InvalidFieldError("pinch_distance_m", self.pinch_distance_m, "a distance >= 0 [m]")
+        if not (np.isfinite(self.pinch_weight) and self.pinch_weight > 0):
+            raise InvalidFieldError("pinch_weight", self.pinch_weight, "a positive weight")
+
+
+@dataclass(frozen=True)
+class RetargetResult:
+    """One retargeted frame.
+
+    Attributes:
+        q: (nq,) joints in ``robot.joint_names`` order, always inside the joint limits.
+        error: (T,) per-target error [m]: distance between each robot vector and its target.
+        targets: the names of the targets, in ``error`` order (``frame`` or ``frame-origin``).
+        action: the action of README "Conventions" (``[dp, dr, q_fingers]`` for a hand, ``[dp, dr, width]``
+            for a gripper or an arm's gripper); ``dp, dr`` are zero on the first frame and after a reset.
+        info: facts about the solve (iterations, converged, cost, pinch state, flags).
+
+    """
+
+    q: np.ndarray
+    error: np.ndarray
+    targets: tuple[str, ...]
+    action: np.ndarray
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+class Retargeter(abc.ABC):
+    """Keypoints -> robot joints. Subclasses implement :meth:`_retarget` on canonical, side-checked keypoints.
+
+    :meth:`retarget` takes a :class:`HandKeypoints` (any frame; converted to the canonical wrist frame) or a
+    (21, 3) array, taken as canonical-wrist-frame keypoints of the robot's own side.
+    """
+
+    def __init__(self, robot: RobotModel, config: RetargetConfig) -> None:
+        self.robot = robot
+        self.config = config
+        self.scaling = float(config.scaling if config.scaling is not None else robot.config.scaling)
+        #: the side of human hand the robot follows (right for grippers and arms).
+        self.side = robot.side if robot.side in ("left", "right") else "right"
+        from dexshare.retarget.wrist import WristDelta
+
+        self.wrist = WristDelta()
+        self.q = robot.neutral()
+
+    @property
+    def method(self) -> str:
+        """The retargeting method."""
+        return self.config.method
+
+    def _prepare(self, keypoints: HandKeypoints | np.ndarray) -> HandKeypoints:
+        kp = keypoints if isinstance(keypoints, HandKeypoints) else HandKeypoints(np.asarray(keypoints), side=self.side)  # type: ignore[arg-type]
+        if kp.side != self.side:
+            if not self.config.mirror:
+                raise HandednessError(kp.side, self.side, hint=f"robot {self.robot.name!r}")
+            kp = kp.to_wrist().mirrored()
+        return kp.to_wrist()
+
+    def retarget(self, keypoints: HandKeypoints | np.ndarray) -> RetargetResult:
+        """Retarget one frame of keypoints (warm-started at, and smoothed towards, the previous answer).
+
+        Raises:
+            InvalidKeypointsError: NaN, inf or wrong shape.
+            HandednessError: keypoints of the other hand and ``mirror=False``.
+
+        """
+        return self._retarget(self._prepare(keypoints))
+
+    @abc.abstractmethod
+    def _retarget(self, kp: HandKeypoints) -> RetargetResult:
+        """Retarget canonical-wrist-frame keypoints of the robot's side."""
+
+    def reset(self, q: np.ndarray | None = None) -> None:
+        """Forget the previous frame: warm start and smoothness restart at ``q`` (default: the neutral pose)."""
+        self.q = self.robot.neutral() if q is None else self.robot.check_q(q).copy()
+        self.wrist.reset()
+
+    def hold(self) -> RetargetResult:
+        """The last command again, flagged ``tracking_lost`` (for frames without a hand), with a zero wrist delta."""
+        return self._result(self.q, np.zeros(0), (), np.zeros(6), {"tracking_lost": True, "held": True})
+
+    def _result(
+        self, q: np.ndarray, error: np.ndarray, targets: tuple[str, ...], delta: np.ndarray, info: dict[str, Any]
+    ) -> RetargetResult:
+        return RetargetResult(q.copy(), error, targets, np.concatenate([delta, self._action_tail(q)]), info)
+
+    def _action_tail(self, q: np.ndarray) -> np.ndarray:
+        """The part of the action after ``[dp, dr]``: the finger joints (hands) or the width (grippers)."""
+        return q.copy()
