@@ -17,7 +17,8 @@
     </body>
     <body name="board" pos="0 0.12 0">
       <geom name="board" type="box" size="0.06 0.06 0.015" pos="0 0 0.015" material="wood_mat"/>
-      <body name="nail" pos="0 0 0.03">
+      <!-- gravcomp: the board holds the nail up; without it MuJoCo's soft dry friction lets it creep down -->
+      <body name="nail" pos="0 0 0.03" gravcomp="1">
         <!-- depth [m] below the start (negative down); dry friction 6 N and damping 30 N s/m resist driving -->
         <joint name="nail" type="slide" axis="0 0 1" range="-0.035 0" damping="30" frictionloss="6" armature="0.01"/>
         <geom name="nail_head" type="cylinder" size="0.012 0.003" pos="0 0 0.04" mass="0.01" material="steel_mat"/>
