@@ -11,9 +11,9 @@ from click.testing import CliRunner
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from dexshare.cli import main  # noqa: E402
-from dexshare.errors import InvalidActionError, TaskNotResetError, UnknownFieldError, UnknownTaskError  # noqa: E402
-from dexshare.sim import TaskConfig, list_tasks, make  # noqa: E402
+from dexshare.cli import main
+from dexshare.errors import InvalidActionError, TaskNotResetError, UnknownFieldError, UnknownTaskError
+from dexshare.sim import TaskConfig, list_tasks, make
 
 TASKS = list_tasks()
 EXPERT_SEEDS = (0, 1, 2)
@@ -70,7 +70,7 @@ def test_random_actions_stable(name, built):
                 rng.uniform(lo, hi),
             ]
         )
-        obs, reward, terminated, truncated, info = task.step(a)
+        obs, _, _, _, info = task.step(a)
         assert np.all(np.isfinite(obs))
         assert "dp" not in info["clipped"] and "dr" not in info["clipped"]
     assert task.sim_warnings() == {}
@@ -98,11 +98,11 @@ def test_expert_succeeds_on_fixed_seeds(name, built):
 def test_doing_nothing_does_not_succeed(name, built):
     task = get(built, name)
     for seed in (0, 1):
-        obs, info = task.reset(seed)
+        _, info = task.reset(seed)
         assert not info["success"]
         hold = np.concatenate([np.zeros(6), info["fingers_cmd"]])
         for _ in range(task.horizon):
-            obs, reward, terminated, truncated, info = task.step(hold)
+            _, reward, terminated, truncated, info = task.step(hold)
             assert not terminated and reward == 0.0
         assert truncated and not info["success"]
 
@@ -110,7 +110,7 @@ def test_doing_nothing_does_not_succeed(name, built):
 @pytest.mark.parametrize("name", TASKS)
 def test_bad_actions_raise_before_the_simulator(name, built):
     task = get(built, name)
-    obs, info = task.reset(0)
+    _, info = task.reset(0)
     qpos, t = task.data.qpos.copy(), task.data.time
     good = np.concatenate([np.zeros(6), info["fingers_cmd"]])
     bad_nan = good.copy()
