@@ -33,8 +33,9 @@ def _torchvision_without_cuda_ops() -> None:
     import torch
 
     try:
-        import torchvision  # noqa: F401
+        import torchvision
 
+        del torchvision
         return
     except RuntimeError:
         for name in [m for m in sys.modules if m.startswith("torchvision")]:

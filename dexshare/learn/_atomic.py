@@ -35,7 +35,7 @@ TMP_MARK = ".tmp-"
 
 
 def fsync_dir(path: Path) -> None:
-    """fsync a folder so that renames and creations in it are durable."""
+    """Flush a folder to disk (fsync) so that renames and creations in it are durable."""
     fd = os.open(path, os.O_RDONLY)
     try:
         os.fsync(fd)
@@ -60,7 +60,11 @@ def stage(target: Path, write: Callable[[Path], None], token: str) -> Path:
 
 def stage_bytes(target: Path, data: bytes, token: str) -> Path:
     """:func:`stage` for a bytes payload."""
-    return stage(target, lambda p: p.write_bytes(data), token)
+
+    def write(path: Path) -> None:
+        path.write_bytes(data)
+
+    return stage(target, write, token)
 
 
 def new_token() -> str:

@@ -81,7 +81,7 @@ def _as_feature(name: str, spec: FeatureSpec) -> Feature:
     if isinstance(spec, tuple) and len(spec) == 2 and isinstance(spec[0], tuple) and isinstance(spec[1], str):
         return Feature(spec[0], spec[1])
     if isinstance(spec, tuple) and all(isinstance(n, int) for n in spec):
-        return Feature(tuple(int(n) for n in spec))  # type: ignore[arg-type]
+        return Feature(tuple(int(n) for n in spec if isinstance(n, int)))
     raise InvalidFieldError(f"features[{name!r}]", spec, "a Feature, a shape tuple, or (shape, dtype)")
 
 
@@ -136,20 +136,24 @@ def _tasks_table(tasks: Sequence[str]) -> Any:
     """``meta/tasks.parquet``: column task_index, the task string as the pandas index (what lerobot reads)."""
     import pyarrow as pa
 
-    pandas_meta = {
+    pandas_meta: dict[str, Any] = {
         "index_columns": ["task"],
         "column_indexes": [
             {"name": None, "field_name": None, "pandas_type": "unicode", "numpy_type": "object", "metadata": None}
         ],
         "columns": [
-            {"name": "task_index", "field_name": "task_index", "pandas_type": "int64", "numpy_type": "int64"},
-            {"name": "task", "field_name": "task", "pandas_type": "unicode", "numpy_type": "object"},
+            {
+                "name": "task_index",
+                "field_name": "task_index",
+                "pandas_type": "int64",
+                "numpy_type": "int64",
+                "metadata": None,
+            },
+            {"name": "task", "field_name": "task", "pandas_type": "unicode", "numpy_type": "object", "metadata": None},
         ],
         "creator": {"library": "dexshare", "version": "0.1.0"},
         "pandas_version": "2.2.3",
     }
-    for col in pandas_meta["columns"]:
-        col["metadata"] = None  # type: ignore[index]
     schema = pa.schema(
         [pa.field("task_index", pa.int64()), pa.field("task", pa.string())],
         metadata={b"pandas": json.dumps(pandas_meta).encode()},
@@ -206,8 +210,10 @@ def _mb(path: Path) -> float:
 
 
 def _same_schema(path: Path, schema: Any) -> bool:
-    """Whether the parquet file at ``path`` (if any) has ``schema``'s columns and types (a file written by
-    another tool, e.g. lerobot appending, may not; the next episode then starts a new file)."""
+    """Whether the parquet file at ``path`` (if any) has ``schema``'s columns and types.
+
+    A file written by another tool (lerobot appending) may not; the next episode then starts a new file.
+    """
     import pyarrow.parquet as pq
 
     return not path.exists() or pq.read_schema(path).remove_metadata().equals(schema.remove_metadata())
@@ -233,6 +239,7 @@ class DatasetWriter:
 
     Only one writer may hold a folder (:class:`~dexshare.errors.DatasetLockedError` otherwise). Opening runs
     crash recovery; what it did is :attr:`recovery`.
+
     """
 
     def __init__(
@@ -723,10 +730,10 @@ class DexshareDataset:
             self._file_start.setdefault(e.data_file, e.from_index)
             per_file[e.data_file] = per_file.get(e.data_file, 0) + e.length
         for rel, count in per_file.items():
-            path = self.root / rel
-            if not path.is_file():
+            file_path = self.root / rel
+            if not file_path.is_file():
                 raise DatasetCorruptError(root, f"{rel} is missing")
-            rows_in_file = pq.read_metadata(path).num_rows
+            rows_in_file = pq.read_metadata(file_path).num_rows
             if rows_in_file != count:
                 raise DatasetCorruptError(root, f"{rel} holds {rows_in_file} frames, its episodes {count}")
         self._starts = [e.from_index for e in episodes]

@@ -138,9 +138,7 @@ def dexshare_features(
         "gamma": Feature((1,)),
     }
     if hand_keypoints:
-        feats["observation.hand_keypoints"] = Feature(
-            (63,), names=keypoint_names(), input_shape=(21, 3), nullable=True
-        )
+        feats["observation.hand_keypoints"] = Feature((63,), names=keypoint_names(), input_shape=(21, 3), nullable=True)
     return feats
 
 
