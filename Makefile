@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test test-slow lint typecheck clean
+.PHONY: install demo test test-slow test-lerobot lint typecheck clean
 
 $(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -27,6 +27,14 @@ test: $(STAMP)
 
 test-slow: $(STAMP)
 	MUJOCO_GL=egl $(BIN)/python -m pytest -q -m slow
+
+# The real lerobot package loading (and appending to) a dexshare dataset, in its own venv: lerobot 0.4.4 pins
+# torch<2.11 (installed --no-deps over the local torch 2.13 CPU wheel); see README "Datasets".
+test-lerobot: $(STAMP)
+	test -x .venv-lerobot/bin/python || $(PYTHON) -m venv .venv-lerobot
+	.venv-lerobot/bin/pip install --quiet -r tests/lerobot_check.requirements.txt
+	.venv-lerobot/bin/pip install --quiet --no-deps lerobot==0.4.4
+	$(BIN)/python -m pytest -q -m slow tests/test_dataset_lerobot.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check dexshare tests examples robots

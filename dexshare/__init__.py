@@ -26,6 +26,14 @@ __version__ = "0.1.0"
 
 # name -> module that defines it; resolved on first attribute access (PEP 562).
 _LAZY: dict[str, str] = {
+    "ActionReplayOperator": "dexshare.learn.operators",
+    "DatasetWriter": "dexshare.learn.dataset",
+    "DexshareDataset": "dexshare.learn.dataset",
+    "LaggyPilot": "dexshare.learn.operators",
+    "NoisyPilot": "dexshare.learn.operators",
+    "Operator": "dexshare.learn.operators",
+    "OperatorAction": "dexshare.learn.operators",
+    "dexshare_features": "dexshare.learn.lerobot_format",
     "RobotConfig": "dexshare.robot",
     "RobotModel": "dexshare.robot.model",
     "list_robots": "dexshare.robot",
