@@ -44,6 +44,10 @@ _LAZY: dict[str, str] = {
     "HandKeypoints": "dexshare.hand",
     "SyntheticHand": "dexshare.hand.synthetic",
     "load_retargeter": "dexshare.retarget",
+    "HandView": "dexshare.viz",
+    "SceneObject": "dexshare.viz",
+    "ViewConfig": "dexshare.viz",
+    "render_episode": "dexshare.viz",
 }
 
 __all__ = ["DexshareError", "__version__", *sorted(_LAZY)]

@@ -39,6 +39,7 @@ COMMANDS: dict[str, str] = {
     "demo": "dexshare.cli.demo:demo",
     "robots": "dexshare.cli.robots:robots",
     "tasks": "dexshare.cli.tasks:tasks",
+    "viz": "dexshare.cli.viz:viz",
 }
 
 # Sub-commands of `dexshare bench`, one line each; every benchmark prints one JSON line with --json.
@@ -46,6 +47,7 @@ BENCHMARKS: dict[str, str] = {
     "experts": "dexshare.cli.tasks:bench_experts",
     "fk": "dexshare.cli.bench:bench_fk",
     "retarget": "dexshare.cli.bench_retarget:bench_retarget",
+    "viz": "dexshare.cli.viz:bench_viz",
 }
 
 

@@ -1,0 +1,126 @@
+"""``dexshare viz ...``: meshcat views of the human-only (white) and shared-control (cyan) hands; ``bench viz``."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+import click
+
+from dexshare.cli._util import dexshare_errors, one_core, print_json
+
+LIVE_TARGET_HZ = 30.0
+
+
+@click.group()
+def viz() -> None:
+    """Meshcat views: human-only (white) vs shared-control (cyan) hands, static HTML pages, live playback."""
+
+
+@viz.command("demo")
+@click.option(
+    "--html",
+    "html_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write the episode to this self-contained HTML page (timeline in its Animations panel).",
+)
+@click.option("--live", is_flag=True, help="Play it on a meshcat server on 127.0.0.1 (prints the address).")
+@click.option("--robot", "robot_name", default="allegro_right", show_default=True, help="Robot to draw.")
+@click.option("--frames", default=60, show_default=True, help="Frames of the episode.")
+@click.option("--gamma", default=0.5, show_default=True, help="Control ratio of the synthetic shared hand.")
+@click.option("--loops", default=1, show_default=True, help="With --live: times to play it (0: until Ctrl-C).")
+@click.option(
+    "--screenshot",
+    "png",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="With --html: also render the page in headless Chromium to this PNG and count hand pixels.",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
+@dexshare_errors
+def demo(
+    html_path: Path | None,
+    live: bool,
+    robot_name: str,
+    frames: int,
+    gamma: float,
+    loops: int,
+    png: Path | None,
+    as_json: bool,
+) -> None:
+    """Draw a synthetic reach-and-grasp episode (built in; no recorded data needed) as a page or live.
+
+    The episode is synthetic, and the page says so: the white hand follows the human hand model's
+    open-to-grasp phase in joint space and the cyan hand mixes it with a scripted expert. It stands in
+    for a recorded shared-control episode until the retargeting, blending and simulation layers are in.
+    """
+    from dexshare.robot import load_robot
+    from dexshare.viz.demo import synthetic_grasp_episode
+    from dexshare.viz.view import HandView
+
+    if html_path is None and not live:
+        raise click.UsageError("give --html FILE (a static page) or --live (a meshcat server on 127.0.0.1)")
+    if png is not None and html_path is None:
+        raise click.UsageError("--screenshot needs --html")
+    robot = load_robot(robot_name)
+    episode = synthetic_grasp_episode(robot, frames, gamma)
+    out: dict[str, object] = {"robot": robot.name, "frames": frames, "gamma": gamma, "synthetic": True,
+                              "description": episode.description}  # fmt: skip
+    if html_path is not None:
+        view = HandView(robot)
+        recording = view.record(episode.frames)
+        page = view.to_html(html_path, caption=episode.description)
+        view.close()
+        out.update(html=str(page), html_bytes=page.stat().st_size, duration_s=round(recording.duration_s, 3))
+        if png is not None:
+            from dexshare.viz.browser import count_hand_pixels, screenshot
+
+            shot = screenshot(page, png)
+            out.update(screenshot=str(shot), pixels=dataclasses.asdict(count_hand_pixels(shot)))
+        if not as_json:
+            click.echo(f"wrote {page} ({out['html_bytes']} bytes): {episode.description}")
+    if live:
+        from dexshare.viz.live import play
+
+        with HandView(robot, live=True) as view:
+            click.echo(f"meshcat viewer (127.0.0.1 only): {view.web_url}", err=as_json)
+            rates = []
+            n = 0
+            try:
+                while loops == 0 or n < loops:
+                    rates.append(play(view, episode.frames))
+                    n += 1
+                    time.sleep(0.5)
+            except KeyboardInterrupt:
+                pass
+            out.update(web_url=view.web_url, loops=n, achieved_hz=round(min(rates), 2) if rates else None)
+    if as_json:
+        print_json(out)
+
+
+@click.command("viz")
+@click.option("--robot", "robot_name", default="allegro_right", show_default=True, help="Robot to draw.")
+@click.option("--updates", default=300, show_default=True, help="Updates to time.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
+@dexshare_errors
+def bench_viz(robot_name: str, updates: int, as_json: bool) -> None:
+    """Live view: HandView.update rate against a local meshcat server with a websocket client attached."""
+    from dexshare.robot import load_robot
+    from dexshare.viz.live import measure_update_rate
+
+    one_core()
+    result = measure_update_rate(load_robot(robot_name), updates)
+    row = {"robot": robot_name, **dataclasses.asdict(result), "target_hz": LIVE_TARGET_HZ,
+           "meets_target": result.updates_per_s >= LIVE_TARGET_HZ}  # fmt: skip
+    for key in ("updates_per_s", "ms_per_update", "ms_p95", "commands_per_update"):
+        row[key] = round(float(row[key]), 3)
+    if as_json:
+        print_json(row)
+    else:
+        click.echo(
+            f"{robot_name}: {row['updates_per_s']} updates/s ({row['ms_per_update']} ms mean, {row['ms_p95']} ms p95, "
+            f"{row['commands_per_update']} commands each); client got {row['client_messages']}/"
+            f"{row['client_expected']} messages"
+        )

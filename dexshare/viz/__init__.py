@@ -1,0 +1,40 @@
+"""Meshcat views of the human-only (white) and shared-control (cyan) hands, live or as static HTML pages.
+
+``HandView(robot).update(...)`` draws one frame, ``record(frames)`` sets a timeline, ``to_html(path)`` writes a
+self-contained page. ``MeshcatServer`` is a meshcat server bound to 127.0.0.1 only. meshcat, trimesh and
+yourdfpy are imported when a view is first built.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_LAZY: dict[str, str] = {
+    "HAND_BONES": "dexshare.viz.config",
+    "EpisodeRender": "dexshare.viz.episode",
+    "HandView": "dexshare.viz.view",
+    "MeshcatServer": "dexshare.viz.server",
+    "Recording": "dexshare.viz.view",
+    "SceneObject": "dexshare.viz.config",
+    "ViewConfig": "dexshare.viz.config",
+    "ViewFrame": "dexshare.viz.view",
+    "ViewUpdate": "dexshare.viz.view",
+    "render_episode": "dexshare.viz.episode",
+    "synthetic_grasp_episode": "dexshare.viz.demo",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dexshare.viz' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
