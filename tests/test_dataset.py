@@ -322,3 +322,14 @@ def test_leftover_temp_files_are_ignored_and_cleaned(tmp_path):
         "meta/info.json.tmp-123-deadbeef",
     ]
     assert not half.exists()
+
+
+def test_bench_dataset_prints_one_json_line():
+    from click.testing import CliRunner
+
+    from dexshare.cli import main
+
+    result = CliRunner().invoke(main, ["bench", "dataset", "--episodes", "3", "--frames", "20", "--json"])
+    assert result.exit_code == 0, result.output
+    row = json.loads(result.output)
+    assert row["episodes"] == 3 and row["data_files"] == 1 and row["commit_ms_mean"] > 0

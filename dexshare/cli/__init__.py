@@ -45,6 +45,7 @@ COMMANDS: dict[str, str] = {
 # Sub-commands of `dexshare bench`, one line each; every benchmark prints one JSON line with --json.
 BENCHMARKS: dict[str, str] = {
     "experts": "dexshare.cli.tasks:bench_experts",
+    "dataset": "dexshare.learn.cli:bench_dataset",
     "fk": "dexshare.cli.bench:bench_fk",
     "retarget": "dexshare.cli.bench_retarget:bench_retarget",
     "viz": "dexshare.cli.viz:bench_viz",
