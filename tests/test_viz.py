@@ -147,6 +147,15 @@ def test_update_places_links_by_fk_and_wrist_pose(allegro):
     assert y_h < 0 < y_s and np.isclose(y_s - y_h, view.spacing)
 
 
+def test_overlay_draws_both_hands_in_one_world(allegro):
+    view = HandView(allegro, ViewConfig(layout="overlay", human_opacity=0.5))
+    nodes, _ = _decoded(view)
+    for column in ("human", "shared"):
+        np.testing.assert_array_equal(_matrix(nodes[f"{ROOT}/{column}"]["set_transform"]), np.eye(4))
+    material = nodes[f"{ROOT}/human/robot/{view.meshes[0].link}"]["set_object"]["object"]["materials"][0]
+    assert material["transparent"] is True and material["opacity"] == 0.5
+
+
 def test_colours_are_white_and_cyan(allegro):
     view = HandView(allegro)
     nodes, _ = _decoded(view)

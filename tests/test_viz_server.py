@@ -92,6 +92,19 @@ def test_play_paces_frames(server):
     assert 10 < rate <= 21  # paced: not faster than asked (and the machine is not 2x too slow)
 
 
+def test_cli_viz_demo_live_plays_on_a_loopback_server():
+    import json
+
+    from click.testing import CliRunner
+
+    from dexshare.cli import main
+
+    result = CliRunner().invoke(main, ["viz", "demo", "--live", "--frames", "10", "--loops", "1", "--json"])
+    assert result.exit_code == 0, result.output
+    row = json.loads(result.output.strip().splitlines()[-1])
+    assert row["web_url"].startswith("http://127.0.0.1:") and row["loops"] == 1 and row["achieved_hz"] > 15
+
+
 def test_dead_server_is_a_clear_error():
     robot = dexshare.load_robot("allegro_right")
     s = MeshcatServer()

@@ -348,7 +348,7 @@ class HandView:
         if eye is None:
             size = self._extent[1] - self._extent[0]
             span = max(float(np.linalg.norm(centres[1] - centres[0])) + float(size.max()), float(size.max()))
-            distance = self.config.camera_distance or 1.05 * span
+            distance = self.config.camera_distance or max(1.05 * span, 2.0 * float(size.max()))
             e = t + distance * _EYE_DIRECTION
         else:
             e = np.asarray(eye, dtype=float)
