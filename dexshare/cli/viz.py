@@ -100,6 +100,60 @@ def demo(
         print_json(out)
 
 
+@viz.command("episode")
+@click.argument("dataset", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.option("--episode", "index", type=int, required=True, help="Episode index in the dataset.")
+@click.option(
+    "--html",
+    "html_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Page to write (default: episode_<N>.html in the current folder).",
+)
+@click.option("--robot", "robot_name", default=None, help="Robot to draw (default: the dataset's robot_type).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
+@dexshare_errors
+def episode(dataset: Path, index: int, html_path: Path | None, robot_name: str | None, as_json: bool) -> None:
+    """Render one episode of a dexshare dataset: action.human on the white hand, action on the cyan one.
+
+    Wrist poses are the actions' dp, dr integrated from the identity; the dataset stores neither the
+    start pose nor the task's objects, so those are not drawn.
+    """
+    from dexshare.learn import DexshareDataset
+    from dexshare.robot import load_robot
+    from dexshare.viz.dataset_view import load_episode
+    from dexshare.viz.episode import render_episode
+
+    robot_name = robot_name or DexshareDataset(dataset).robot_type
+    if not robot_name:
+        raise click.UsageError("the dataset names no robot_type: pass --robot NAME (see `dexshare robots`)")
+    robot = load_robot(robot_name)
+    arrays = load_episode(dataset, index, robot)
+    out_path = html_path or Path(f"episode_{index}.html")
+    caption = (
+        f"{dataset.name} episode {index} ({arrays.info['task']}, mode {arrays.info['mode']}): white = action.human, "
+        "cyan = executed action; wrists integrated from the identity, objects not stored"
+    )
+    result = render_episode(
+        robot,
+        arrays.q_human,
+        arrays.q_shared,
+        arrays.keypoints,
+        T_world_wrist=arrays.T_world_wrist,
+        T_world_wrist_shared=arrays.T_world_wrist_shared,
+        fps=arrays.fps,
+        html=out_path,
+        caption=caption,
+    )
+    row = {"dataset": str(dataset), "episode": index, "robot": robot.name, "html": str(result.path),
+           "html_bytes": result.html_bytes, "frames": result.recording.n_frames, "fps": result.recording.fps,
+           **{k: v for k, v in result.recording.info.items() if v}, "info": arrays.info}  # fmt: skip
+    if as_json:
+        print_json(row)
+    else:
+        click.echo(f"wrote {result.path} ({result.html_bytes} bytes, {result.recording.n_frames} frames)")
+
+
 @click.command("viz")
 @click.option("--robot", "robot_name", default="allegro_right", show_default=True, help="Robot to draw.")
 @click.option("--updates", default=300, show_default=True, help="Updates to time.")
