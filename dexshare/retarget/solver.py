@@ -1,4 +1,4 @@
-"""Least-squares solvers for keypoint retargeting: a pinocchio Gauss-Newton solver (default) and placo.
+"""Least-squares solvers for keypoint retargeting: a batched Levenberg-Marquardt solver (default) and placo.
 
 Both minimise the same objective over the joint vector ``q`` (in ``RobotModel.joint_names`` order)::
 
@@ -9,13 +9,17 @@ and ``p_b`` another frame or a constant point, ``v_t`` the target vector from th
 ``q_prev`` the previous frame's answer (the temporal smoothness term is part of the objective, so it trades
 off against tracking instead of being a filter applied afterwards).
 
-``GaussNewtonSolver`` (``solver="gn"``): Levenberg-Marquardt-damped Gauss-Newton on pinocchio's analytic
-frame Jacobians, warm-started at the previous answer. Joint limits are enforced by an active-set projection
-(joints at a bound whose gradient pushes outwards are frozen, the step is solved on the others and the
-result projected on the box), so every iterate is inside the limits. A step that raises the cost is
-rejected and the damping increased. For a hand the Hessian is block-diagonal per finger, so each Allegro
-finger is solved as its own 4-DoF problem in effect; coupling terms (DexPilot's thumb-finger vectors,
-collision pairs) fill the off-diagonal blocks.
+``GaussNewtonSolver`` (``solver="gn"``): Levenberg-Marquardt-damped Gauss-Newton, warm-started at the previous
+answer, on analytic Jacobians from :class:`dexshare.retarget.chains.FrameKinematics` (the robot's chains
+extracted from pinocchio once, then forward kinematics and Jacobians of all fingers in a few batched numpy
+operations). Joint limits are enforced by an active-set projection (joints at a bound whose gradient pushes
+outwards are frozen, the step is solved on the others and the result projected on the box), so every iterate
+is inside the limits. The joints fall into independent *groups* (for a hand: one per finger, unless coupling
+terms such as DexPilot's thumb-finger vectors or collision pairs join them); each group has its own damping,
+accepts or rejects its own step (a step that raises the group's cost is rejected and its damping increased)
+and stops on its own: when the cost decrease that the Gauss-Newton model predicts for its next step, or that
+its last step achieved, is below ``rtol`` times the group's cost (+ ``atol``). Stopping per group matters: an
+unreachable thumb target dominates the hand's total cost and would otherwise hide the other fingers' progress.
 
 ``PlacoSolver`` (``solver="placo"``): the same tasks as placo position / relative-position tasks, joint limits
 as placo hard constraints, the smoothness term as a soft joints task; one QP per iteration.
@@ -31,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexshare.errors import InvalidFieldError, UnknownChoiceError
+from dexshare.errors import InvalidFieldError, RetargetError, UnknownChoiceError
 
 if TYPE_CHECKING:
     from dexshare.robot.model import RobotModel
@@ -46,11 +50,15 @@ class SolverConfig:
     Attributes:
         max_iters: Gauss-Newton (or placo QP) iterations per frame at most.
         tol: stop when the largest joint step is below this [rad].
+        rtol, atol: (``gn``) stop when the cost decrease of an accepted step, or the one the Gauss-Newton model
+            predicts for the next step, is below ``rtol * cost + atol`` [m^2].
         smooth_weight: weight of ``||q - q_prev||^2`` [m^2/rad^2] (temporal smoothness, part of the objective).
         damping: initial Levenberg-Marquardt damping [m^2/rad^2].
         collision_weight: weight of the finger self-collision penalty (0 turns it off).
         collision_margin: minimum distance [m] kept between the fingertip frames of different fingers.
         max_step: largest joint step [rad] of one Gauss-Newton iteration (a trust region).
+        mu0, mu_min, mu_up, mu_down: (``gn``) Marquardt damping: initial value, floor, factor on a rejected step,
+            factor on an accepted one (the damping is carried from frame to frame).
 
     """
 
@@ -61,14 +69,28 @@ class SolverConfig:
     collision_weight: float = 0.0
     collision_margin: float = 0.02
     max_step: float = 0.2
+    rtol: float = 1e-2
+    atol: float = 1e-10
+    mu0: float = 1e-3
+    mu_min: float = 1e-6
+    mu_up: float = 8.0
+    mu_down: float = 0.5
 
     def __post_init__(self) -> None:
         if not (isinstance(self.max_iters, int) and self.max_iters >= 1):
             raise InvalidFieldError("max_iters", self.max_iters, "an integer >= 1")
-        for name in ("tol", "smooth_weight", "damping", "collision_weight", "collision_margin", "max_step"):
+        for name in ("tol", "smooth_weight", "damping", "collision_weight", "collision_margin", "max_step", "rtol"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
                 raise InvalidFieldError(name, value, "a finite number >= 0")
+        for name in ("atol", "mu0", "mu_min"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise InvalidFieldError(name, value, "a finite number >= 0")
+        if not (np.isfinite(self.mu_up) and self.mu_up > 1):
+            raise InvalidFieldError("mu_up", self.mu_up, "a finite number > 1")
+        if not (np.isfinite(self.mu_down) and 0 < self.mu_down < 1):
+            raise InvalidFieldError("mu_down", self.mu_down, "a number in (0, 1)")
 
 
 @dataclass
@@ -106,11 +128,12 @@ class Terms:
 
 @dataclass(frozen=True)
 class SolveStats:
-    """How a solve went: iterations, final cost, whether it converged (step below ``tol``)."""
+    """How a solve went: iterations, final cost, whether it converged, kinematics evaluations (FK + Jacobians)."""
 
     iterations: int
     cost: float
     converged: bool
+    evaluations: int = 0
 
 
 class Solver(abc.ABC):
@@ -142,117 +165,181 @@ class Solver(abc.ABC):
 
 
 class GaussNewtonSolver(Solver):
-    """Damped Gauss-Newton with box constraints on pinocchio's analytic Jacobians (see the module docstring)."""
+    """Levenberg-Marquardt with box constraints on batched numpy kinematics (see the module docstring).
+
+    The kinematics (:class:`dexshare.retarget.chains.FrameKinematics`) give all frame positions and Jacobians in
+    a few stacked numpy operations; one constant selection matrix turns them into the terms' vectors and
+    Jacobians (``+1`` on a term's frame, ``-1`` on its origin frame), so that vector, position and DexPilot
+    terms share one code path and the normal equations of all fingers are one small dense solve (a hand's
+    Hessian is block-diagonal per finger unless coupling terms fill it).
+    """
 
     def __init__(self, robot: RobotModel, terms: Terms, config: SolverConfig) -> None:
-        import pinocchio as pin
+        from dexshare.retarget.chains import FrameKinematics
 
         super().__init__(robot, terms, config)
-        self._pin = pin
-        model = robot.model
-        self._fids = [robot._frame_ids[f] for f in terms.frames]
-        # Jacobian columns of q (mimic joints add their multiple to their leader's column).
-        self._M = np.zeros((model.nv, robot.nq))
-        for k, name in enumerate(robot.joint_names):
-            self._M[model.idx_vs[model.getJointId(name)], k] = 1.0
-        for m in robot.mimics:
-            self._M[model.idx_vs[model.getJointId(m.joint)], robot.joint_names.index(m.leader)] += m.multiplier
-        self._plain_cols = None
-        if not robot.mimics and model.nv == robot.nq:
-            self._plain_cols = np.array([model.idx_vs[model.getJointId(n)] for n in robot.joint_names])
-        self._pair = np.flatnonzero(terms.b >= 0)
-        self._origin = np.where((terms.b < 0)[:, None], terms.origin, 0.0)
+        self.kin = FrameKinematics(robot, terms.frames)
+        T, K = terms.n, len(terms.frames)
+        # S (K, T): vectors = P^T S - origin^T; term Jacobians = Jt S.
+        self._S = np.zeros((K, T))
+        self._S[terms.a, np.arange(T)] = 1.0
+        pair = np.flatnonzero(terms.b >= 0)
+        self._S[terms.b[pair], pair] -= 1.0
+        self._originT = np.where((terms.b < 0)[:, None], terms.origin, 0.0).T.copy()  # (3, T)
         self._diag = np.diag_indices(robot.nq)
-        self._mu = 1e-3  # Marquardt damping, carried from frame to frame
-        self._rf = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        self._collide = bool(terms.collision_pairs) and config.collision_weight > 0
+        self._make_groups()
+        self._mu = np.full(self._n_groups, config.mu0)  # Marquardt damping per group, carried between frames
 
-    def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        pin, model, data = self._pin, self.robot.model, self.robot.data
-        pin.computeJointJacobians(model, data, self.robot.full_q(q))
-        pin.updateFramePlacements(model, data)
-        P = np.array([data.oMf[f].translation for f in self._fids])
-        Jf = np.array([pin.getFrameJacobian(model, data, f, self._rf)[:3] for f in self._fids])
-        J = Jf[:, :, self._plain_cols] if self._plain_cols is not None else Jf @ self._M
-        return P, J
+    def _make_groups(self) -> None:
+        """Independent groups of joints (union-find): joints moving frames of one term (or collision pair)."""
+        anc, nq, t = self.kin.ancestry @ self.kin.Q != 0, self.robot.nq, self.terms
+        parent = list(range(nq))
+
+        def find(i: int) -> int:
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        def union(joints: np.ndarray) -> None:
+            for j in joints[1:]:
+                parent[find(int(j))] = find(int(joints[0]))
+
+        links = [np.flatnonzero(anc[a] | (anc[b] if b >= 0 else False)) for a, b in zip(t.a, t.b, strict=True)]
+        if self._collide:
+            links += [np.flatnonzero(anc[i] | anc[j]) for i, j in t.collision_pairs]
+        for joints in links:
+            if joints.size:
+                union(joints)
+        roots = sorted({find(j) for j in range(nq)})
+        self._joint_group = np.array([roots.index(find(j)) for j in range(nq)], dtype=int)
+        self._n_groups = len(roots)
+        # (G, largest group) joint indices, padded by repeating a member, for per-group maxima.
+        members = [np.flatnonzero(self._joint_group == g) for g in range(len(roots))]
+        width = max(m.size for m in members)
+        self._group_joints = np.array([np.resize(m, width) for m in members], dtype=int)
+        # Group of each residual row (layout (3, T) raveled); a term that moves with no joint: group G (ignored).
+        term_group = np.array([self._joint_group[j[0]] if j.size else len(roots) for j in links[: t.n]], dtype=int)
+        self._row_group = np.tile(term_group, 3)
+        pairs = links[t.n :]
+        self._collision_group = int(self._joint_group[pairs[0][0]]) if pairs and pairs[0].size else len(roots)
+        if self._collide and len({int(self._joint_group[p[0]]) for p in pairs if p.size}) > 1:
+            raise RetargetError("internal: collision pairs span several groups")  # pragma: no cover
 
     def points(self, q: np.ndarray) -> np.ndarray:
         """Frame positions at ``q`` (root frame) [m]."""
-        return self._kinematics(q)[0]
+        return self.kin.positions(q)
+
+    def vectors(self, q: np.ndarray) -> np.ndarray:
+        """The terms' robot vectors ``p_a - p_b`` (T, 3) [m] at ``q``."""
+        return (self.kin.positions(q).T @ self._S - self._originT).T
 
     def _residual(
-        self, P: np.ndarray, J: np.ndarray, targets: np.ndarray, w: np.ndarray
+        self, q: np.ndarray, targetsT: np.ndarray, w: np.ndarray, Sw: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        t = self.terms
-        pa = P[t.a]
-        Ja = J[t.a]
-        if self._pair.size:
-            pa[self._pair] -= P[t.b[self._pair]]
-            Ja[self._pair] -= J[t.b[self._pair]]
-        r = (w[:, None] * (pa - self._origin - targets)).ravel()
-        Jr = (w[:, None, None] * Ja).reshape(-1, J.shape[2])
-        if t.collision_pairs and self.config.collision_weight > 0:
+        """Weighted residual (3T [+ C],) and its Jacobian (nq, 3T [+ C]) at ``q``."""
+        P, Jt = self.kin.jacobians(q)
+        r = ((P.T @ self._S - self._originT - targetsT) * w).ravel()
+        Jr = (Jt @ Sw).reshape(Jt.shape[0], -1)
+        if self._collide:
             rc, Jc = [], []
             wc, margin = np.sqrt(self.config.collision_weight), self.config.collision_margin
-            for i, j in t.collision_pairs:
+            for i, j in self.terms.collision_pairs:
                 d = P[i] - P[j]
                 dist = float(np.linalg.norm(d))
                 if dist < margin:
                     u = d / max(dist, 1e-9)
                     rc.append(wc * (margin - dist))
-                    Jc.append(-wc * (u @ (J[i] - J[j])))
+                    Jc.append(-wc * (Jt[:, :, i] - Jt[:, :, j]) @ u)
             if rc:
                 r = np.concatenate([r, rc])
-                Jr = np.vstack([Jr, np.array(Jc)])
+                Jr = np.hstack([Jr, np.array(Jc).T])
         return r, Jr
 
     def solve(
         self, targets: np.ndarray, q0: np.ndarray, q_prev: np.ndarray, weights: np.ndarray | None = None
     ) -> tuple[np.ndarray, SolveStats]:
-        """Damped, box-constrained Gauss-Newton from ``q0`` (see the module docstring)."""
+        """Damped, box-constrained Levenberg-Marquardt from ``q0``, one damping and stopping test per group.
+
+        A group (usually a finger) stops when the decrease the Gauss-Newton model predicts for its next step, or
+        the decrease its last accepted step achieved, is below ``rtol * cost_g + atol``, or its largest joint
+        step is below ``tol``; the solve stops when every group has (or at ``max_iters``).
+        """
         cfg = self.config
-        w = self.terms.weights if weights is None else weights
+        w = self.terms.weights if weights is None else np.asarray(weights, dtype=float)
+        Sw = self._S * w
+        targetsT = np.asarray(targets, dtype=float).T
         lo, hi = self.lower, self.upper
+        jg, G = self._joint_group, self._n_groups
         q = np.clip(q0, lo, hi)
         ls = cfg.smooth_weight
-        mu = self._mu
-        P, J = self._kinematics(q)
-        r, Jr = self._residual(P, J, targets, w)
+        mu = self._mu.copy()
+        r, Jr = self._residual(q, targetsT, w, Sw)
         dprev = q - q_prev
-        cost = float(r @ r + ls * dprev @ dprev)
-        converged = False
+        cost = self._group_cost(r, dprev)
+        done = np.zeros(G, dtype=bool)
+        evals = 1
         it = 0
         for it in range(1, cfg.max_iters + 1):  # noqa: B007 - `it` is reported
-            g = Jr.T @ r + ls * dprev
-            H = Jr.T @ Jr
-            # Marquardt damping, scaled by the curvature of each joint, plus the smoothness term.
-            H[self._diag] += mu * H[self._diag] + ls + cfg.damping
-            # Active set: joints on a bound that the gradient pushes outwards stay there.
-            active = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
-            if active.any():
-                H[active, :] = 0.0
-                H[:, active] = 0.0
-                H[active, active] = 1.0
-                g[active] = 0.0
+            g = Jr @ r + ls * dprev
+            Hgn = Jr @ Jr.T
+            Hgn[self._diag] += ls
+            H = Hgn.copy()
+            # Marquardt damping, scaled by the curvature of each joint, plus a small constant.
+            H[self._diag] += mu[jg] * Hgn[self._diag] + cfg.damping
+            # Active set: joints on a bound that the gradient pushes outwards stay there; so do finished groups.
+            frozen = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0)) | done[jg]
+            if frozen.any():
+                H[frozen, :] = 0.0
+                H[:, frozen] = 0.0
+                H[frozen, frozen] = 1.0
+                g[frozen] = 0.0
             dq = np.linalg.solve(H, g)
-            big = float(np.max(np.abs(dq)))
-            if big > cfg.max_step:  # trust region: large residuals make Gauss-Newton overshoot
-                dq *= cfg.max_step / big
-            q_new = np.clip(q - dq, lo, hi)
-            P, J = self._kinematics(q_new)
-            r_new, Jr_new = self._residual(P, J, targets, w)
+            big = np.abs(dq)[self._group_joints].max(axis=1)
+            scale = np.minimum(1.0, cfg.max_step / np.maximum(big, 1e-300))  # trust region per group
+            dq *= scale[jg]
+            predicted = np.bincount(jg, dq * (2.0 * g - Hgn @ dq), minlength=G)
+            threshold = cfg.rtol * cost + cfg.atol
+            done |= predicted <= threshold
+            if done.all():
+                break
+            dq[done[jg]] = 0.0
+            q_new = np.minimum(np.maximum(q - dq, lo), hi)
+            r_new, Jr_new = self._residual(q_new, targetsT, w, Sw)
+            evals += 1
             d_new = q_new - q_prev
-            cost_new = float(r_new @ r_new + ls * d_new @ d_new)
-            if cost_new <= cost:
-                step = float(np.max(np.abs(q_new - q)))
-                q, r, Jr, dprev, cost = q_new, r_new, Jr_new, d_new, cost_new
-                mu = max(mu * 0.5, 1e-6)
-                if step < cfg.tol:
-                    converged = True
-                    break
-            else:  # the step raised the cost: more damping, retry from q
-                mu = min(mu * 8.0, 1e6)
+            cost_new = self._group_cost(r_new, d_new)
+            accept = (cost_new <= cost) & ~done
+            if accept.all() or (accept | done).all():
+                q, r, Jr, dprev = q_new, r_new, Jr_new, d_new
+            else:
+                q = np.where(accept[jg], q_new, q)
+                dprev = q - q_prev
+                if r_new.shape == r.shape and not self._collide:
+                    rows = accept[self._row_group]
+                    r = np.where(rows, r_new, r)
+                    Jr = np.where(rows[None, :], Jr_new, Jr)
+                else:  # collision rows come and go: evaluate the mixed configuration
+                    r, Jr = self._residual(q, targetsT, w, Sw)
+                    evals += 1
+            step = np.abs(dq)[self._group_joints].max(axis=1)
+            done |= accept & ((step < cfg.tol) | (cost - cost_new <= threshold))
+            cost = np.where(accept, cost_new, cost)
+            mu = np.where(accept, np.maximum(mu * cfg.mu_down, cfg.mu_min), mu)
+            mu = np.where(~accept & ~done, np.minimum(mu * cfg.mu_up, 1e6), mu)
+            if done.all():
+                break
         self._mu = mu
-        return q, SolveStats(it, cost, converged)
+        return q, SolveStats(it, float(cost.sum()), bool(done.all()), evals)
+
+    def _group_cost(self, r: np.ndarray, dprev: np.ndarray) -> np.ndarray:
+        """Cost (G,) of each group: its residual rows squared plus its joints' smoothness term."""
+        rg = self._row_group
+        if r.shape[0] > rg.shape[0]:  # collision rows: their groups follow the pairs (all coupled groups)
+            rg = np.concatenate([rg, np.full(r.shape[0] - rg.shape[0], self._collision_group)])
+        cost = np.bincount(rg, r * r, minlength=self._n_groups + 1)[: self._n_groups]
+        return cost + self.config.smooth_weight * np.bincount(self._joint_group, dprev * dprev, self._n_groups)
 
 
 class PlacoSolver(Solver):
@@ -339,7 +426,7 @@ class PlacoSolver(Solver):
 
 
 def make_solver(name: str, robot: RobotModel, terms: Terms, config: SolverConfig) -> Solver:
-    """A solver by name: ``gn`` (pinocchio Gauss-Newton) or ``placo``."""
+    """A solver by name: ``gn`` (batched Levenberg-Marquardt) or ``placo``."""
     if name == "gn":
         return GaussNewtonSolver(robot, terms, config)
     if name == "placo":

@@ -1,0 +1,136 @@
+"""The fast retargeting solver: batched kinematics against pinocchio, Jacobians, LM convergence and stopping."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from dexshare.errors import InvalidFieldError
+from dexshare.retarget import SolverConfig, load_retargeter
+from dexshare.retarget.chains import FrameKinematics
+from dexshare.robot import list_robots, load_robot
+
+ROBOTS = list_robots()
+
+
+def _frames(robot):
+    names = [robot.config.wrist_frame, *robot.config.fingertips.values(), *robot.config.keypoints]
+    return list(dict.fromkeys(names))
+
+
+def _pin_jacobians(robot, q, frames):
+    """Positions (K, 3) and q-Jacobians (K, 3, nq) from pinocchio (mimic columns folded into their leaders)."""
+    model, data = robot.model, robot.data
+    M = np.zeros((model.nv, robot.nq))
+    for k, name in enumerate(robot.joint_names):
+        M[model.idx_vs[model.getJointId(name)], k] = 1.0
+    for m in robot.mimics:
+        M[model.idx_vs[model.getJointId(m.joint)], robot.joint_names.index(m.leader)] += m.multiplier
+    pin.computeJointJacobians(model, data, robot.full_q(q))
+    pin.updateFramePlacements(model, data)
+    P, J = [], []
+    for f in frames:
+        fid = robot._frame_ids[f]
+        P.append(np.array(data.oMf[fid].translation))
+        J.append(pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3] @ M)
+    return np.array(P), np.array(J)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_batched_kinematics_match_pinocchio(name):
+    robot = load_robot(name)
+    frames = _frames(robot)
+    kin = FrameKinematics(robot, frames)
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        q = robot.random_q(rng)
+        P_ref, J_ref = _pin_jacobians(robot, q, frames)
+        P, Jt = kin.jacobians(q)
+        np.testing.assert_allclose(P, P_ref, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(Jt.transpose(2, 1, 0), J_ref, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(kin.positions(q + 0.0), P_ref, atol=1e-9, rtol=0)
+
+
+@pytest.mark.parametrize("name", ["allegro_right", "human_hand", "panda_arm"])
+def test_jacobians_match_finite_differences(name):
+    robot = load_robot(name)
+    kin = FrameKinematics(robot, _frames(robot))
+    q = robot.random_q(np.random.default_rng(4))
+    _, Jt = kin.jacobians(q)
+    eps = 1e-6
+    for i in range(robot.nq):
+        dq = np.zeros(robot.nq)
+        dq[i] = eps
+        fd = (kin.positions(q + dq) - kin.positions(q - dq)) / (2 * eps)
+        np.testing.assert_allclose(Jt[i].T, fd, atol=1e-8)
+
+
+def test_cached_forward_pass_follows_q():
+    robot = load_robot("allegro_right")
+    kin = FrameKinematics(robot, list(robot.config.fingertips.values()))
+    rng = np.random.default_rng(5)
+    q1, q2 = robot.random_q(rng), robot.random_q(rng)
+    p1 = kin.positions(q1).copy()
+    q1_copy = q1.copy()
+    p2 = kin.positions(q2)
+    assert not np.allclose(p1, p2)
+    np.testing.assert_array_equal(kin.positions(q1_copy), p1)
+    q2[0] += 0.1  # in-place change of the caller's array is seen
+    assert not np.allclose(kin.positions(q2), p2)
+
+
+def test_groups_follow_the_coupling():
+    vec = load_retargeter("allegro_right", "vector").solver
+    assert vec._n_groups == 4
+    assert sorted(np.bincount(vec._joint_group).tolist()) == [4, 4, 4, 4]
+    assert load_retargeter("human_hand", "vector").solver._n_groups == 5
+    assert load_retargeter("allegro_right", "dexpilot").solver._n_groups == 1
+    assert load_retargeter("allegro_right", self_collision=True).solver._n_groups == 1
+
+
+@pytest.mark.parametrize("robot", ["allegro_right", "human_hand"])
+@pytest.mark.parametrize("smooth", [0.0, SolverConfig().smooth_weight])
+def test_reachable_targets_converge_in_few_iterations(robot, smooth):
+    """Warm start 0.05 rad from an exact solution: a few LM iterations (without smoothness: to ~sqrt(atol) = 10 um)."""
+    rt = load_retargeter(robot, "vector", solver_config=SolverConfig(smooth_weight=smooth))
+    solver = rt.solver
+    rng = np.random.default_rng(6)
+    for _ in range(10):
+        q_true = rt.robot.random_q(rng)
+        targets = solver.vectors(q_true)
+        q0 = np.clip(q_true + rng.normal(0, 0.05, rt.robot.nq), rt.robot.lower, rt.robot.upper)
+        q, stats = solver.solve(targets, q0, q0)
+        assert stats.converged and stats.iterations <= 6, stats
+        assert rt.robot.within_limits(q, tol=0.0)
+        assert np.abs(solver.vectors(q) - targets).max() < (3e-5 if smooth == 0 else 5e-4)
+
+
+def test_cost_never_increases_and_early_stop_is_near_optimal(human_keypoints_file):
+    """On the recorded stream: no solve ends above its warm start's cost; the per-finger early stop (1 % of the
+    finger's cost) tracks as well as solving every frame to convergence, in a fraction of the iterations."""
+    data = np.load(human_keypoints_file)[::2]
+    fast = load_retargeter("allegro_right", "vector")
+    converge = SolverConfig(rtol=1e-8, atol=0, tol=0, max_iters=200)
+    tight = load_retargeter("allegro_right", "vector", solver_config=converge)
+    w = fast.terms.weights
+    costs, iterations = {"fast": [], "tight": []}, {"fast": [], "tight": []}
+    for k in data:
+        targets = fast.targets(fast._prepare(k))
+        start = float(np.sum((w[:, None] * (fast.solver.vectors(fast.q) - targets)) ** 2))
+        for name, rt in (("fast", fast), ("tight", tight)):
+            res = rt.retarget(k)
+            costs[name].append(res.info["cost"])
+            iterations[name].append(res.info["iterations"])
+        assert costs["fast"][-1] <= start + 1e-15
+    assert np.mean(iterations["fast"]) < 6 < np.mean(iterations["tight"]), iterations
+    assert np.mean(costs["fast"]) < 1.03 * np.mean(costs["tight"]), (np.mean(costs["fast"]), np.mean(costs["tight"]))
+
+
+def test_solver_config_rejects_bad_values():
+    with pytest.raises(InvalidFieldError, match="rtol"):
+        SolverConfig(rtol=-1.0)
+    with pytest.raises(InvalidFieldError, match="mu_up"):
+        SolverConfig(mu_up=0.5)
+    with pytest.raises(InvalidFieldError, match="mu_down"):
+        SolverConfig(mu_down=1.0)
+    with pytest.raises(InvalidFieldError, match="max_iters"):
+        SolverConfig(max_iters=0)
