@@ -1,0 +1,535 @@
+"""The :class:`Agent` ABC: fit / finetune / act / save / load, with the training loop (single process or DDP).
+
+Every agent maps a state (S,) or (B, S) to an action (D,) or (B, D); states and actions are normalised to
+[-1, 1] with :class:`~dexshare.agents.normalizer.MinMaxNormalizer` fitted on the data of the first ``fit``
+and kept (saved with the weights) afterwards, because the weights depend on it.
+
+Training draws the *global* batch (indices and any noise) from one seeded torch generator, identically on
+every process. Launched with ``torchrun`` (``WORLD_SIZE > 1``), :meth:`Agent.fit` joins the process group
+(gloo on CPU, nccl on CUDA) and each rank takes its contiguous slice of the global batch; DDP averages the
+gradients, so a step equals the single-process step on the same global batch. Every rank holds the whole
+dataset (the demonstrations are small); only the batch is split.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
+
+import numpy as np
+
+from dexshare.agents._arrays import RngLike, as_generator, as_states, training_arrays
+from dexshare.agents.normalizer import MinMaxNormalizer
+from dexshare.config import from_mapping, to_dict
+from dexshare.errors import (
+    CheckpointError,
+    CheckpointMismatchError,
+    ConfigError,
+    DistributedTrainingError,
+    InvalidFieldError,
+    NotFittedError,
+    ShapeMismatchError,
+    StateDimensionError,
+    UnknownAgentError,
+)
+from dexshare.registry import Registry
+
+if TYPE_CHECKING:
+    import torch
+
+FORMAT = "dexshare.agent"
+FORMAT_VERSION = 1
+CONFIG_FILE = "config.json"
+WEIGHTS_FILE = "model.safetensors"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Optimisation settings shared by every agent (a subclass adds its network's).
+
+    Attributes:
+        hidden: width of the hidden layers.
+        layers: number of linear layers of the MLP (>= 2), or of LSTM layers for BC-RNN (>= 1).
+        lr: AdamW learning rate.
+        weight_decay: AdamW weight decay.
+        batch_size: the *global* batch (split across processes under DDP).
+        steps: optimisation steps of :meth:`Agent.fit`.
+        finetune_steps: optimisation steps of :meth:`Agent.finetune`.
+        warmup_steps: linear learning-rate warm-up at the start of every fit / finetune call.
+        lr_schedule: ``cosine`` (decays to 10 % of lr over the call) or ``constant``.
+        ema_decay: decay of the exponential moving average of the weights used for inference (0 = off);
+            the effective decay warms up as min(ema_decay, (1 + t) / (10 + t)) over the steps t trained.
+        seed: seeds the weights' initialisation, the batches and the agent's own sampling stream.
+        num_threads: torch intra-op threads while training (restored afterwards); 0 = leave torch's setting.
+            The default 1 is fastest for these small networks (on 2 shared cores, 2 threads were ~3x slower
+            per step); scale out with processes (DDP) instead.
+
+    """
+
+    hidden: int = 128
+    layers: int = 4
+    lr: float = 1e-3
+    weight_decay: float = 0.0
+    batch_size: int = 256
+    steps: int = 10000
+    finetune_steps: int = 2000
+    warmup_steps: int = 50
+    lr_schedule: Literal["cosine", "constant"] = "cosine"
+    ema_decay: float = 0.995
+    seed: int = 0
+    num_threads: int = 1
+
+    def __post_init__(self) -> None:
+        positive = {"hidden": self.hidden, "batch_size": self.batch_size, "steps": self.steps}
+        for name, v in positive.items():
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise InvalidFieldError(name, v, "an integer >= 1")
+        for name, v in {"finetune_steps": self.finetune_steps, "warmup_steps": self.warmup_steps}.items():
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise InvalidFieldError(name, v, "an integer >= 0")
+        if not isinstance(self.layers, int) or isinstance(self.layers, bool) or self.layers < 1:
+            raise InvalidFieldError("layers", self.layers, "an integer >= 1")
+        if not (isinstance(self.lr, (int, float)) and 0 < self.lr < 1):
+            raise InvalidFieldError("lr", self.lr, "a number in (0, 1)")
+        if not (isinstance(self.weight_decay, (int, float)) and self.weight_decay >= 0):
+            raise InvalidFieldError("weight_decay", self.weight_decay, "a number >= 0")
+        if self.lr_schedule not in ("cosine", "constant"):
+            raise InvalidFieldError("lr_schedule", self.lr_schedule, "one of 'constant', 'cosine'")
+        if not (isinstance(self.ema_decay, (int, float)) and 0 <= self.ema_decay < 1):
+            raise InvalidFieldError("ema_decay", self.ema_decay, "a number in [0, 1) (0 = no EMA)")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
+            raise InvalidFieldError("seed", self.seed, "an integer")
+        if not isinstance(self.num_threads, int) or isinstance(self.num_threads, bool) or self.num_threads < 0:
+            raise InvalidFieldError("num_threads", self.num_threads, "an integer >= 0 (0 = torch's default)")
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What one :meth:`Agent.fit` / :meth:`Agent.finetune` call did.
+
+    Attributes:
+        steps: optimisation steps run.
+        samples: training samples (state-action pairs) given.
+        episodes: episodes given.
+        wall_s: wall time of the optimisation [s].
+        loss_first: mean loss over the first 5 % of the steps.
+        loss_last: mean loss over the last 5 % of the steps.
+        world_size: number of data-parallel processes.
+        info: extra facts, e.g. ``states_out_of_range`` (fraction of finetune samples outside the normaliser's
+            fitted range, which is kept from the first fit).
+
+    """
+
+    steps: int
+    samples: int
+    episodes: int
+    wall_s: float
+    loss_first: float
+    loss_last: float
+    world_size: int
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+AGENTS: Registry[type[Agent]] = Registry("agent", UnknownAgentError)
+
+
+def distributed_context() -> tuple[int, int]:
+    """(world_size, rank): joins the torch.distributed process group when launched by ``torchrun``."""
+    import os
+
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    if world <= 1:
+        return 1, 0
+    import torch.distributed as dist
+
+    if not dist.is_initialized():
+        import torch
+
+        dist.init_process_group(backend="nccl" if torch.cuda.is_available() else "gloo")
+    return dist.get_world_size(), dist.get_rank()
+
+
+class Agent(ABC):
+    """A policy p(a | s) trained on demonstrations; the plug point for assistive agents and baselines.
+
+    Subclasses give the network (:meth:`_build_net`), the training targets (:meth:`_dataset`), the loss
+    (:meth:`_loss`) and the action (:meth:`_act`); this base class holds the normalisers, the training loop
+    (single process or DDP), the EMA weights, input checks and the checkpoint format.
+    """
+
+    kind: ClassVar[str] = ""
+    config_cls: ClassVar[type[TrainConfig]] = TrainConfig
+
+    def __init__(self, config: TrainConfig | None = None) -> None:
+        cfg = config if config is not None else self.config_cls()
+        if not isinstance(cfg, self.config_cls):
+            raise InvalidFieldError("config", type(cfg).__name__, f"a {self.config_cls.__name__}")
+        self.config = cfg
+        self.state_dim: int | None = None
+        self.action_dim: int | None = None
+        self.state_norm: MinMaxNormalizer | None = None
+        self.action_norm: MinMaxNormalizer | None = None
+        self.rounds = 0
+        self.steps_trained = 0
+        self.version = 0  # bumped whenever the weights change (caches such as the numpy path key on it)
+        self._net: Any = None
+        self._ema: Any = None
+        self._rng = np.random.default_rng(cfg.seed)
+
+    # ------------------------------------------------------------------------------------------ subclass API
+    @abstractmethod
+    def _build_net(self) -> torch.nn.Module:
+        """A freshly initialised network for ``state_dim`` / ``action_dim``."""
+
+    @abstractmethod
+    def _dataset(self, s: np.ndarray, a: np.ndarray, ends: np.ndarray) -> dict[str, np.ndarray]:
+        """Training arrays (first axis = sample) from normalised states, actions and episode ends."""
+
+    @abstractmethod
+    def _loss(self, net: Any, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        """The mean loss of a (local) batch; ``net`` may be DDP-wrapped."""
+
+    @abstractmethod
+    def _act(self, state: np.ndarray, rng: np.random.Generator, deterministic: bool) -> np.ndarray:
+        """Normalised actions for validated states (B, S) -> (B, D) in the original units."""
+
+    def _extras(self, gen: torch.Generator, batch: int) -> dict[str, torch.Tensor]:
+        """Random draws of a global batch besides the indices (e.g. diffusion noise); none by default."""
+        return {}
+
+    # ------------------------------------------------------------------------------------------ properties
+    @property
+    def fitted(self) -> bool:
+        """Whether the agent has weights (after fit or load)."""
+        return self._net is not None
+
+    def _require_fitted(self, what: str) -> None:
+        if not self.fitted:
+            raise NotFittedError(f"{type(self).__name__}.{what}() needs a fitted agent: call fit(...) or load(dir)")
+
+    @property
+    def inference_net(self) -> Any:
+        """The network used to act: the EMA weights where EMA is on."""
+        self._require_fitted("inference_net")
+        return self._ema if self._ema is not None else self._net
+
+    def check_state(self, state: Any) -> tuple[np.ndarray, bool]:
+        """A state (S,) or (B, S) as a finite (B, S) float64 array and whether it was a single state.
+
+        Raises :class:`~dexshare.errors.StateDimensionError` / ``ShapeMismatchError`` / ``NonFiniteError``.
+        """
+        self._require_fitted("check_state")
+        assert self.state_dim is not None
+        return as_states(state, self.state_dim), np.ndim(state) == 1
+
+    # ------------------------------------------------------------------------------------------ training
+    def fit(
+        self, states: Any, actions: Any, episode_ends: Any = None, *, steps: int | None = None, seed: int | None = None
+    ) -> TrainResult:
+        """Fit from scratch: normalisers from the data, fresh weights, ``config.steps`` optimisation steps.
+
+        Args:
+            states: (N, S) states.
+            actions: (N, D) actions, ``actions[t]`` taken in ``states[t]``.
+            episode_ends: (E,) exclusive end index of each episode (the last is N); ``None`` = one episode.
+                History and chunk windows never cross an episode boundary.
+            steps: overrides ``config.steps``.
+            seed: overrides ``config.seed`` for the initialisation and the batches.
+
+        """
+        import torch
+
+        s, a, ends = training_arrays(states, actions, episode_ends)
+        self.state_dim, self.action_dim = s.shape[1], a.shape[1]
+        self.state_norm, self.action_norm = MinMaxNormalizer.fit(s), MinMaxNormalizer.fit(a)
+        seed = self.config.seed if seed is None else seed
+        torch.manual_seed(seed)
+        self._net = self._build_net()
+        self._ema = self._copy_net(self._net) if self.config.ema_decay > 0 else None
+        self.rounds = 0
+        self.steps_trained = 0
+        return self._train(s, a, ends, self.config.steps if steps is None else steps, seed, {})
+
+    def finetune(
+        self, states: Any, actions: Any, episode_ends: Any = None, *, steps: int | None = None, seed: int | None = None
+    ) -> TrainResult:
+        """Continue training the current weights (and EMA) on the given data for ``config.finetune_steps``.
+
+        The normalisers are kept from the first fit (the weights depend on them); the fraction of samples
+        outside their fitted range is reported in ``TrainResult.info``. Pass the whole aggregated dataset
+        (not only the new round) to avoid forgetting. A new optimiser is created for each call.
+        """
+        self._require_fitted("finetune")
+        s, a, ends = training_arrays(states, actions, episode_ends)
+        assert self.state_dim is not None and self.action_dim is not None
+        if s.shape[1] != self.state_dim:
+            raise StateDimensionError("states", s.shape, [f"(N, {self.state_dim})"])
+        if a.shape[1] != self.action_dim:
+            raise ShapeMismatchError("actions", a.shape, [f"(N, {self.action_dim})"])
+        assert self.state_norm is not None and self.action_norm is not None
+        info = {
+            "states_out_of_range": float(np.mean(np.any(np.abs(self.state_norm.normalize(s)) > 1 + 1e-9, axis=1))),
+            "actions_out_of_range": float(np.mean(np.any(np.abs(self.action_norm.normalize(a)) > 1 + 1e-9, axis=1))),
+        }
+        self.rounds += 1
+        seed = self.config.seed + 7919 * self.rounds if seed is None else seed
+        return self._train(s, a, ends, self.config.finetune_steps if steps is None else steps, seed, info)
+
+    @staticmethod
+    def _copy_net(net: Any) -> Any:
+        import copy
+
+        ema = copy.deepcopy(net)
+        for p in ema.parameters():
+            p.requires_grad_(False)
+        return ema
+
+    def _train(
+        self, s: np.ndarray, a: np.ndarray, ends: np.ndarray, steps: int, seed: int, info: dict[str, Any]
+    ) -> TrainResult:
+        import math
+
+        import torch
+
+        assert self.state_norm is not None and self.action_norm is not None
+        cfg = self.config
+        world, rank = distributed_context()
+        if cfg.batch_size % world:
+            raise DistributedTrainingError(
+                f"batch_size {cfg.batch_size} is not divisible by the world size {world}; "
+                f"valid batch sizes: multiples of {world}"
+            )
+        local = cfg.batch_size // world
+        data_np = self._dataset(self.state_norm.normalize(s), self.action_norm.normalize(a), ends)
+        data = {k: torch.from_numpy(np.ascontiguousarray(v, dtype=np.float32)) for k, v in data_np.items()}
+        n = next(iter(data.values())).shape[0]
+        net = self._net
+        train_net: Any = net
+        if world > 1:
+            from torch.nn.parallel import DistributedDataParallel
+
+            train_net = DistributedDataParallel(net)
+        net.train()
+        opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+        warm = cfg.warmup_steps
+
+        def lr_factor(t: int) -> float:
+            if t < warm:
+                return (t + 1) / warm
+            if cfg.lr_schedule == "constant" or steps <= warm:
+                return 1.0
+            return 0.1 + 0.9 * 0.5 * (1.0 + math.cos(math.pi * (t - warm) / (steps - warm)))
+
+        sched = torch.optim.lr_scheduler.LambdaLR(opt, lr_factor)
+        gen = torch.Generator().manual_seed(seed)
+        ema_params = list(self._ema.parameters()) if self._ema is not None else []
+        params = list(net.parameters())
+        losses = np.empty(steps)
+        sl = slice(rank * local, (rank + 1) * local)
+        threads = torch.get_num_threads()
+        if cfg.num_threads:
+            torch.set_num_threads(cfg.num_threads)
+        try:
+            wall = self._loop(train_net, net, opt, sched, gen, data, n, sl, steps, ema_params, params, losses)
+        finally:
+            torch.set_num_threads(threads)
+        net.eval()
+        self.steps_trained += steps
+        self.version += 1
+        m = max(1, steps // 20)
+        return TrainResult(
+            steps=steps,
+            samples=int(s.shape[0]),
+            episodes=int(ends.shape[0]),
+            wall_s=wall,
+            loss_first=float(losses[:m].mean()) if steps else float("nan"),
+            loss_last=float(losses[-m:].mean()) if steps else float("nan"),
+            world_size=world,
+            info=info,
+        )
+
+    def _loop(
+        self,
+        train_net: Any,
+        net: Any,
+        opt: Any,
+        sched: Any,
+        gen: Any,
+        data: dict[str, Any],
+        n: int,
+        sl: slice,
+        steps: int,
+        ema_params: list[Any],
+        params: list[Any],
+        losses: np.ndarray,
+    ) -> float:
+        import torch
+
+        cfg = self.config
+        t0 = time.perf_counter()
+        for step in range(steps):
+            idx = torch.randint(n, (cfg.batch_size,), generator=gen)[sl]
+            extras = self._extras(gen, cfg.batch_size)
+            batch = {k: v[idx] for k, v in data.items()} | {k: v[sl] for k, v in extras.items()}
+            loss = self._loss(train_net, batch)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            sched.step()
+            losses[step] = float(loss.detach())
+            if ema_params:
+                t = self.steps_trained + step
+                decay = min(cfg.ema_decay, (1.0 + t) / (10.0 + t))
+                with torch.no_grad():
+                    torch._foreach_lerp_(ema_params, params, 1.0 - decay)
+        return time.perf_counter() - t0
+
+    # ------------------------------------------------------------------------------------------ acting
+    def act(self, state: Any, rng: RngLike = None, *, deterministic: bool = False) -> np.ndarray:
+        """The agent's action for a state (S,) -> (D,) or a batch (B, S) -> (B, D), in the original units.
+
+        Args:
+            state: (S,) or (B, S).
+            rng: a numpy Generator or an int seed for stochastic agents; ``None`` uses the agent's own stream.
+            deterministic: for stochastic agents, a deterministic action (e.g. DDIM from seeded noise).
+
+        """
+        x, single = self.check_state(state)
+        out = self._act(x, as_generator(rng, self._rng), deterministic)
+        return out[0] if single else out
+
+    def reset(self) -> None:
+        """Forget any per-episode memory (history-based agents); a no-op for memoryless agents."""
+        return None
+
+    # ------------------------------------------------------------------------------------------ checkpoints
+    def _tensors(self) -> dict[str, Any]:
+        import torch
+
+        assert self.state_norm is not None and self.action_norm is not None
+        out: dict[str, Any] = {f"net.{k}": v.detach().contiguous() for k, v in self._net.state_dict().items()}
+        if self._ema is not None:
+            out |= {f"ema.{k}": v.detach().contiguous() for k, v in self._ema.state_dict().items()}
+        for prefix, norm in (("norm.state", self.state_norm), ("norm.action", self.action_norm)):
+            out |= {k: torch.from_numpy(v) for k, v in norm.tensors(prefix).items()}
+        return out
+
+    def save(self, directory: str | Path) -> Path:
+        """Write ``config.json`` (kind, config, dims) and ``model.safetensors`` (weights, EMA, normalisers).
+
+        No pickle: the checkpoint loads without executing code. The optimiser state is not saved
+        (:meth:`finetune` starts a new optimiser each call).
+        """
+        from safetensors.torch import save_file
+
+        self._require_fitted("save")
+        path = Path(directory)
+        path.mkdir(parents=True, exist_ok=True)
+        meta = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "kind": self.kind,
+            "config": to_dict(self.config),
+            "state_dim": self.state_dim,
+            "action_dim": self.action_dim,
+            "rounds": self.rounds,
+            "steps_trained": self.steps_trained,
+        }
+        (path / CONFIG_FILE).write_text(json.dumps(meta, indent=2) + "\n")
+        save_file(self._tensors(), str(path / WEIGHTS_FILE), metadata={"format": FORMAT, "kind": self.kind})
+        return path
+
+    @classmethod
+    def load(cls, directory: str | Path, *, expected_config: TrainConfig | None = None) -> Agent:
+        """Load a checkpoint written by :meth:`save`; ``Agent.load`` dispatches on the stored kind.
+
+        Raises:
+            CheckpointError: the folder or a file is missing or unreadable.
+            CheckpointMismatchError: the stored kind is not ``cls``'s, the stored config does not parse, differs
+                from ``expected_config``, or the tensors do not match the shapes the config implies.
+
+        """
+        from safetensors.torch import load_file
+
+        path = Path(directory)
+        try:
+            meta = json.loads((path / CONFIG_FILE).read_text())
+        except FileNotFoundError:
+            raise CheckpointError(f"no {CONFIG_FILE} (is this a dexshare agent checkpoint?)", path=str(path)) from None
+        except json.JSONDecodeError as exc:
+            raise CheckpointError(f"{CONFIG_FILE} is not valid JSON: {exc}", path=str(path)) from None
+        if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+            raise CheckpointError(f"{CONFIG_FILE} is not a {FORMAT} checkpoint", path=str(path))
+        import dexshare.agents  # noqa: F401  (registers every agent kind)
+
+        kind = meta.get("kind")
+        target = AGENTS.get(str(kind)) if cls is Agent else cls
+        if kind != target.kind:
+            raise CheckpointMismatchError(
+                f"checkpoint holds a {kind!r} agent; {target.__name__} loads kind {target.kind!r} "
+                f"(valid kinds: {', '.join(AGENTS.names())}; Agent.load dispatches on the kind)",
+                path=str(path),
+            )
+        try:
+            config = from_mapping(target.config_cls, meta.get("config", {}), source=str(path / CONFIG_FILE))
+        except ConfigError as exc:
+            raise CheckpointMismatchError(f"stored config does not match {target.config_cls.__name__}: {exc}") from None
+        if expected_config is not None and expected_config != config:
+            diff = [
+                f"{f.name}: stored {getattr(config, f.name)!r} != expected {getattr(expected_config, f.name)!r}"
+                for f in dataclasses.fields(config)
+                if getattr(config, f.name) != getattr(expected_config, f.name, None)
+            ]
+            raise CheckpointMismatchError("config does not match the expected one: " + "; ".join(diff), path=str(path))
+        agent = target(config)
+        for key in ("state_dim", "action_dim"):
+            v = meta.get(key)
+            if not isinstance(v, int) or v < 1:
+                raise CheckpointMismatchError(f"{key} = {v!r} in {CONFIG_FILE}; expected an integer >= 1")
+        agent.state_dim, agent.action_dim = meta["state_dim"], meta["action_dim"]
+        try:
+            tensors = load_file(str(path / WEIGHTS_FILE))
+        except FileNotFoundError:
+            raise CheckpointError(f"no {WEIGHTS_FILE}", path=str(path)) from None
+        except Exception as exc:  # safetensors raises its own error types on a corrupt file
+            raise CheckpointError(f"{WEIGHTS_FILE} is unreadable: {exc}", path=str(path)) from None
+        net = agent._build_net()
+        expected = {f"net.{k}": tuple(v.shape) for k, v in net.state_dict().items()}
+        if config.ema_decay > 0:
+            expected |= {"ema." + k[4:]: v for k, v in list(expected.items())}
+        stored = {k: tuple(v.shape) for k, v in tensors.items() if k.startswith(("net.", "ema."))}
+        if stored != expected:
+            missing = sorted(set(expected) - set(stored))
+            extra = sorted(set(stored) - set(expected))
+            wrong = sorted(k for k in set(stored) & set(expected) if stored[k] != expected[k])
+            raise CheckpointMismatchError(
+                "tensors do not match the network the config describes: "
+                f"missing {missing[:6]}, unexpected {extra[:6]}, "
+                + ", ".join(f"{k} stored {stored[k]} expected {expected[k]}" for k in wrong[:6]),
+                path=str(path),
+            )
+        net.load_state_dict({k[4:]: v for k, v in tensors.items() if k.startswith("net.")})
+        net.eval()
+        agent._net = net
+        if config.ema_decay > 0:
+            ema = agent._copy_net(net)
+            ema.load_state_dict({k[4:]: v for k, v in tensors.items() if k.startswith("ema.")})
+            ema.eval()
+            agent._ema = ema
+        np_t = {k: v.numpy() for k, v in tensors.items() if k.startswith("norm.")}
+        agent.state_norm = MinMaxNormalizer.from_tensors(np_t, "norm.state", agent.state_dim)
+        agent.action_norm = MinMaxNormalizer.from_tensors(np_t, "norm.action", agent.action_dim)
+        agent.rounds = int(meta.get("rounds", 0))
+        agent.steps_trained = int(meta.get("steps_trained", 0))
+        agent.version += 1
+        return agent
+
+
+def load_agent(directory: str | Path) -> Agent:
+    """Load any agent checkpoint (dispatches on the kind stored in ``config.json``)."""
+    return Agent.load(directory)

@@ -1,0 +1,300 @@
+"""The diffusion assistive agent: a DDPM noise-prediction policy p(a | s) (the method's assistant).
+
+Defaults follow the method's supplement: K = 50 diffusion steps, a sigmoid beta schedule from 1e-4 to 0.1,
+a 4-layer softplus MLP of width 128 with a step embedding, EMA weights, learning rate 1e-3. Optional
+observation history (``obs_horizon``) and action chunking (``action_horizon``) as in Diffusion Policy;
+both default to 1 (single step, as in the method).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+
+from dexshare.agents._arrays import RngLike, as_generator, check_finite, future_windows, history_windows
+from dexshare.agents.base import AGENTS, Agent, TrainConfig
+from dexshare.agents.schedule import SCHEDULES, NoiseSchedule, make_betas
+from dexshare.errors import InvalidFieldError, ShapeMismatchError, StateDimensionError
+
+if TYPE_CHECKING:
+    import torch
+
+    from dexshare.agents.fast import FastDenoiser
+
+Backend = Literal["numpy", "torch"]
+
+
+@dataclass(frozen=True)
+class DiffusionConfig(TrainConfig):
+    """Settings of :class:`DiffusionAgent` (and the :class:`TrainConfig` fields).
+
+    Attributes:
+        diffusion_steps: K, the number of diffusion steps.
+        beta_schedule: ``sigmoid`` (the method's), ``linear`` or ``cosine``.
+        beta_start: beta of step 1.
+        beta_end: beta of step K.
+        emb_dim: width of the sinusoidal step embedding and of its two-layer MLP.
+        clip_sample: clip the predicted x0 to [-1, 1] (the normalised data range) at every reverse step.
+        obs_horizon: number of past states the policy sees (1 = the current state only).
+        action_horizon: number of future actions predicted per sample (1 = no chunking).
+        fast_dtype: precision of the numpy inference path (``float32`` or ``float64``).
+
+    """
+
+    diffusion_steps: int = 50
+    beta_schedule: str = "sigmoid"
+    beta_start: float = 1e-4
+    beta_end: float = 0.1
+    emb_dim: int = 32
+    clip_sample: bool = True
+    obs_horizon: int = 1
+    action_horizon: int = 1
+    fast_dtype: str = "float32"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.layers < 2:
+            raise InvalidFieldError("layers", self.layers, "an integer >= 2 (linear layers of the MLP)")
+        if not isinstance(self.diffusion_steps, int) or not 1 <= self.diffusion_steps <= 1000:
+            raise InvalidFieldError("diffusion_steps", self.diffusion_steps, "an integer in [1, 1000]")
+        if self.beta_schedule not in SCHEDULES:
+            raise InvalidFieldError("beta_schedule", self.beta_schedule, "one of " + ", ".join(SCHEDULES))
+        if not (0 < self.beta_start <= self.beta_end < 1):
+            raise InvalidFieldError(
+                "beta_start/beta_end", (self.beta_start, self.beta_end), "0 < beta_start <= beta_end < 1"
+            )
+        if not isinstance(self.emb_dim, int) or self.emb_dim < 2 or self.emb_dim % 2:
+            raise InvalidFieldError("emb_dim", self.emb_dim, "an even integer >= 2")
+        for name in ("obs_horizon", "action_horizon"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise InvalidFieldError(name, v, "an integer >= 1")
+        if self.fast_dtype not in ("float32", "float64"):
+            raise InvalidFieldError("fast_dtype", self.fast_dtype, "one of 'float32', 'float64'")
+
+
+@AGENTS.decorator("diffusion")
+class DiffusionAgent(Agent):
+    """DDPM noise-prediction policy eps_theta(a_k, k, s) over normalised actions.
+
+    ``x`` below is the normalised action (chunk) flattened to (B, X), X = action_horizon * D; ``cond`` the
+    normalised state (history) flattened to (B, C), C = obs_horizon * S. State inputs are (S,) / (B, S) with
+    ``obs_horizon == 1`` and (T, S) / (B, T, S) (oldest first) otherwise; actions come back as (D,) / (B, D),
+    or (H, D) / (B, H, D) with chunking.
+    """
+
+    kind = "diffusion"
+    config_cls = DiffusionConfig
+    config: DiffusionConfig
+
+    def __init__(self, config: DiffusionConfig | None = None) -> None:
+        super().__init__(config)
+        c = self.config
+        self.schedule = NoiseSchedule(make_betas(c.beta_schedule, c.diffusion_steps, c.beta_start, c.beta_end))
+        self._fast: FastDenoiser | None = None
+        self._fast_version = -1
+        self._ab_t: torch.Tensor | None = None
+
+    # ------------------------------------------------------------------------------------------ dimensions
+    @property
+    def steps(self) -> int:
+        """K, the number of diffusion steps."""
+        return self.schedule.steps
+
+    @property
+    def x_dim(self) -> int:
+        """X = action_horizon * D, the size of one flattened sample."""
+        assert self.action_dim is not None
+        return self.config.action_horizon * self.action_dim
+
+    @property
+    def cond_dim(self) -> int:
+        """C = obs_horizon * S, the size of the flattened condition."""
+        assert self.state_dim is not None
+        return self.config.obs_horizon * self.state_dim
+
+    # ------------------------------------------------------------------------------------------ training
+    def _build_net(self) -> torch.nn.Module:
+        from dexshare.agents._nets import DenoiserMLP
+
+        c = self.config
+        return DenoiserMLP(self.x_dim, self.cond_dim, c.hidden, c.layers, c.emb_dim)
+
+    def _dataset(self, s: np.ndarray, a: np.ndarray, ends: np.ndarray) -> dict[str, np.ndarray]:
+        c = self.config
+        cond = history_windows(s, ends, c.obs_horizon).reshape(s.shape[0], -1)
+        x0 = future_windows(a, ends, c.action_horizon).reshape(a.shape[0], -1)
+        return {"cond": cond, "x0": x0}
+
+    def _extras(self, gen: torch.Generator, batch: int) -> dict[str, torch.Tensor]:
+        import torch
+
+        k = torch.randint(1, self.steps + 1, (batch,), generator=gen)
+        noise = torch.randn(batch, self.x_dim, generator=gen)
+        return {"k": k, "noise": noise}
+
+    def _loss(self, net: Any, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        import torch
+
+        if self._ab_t is None:
+            self._ab_t = torch.tensor(self.schedule.alpha_bar, dtype=torch.float32)
+        ab = self._ab_t[batch["k"]][:, None]
+        x_k = ab.sqrt() * batch["x0"] + (1.0 - ab).sqrt() * batch["noise"]
+        pred = net(x_k, batch["k"], batch["cond"])
+        return torch.nn.functional.mse_loss(pred, batch["noise"])
+
+    # ------------------------------------------------------------------------------------------ inputs
+    def check_state(self, state: Any) -> tuple[np.ndarray, bool]:
+        """A state (history) as a finite (B, C) float64 array of *unnormalised* values, and whether single."""
+        self._require_fitted("check_state")
+        assert self.state_dim is not None
+        T, S = self.config.obs_horizon, self.state_dim
+        try:
+            arr = np.asarray(state, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ShapeMismatchError("state", (), [f"({S},)", f"(B, {S})"]) from None
+        valid = [f"({S},)", f"(B, {S})"] if T == 1 else [f"({T}, {S})", f"(B, {T}, {S})"]
+        base_ndim = 1 if T == 1 else 2
+        if arr.ndim not in (base_ndim, base_ndim + 1) or arr.size == 0:
+            raise ShapeMismatchError("state", arr.shape, valid)
+        if arr.shape[-1] != S:
+            raise StateDimensionError("state", arr.shape, valid)
+        if T > 1 and arr.shape[-2] != T:
+            raise ShapeMismatchError("state", arr.shape, valid)
+        check_finite("state", arr)
+        single = arr.ndim == base_ndim
+        return arr.reshape(1 if single else arr.shape[0], T * S), single
+
+    def normalize_cond(self, cond: np.ndarray) -> np.ndarray:
+        """Unnormalised flattened condition (B, C) -> normalised (B, C)."""
+        assert self.state_norm is not None
+        B = cond.shape[0]
+        return self.state_norm.normalize(cond.reshape(B, self.config.obs_horizon, -1)).reshape(B, -1)
+
+    # ------------------------------------------------------------------------------------------ sampling
+    def fast_denoiser(self) -> FastDenoiser:
+        """The numpy reverse process of the current inference weights (rebuilt after the weights change)."""
+        from dexshare.agents.fast import FastDenoiser
+
+        if self._fast is None or self._fast_version != self.version:
+            self._fast = FastDenoiser(
+                self.inference_net, self.schedule, clip_sample=self.config.clip_sample, dtype=self.config.fast_dtype
+            )
+            self._fast_version = self.version
+        return self._fast
+
+    def diffuse(self, x0: np.ndarray, k: int | np.ndarray, noise: np.ndarray) -> np.ndarray:
+        """Closed-form forward diffusion of normalised x0 (B, X) to step k with the agent's schedule."""
+        return self.schedule.diffuse(x0, k, noise)
+
+    def denoise(
+        self,
+        x_k: np.ndarray,
+        k: int | np.ndarray,
+        cond: np.ndarray,
+        rng: RngLike = None,
+        *,
+        deterministic: bool = False,
+        backend: Backend = "numpy",
+    ) -> np.ndarray:
+        """Run the k reverse steps k -> 0 from the normalised sample ``x_k`` (B, X).
+
+        Args:
+            x_k: (B, X) normalised sample at step k.
+            k: start step in 0 .. K, an int or a (B,) integer array (one start step per row).
+            cond: (B, C) *normalised* condition (see :meth:`normalize_cond`).
+            rng: numpy Generator or seed for the DDPM noise; ``None`` the agent's own stream.
+            deterministic: DDIM (eta = 0) reverse steps: no noise is drawn.
+            backend: ``numpy`` (the fast path) or ``torch`` (the network itself; the reference).
+
+        Returns:
+            (B, X) normalised x_0 (float64).
+
+        """
+        self._require_fitted("denoise")
+        gen = as_generator(rng, self._rng)
+        k_max = int(np.max(k))
+        B = x_k.shape[0]
+        z = None if deterministic or k_max == 0 else gen.standard_normal((k_max, B, self.x_dim))
+        if backend == "numpy":
+            return self.fast_denoiser().run(x_k, k, cond, z, deterministic=deterministic)
+        if backend == "torch":
+            return self._denoise_torch(x_k, k, cond, z, deterministic)
+        from dexshare.errors import UnknownChoiceError
+
+        raise UnknownChoiceError("backend", backend, ("numpy", "torch"))
+
+    def _denoise_torch(
+        self, x_k: np.ndarray, k: int | np.ndarray, cond: np.ndarray, z: np.ndarray | None, deterministic: bool
+    ) -> np.ndarray:
+        import torch
+
+        net = self.inference_net
+        c0, ck, sigma = (torch.tensor(t, dtype=torch.float32) for t in self.schedule.coefficients(deterministic))
+        a = torch.tensor(self.schedule.a, dtype=torch.float32)
+        b = torch.tensor(self.schedule.b, dtype=torch.float32)
+        k_arr = torch.as_tensor(np.broadcast_to(np.asarray(k), (x_k.shape[0],)).copy())
+        x = torch.as_tensor(x_k, dtype=torch.float32)
+        c = torch.as_tensor(cond, dtype=torch.float32)
+        zt = None if z is None else torch.as_tensor(z, dtype=torch.float32)
+        with torch.no_grad():
+            for j in range(int(k_arr.max()), 0, -1):
+                eps = net(x, torch.full((x.shape[0],), j, dtype=torch.long), c)
+                x0 = a[j] * x - b[j] * eps
+                if self.config.clip_sample:
+                    x0 = x0.clamp(-1.0, 1.0)
+                x_new = c0[j] * x0 + ck[j] * x
+                if zt is not None:
+                    x_new = x_new + sigma[j] * zt[j - 1]
+                x = torch.where((k_arr >= j)[:, None], x_new, x)
+        return x.double().numpy()
+
+    def sample(
+        self,
+        state: Any,
+        n: int = 1,
+        rng: RngLike = None,
+        *,
+        deterministic: bool = False,
+        backend: Backend = "numpy",
+    ) -> np.ndarray:
+        """``n`` action samples per state, from pure noise through all K reverse steps.
+
+        Returns (n, D) for a single state and (B, n, D) for a batch (with chunking, (..., H, D)).
+        """
+        cond, single = self.check_state(state)
+        if not isinstance(n, (int, np.integer)) or n < 1:
+            raise ShapeMismatchError("n", (), ["an integer >= 1"])
+        gen = as_generator(rng, self._rng)
+        B = cond.shape[0]
+        c = np.repeat(self.normalize_cond(cond), n, axis=0)
+        x_K = gen.standard_normal((B * n, self.x_dim))
+        x0 = self.denoise(x_K, self.steps, c, gen, deterministic=deterministic, backend=backend)
+        out = self.unnormalize_x(x0).reshape(B, n, *self._action_shape())
+        return out[0] if single else out
+
+    def _action_shape(self) -> tuple[int, ...]:
+        assert self.action_dim is not None
+        H = self.config.action_horizon
+        return (self.action_dim,) if H == 1 else (H, self.action_dim)
+
+    def normalize_x(self, actions: np.ndarray) -> np.ndarray:
+        """Unnormalised actions (B, D) or chunks (B, H, D) -> normalised flattened (B, X)."""
+        assert self.action_norm is not None
+        a = np.asarray(actions, dtype=np.float64)
+        return self.action_norm.normalize(a).reshape(a.shape[0], -1)
+
+    def unnormalize_x(self, x: np.ndarray) -> np.ndarray:
+        """Normalised flattened (B, X) -> unnormalised (B, D) or (B, H, D)."""
+        assert self.action_norm is not None
+        B = x.shape[0]
+        return self.action_norm.unnormalize(x.reshape(B, self.config.action_horizon, -1)).reshape(
+            B, *self._action_shape()
+        )
+
+    def _act(self, state: np.ndarray, rng: np.random.Generator, deterministic: bool) -> np.ndarray:
+        c = self.normalize_cond(state)
+        x_K = rng.standard_normal((state.shape[0], self.x_dim))
+        return self.unnormalize_x(self.denoise(x_K, self.steps, c, rng, deterministic=deterministic))

@@ -1,0 +1,142 @@
+"""A numpy inference path for the diffusion agent's reverse process (no torch per-call overhead).
+
+The torch network is exported once: weights pre-transposed, the first layer split into its x, cond and
+step-embedding blocks, the step-embedding block (plus the first bias) precomputed as a (K + 1, H) table,
+and the last layer folded with the per-step coefficient of x0_hat = a[k] x_k - b[k] eps. A reverse run of
+k steps is then ~20 small numpy operations per step. It is checked against the torch path to 1e-5 in the
+tests (``tests/test_agents_fast.py``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from dexshare.agents.schedule import NoiseSchedule
+
+
+def _softplus_fast(h: np.ndarray) -> None:
+    """In place log(1 + exp(h)); overflows to inf above ~88 (float32), detected by the caller."""
+    np.exp(h, out=h)
+    np.log1p(h, out=h)
+
+
+def _softplus_safe(h: np.ndarray) -> None:
+    np.logaddexp(0.0, h, out=h)
+
+
+class FastDenoiser:
+    """The reverse process of a :class:`~dexshare.agents._nets.DenoiserMLP` in numpy.
+
+    Args:
+        net: the torch network (its current weights are copied; rebuild after training).
+        schedule: the agent's noise schedule.
+        clip_sample: clip x0_hat to [-1, 1] at every step (as the torch path does).
+        dtype: ``float32`` (fast) or ``float64``.
+
+    """
+
+    def __init__(self, net: Any, schedule: NoiseSchedule, *, clip_sample: bool, dtype: str = "float32") -> None:
+        import torch
+
+        self.dtype = np.dtype(dtype)
+        self.schedule = schedule
+        self.clip_sample = clip_sample
+        K = schedule.steps
+        lins = list(net.linears)
+        x_dim = lins[-1].out_features
+        emb_dim = net.emb_dim
+        with torch.no_grad():
+            w1 = lins[0].weight.double().numpy().T  # (X + C + E, H)
+            b1 = lins[0].bias.double().numpy()
+            cond_dim = w1.shape[0] - x_dim - emb_dim
+            emb = net.step_embedding(torch.arange(K + 1)).double().numpy()  # (K + 1, E)
+            self.w_x = w1[:x_dim].astype(self.dtype)
+            self.w_c = w1[x_dim : x_dim + cond_dim].astype(self.dtype)
+            self.step_table = (emb @ w1[x_dim + cond_dim :] + b1).astype(self.dtype)  # (K + 1, H)
+            self.mid = [
+                (lin.weight.double().numpy().T.astype(self.dtype).copy(), lin.bias.double().numpy().astype(self.dtype))
+                for lin in lins[1:-1]
+            ]
+            w_last = lins[-1].weight.double().numpy().T  # (H, X)
+            b_last = lins[-1].bias.double().numpy()
+        neg_b = -schedule.b  # (K + 1,)
+        self.w_last_k = (neg_b[:, None, None] * w_last[None]).astype(self.dtype)  # (K + 1, H, X)
+        self.b_last_k = (neg_b[:, None] * b_last[None]).astype(self.dtype)  # (K + 1, X)
+        self.a = schedule.a.astype(self.dtype)
+        self.tables = {det: tuple(t.astype(self.dtype) for t in schedule.coefficients(det)) for det in (False, True)}
+        self.x_dim, self.cond_dim, self.hidden = x_dim, cond_dim, w1.shape[1]
+
+    def run(
+        self,
+        x: np.ndarray,
+        k: int | np.ndarray,
+        cond: np.ndarray,
+        z: np.ndarray | None,
+        *,
+        deterministic: bool,
+    ) -> np.ndarray:
+        """Reverse from x_k (B, X) to x_0, conditioned on normalised ``cond`` (B, C).
+
+        Args:
+            x: (B, X) the normalised sample at step k.
+            k: the start step, an int in 0 .. K or a (B,) array (rows with a smaller k stay put until their step).
+            cond: (B, C) the normalised condition.
+            z: (k_max, B, X) standard normal draws, ``z[j - 1]`` used by the step j -> j - 1; ``None`` if
+                deterministic.
+            deterministic: DDIM (eta = 0) instead of DDPM.
+
+        Returns:
+            (B, X) float64 x_0.
+
+        """
+        with np.errstate(over="ignore"):
+            out = self._run(x, k, cond, z, deterministic, _softplus_fast)
+        if not np.all(np.isfinite(out)):  # exp overflowed in a softplus: redo this call with the safe form
+            out = self._run(x, k, cond, z, deterministic, _softplus_safe)
+        return out
+
+    def _run(self, x_in: Any, k: Any, cond: Any, z: Any, deterministic: bool, softplus: Any) -> np.ndarray:
+        dt = self.dtype
+        per_row = np.ndim(k) > 0
+        k_max = int(np.max(k)) if per_row else int(k)
+        x = np.array(x_in, dtype=dt)
+        if k_max == 0:
+            return x.astype(np.float64)
+        B = x.shape[0]
+        c0, ck, sigma = self.tables[deterministic]
+        # state block of the first layer once, plus the per-step table: (k_max, B, H)
+        pre = (cond.astype(dt) @ self.w_c)[None, :, :] + self.step_table[1 : k_max + 1, None, :]
+        noise = None if deterministic or z is None else (sigma[1 : k_max + 1, None, None] * z.astype(dt))
+        h = np.empty((B, self.hidden), dt)
+        h2 = np.empty((B, self.hidden), dt)
+        x0 = np.empty((B, self.x_dim), dt)
+        tmp = np.empty((B, self.x_dim), dt)
+        mid = self.mid
+        for j in range(k_max, 0, -1):
+            np.matmul(x, self.w_x, out=h)
+            h += pre[j - 1]
+            softplus(h)
+            for w, b in mid:
+                np.matmul(h, w, out=h2)
+                h2 += b
+                softplus(h2)
+                h, h2 = h2, h
+            np.matmul(h, self.w_last_k[j], out=x0)
+            np.multiply(x, self.a[j], out=tmp)
+            x0 += tmp
+            x0 += self.b_last_k[j]
+            if self.clip_sample:
+                np.minimum(x0, 1.0, out=x0)
+                np.maximum(x0, -1.0, out=x0)
+            if per_row:
+                x_prev = x.copy()
+            x *= ck[j]
+            x0 *= c0[j]
+            x += x0
+            if noise is not None:
+                x += noise[j - 1]
+            if per_row:
+                x = np.where((np.asarray(k) >= j)[:, None], x, x_prev)
+        return x.astype(np.float64)

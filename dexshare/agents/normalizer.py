@@ -1,0 +1,81 @@
+"""Min-max normalisation to [-1, 1], fitted on the data and saved with the model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dexshare.errors import CheckpointMismatchError, ShapeMismatchError
+
+
+@dataclass(frozen=True)
+class MinMaxNormalizer:
+    """Maps each dimension of x linearly from [lo, hi] (the fitted data range) to [-1, 1].
+
+    A dimension that is constant in the data (hi - lo < ``eps``) gets the range [v - 1, v + 1]: it maps to 0 and
+    back to v, and nothing is divided by zero. Values outside the fitted range map outside [-1, 1]; nothing here
+    clips (the diffusion sampler's x0 clipping is reported by the blenders).
+
+    Attributes:
+        lo: (F,) the per-dimension minimum of the data.
+        hi: (F,) the per-dimension maximum of the data.
+
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+
+    def __post_init__(self) -> None:
+        lo = np.asarray(self.lo, dtype=np.float64)
+        hi = np.asarray(self.hi, dtype=np.float64)
+        if lo.ndim != 1 or lo.shape != hi.shape or not np.all(hi >= lo):
+            raise ShapeMismatchError("normaliser lo/hi", lo.shape, ["two (F,) arrays with hi >= lo"])
+        object.__setattr__(self, "lo", lo)
+        object.__setattr__(self, "hi", hi)
+
+    @classmethod
+    def fit(cls, x: np.ndarray, eps: float = 1e-8) -> MinMaxNormalizer:
+        """Fit on data ``x`` (N, F); a constant dimension v gets the range [v - 1, v + 1] (it maps to 0)."""
+        x = np.asarray(x, dtype=np.float64)
+        lo, hi = x.min(axis=0), x.max(axis=0)
+        flat = (hi - lo) < eps
+        return cls(np.where(flat, lo - 1.0, lo), np.where(flat, lo + 1.0, hi))
+
+    @property
+    def dim(self) -> int:
+        """F, the number of dimensions."""
+        return int(self.lo.shape[0])
+
+    @property
+    def scale(self) -> np.ndarray:
+        """(F,) half the fitted range: normalised = (x - centre) / scale."""
+        return (self.hi - self.lo) / 2.0
+
+    @property
+    def centre(self) -> np.ndarray:
+        """(F,) the middle of the fitted range."""
+        return (self.hi + self.lo) / 2.0
+
+    def normalize(self, x: np.ndarray) -> np.ndarray:
+        """Normalised x (..., F): the fitted range maps to [-1, 1]."""
+        return (np.asarray(x, dtype=np.float64) - self.centre) / self.scale
+
+    def unnormalize(self, y: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`normalize`."""
+        return np.asarray(y, dtype=np.float64) * self.scale + self.centre
+
+    def tensors(self, prefix: str) -> dict[str, np.ndarray]:
+        """The arrays to store in a checkpoint under ``prefix``."""
+        return {f"{prefix}.lo": self.lo.copy(), f"{prefix}.hi": self.hi.copy()}
+
+    @classmethod
+    def from_tensors(cls, tensors: dict[str, np.ndarray], prefix: str, dim: int) -> MinMaxNormalizer:
+        """Read a normaliser of ``dim`` dimensions back from checkpoint arrays."""
+        try:
+            lo, hi = tensors[f"{prefix}.lo"], tensors[f"{prefix}.hi"]
+        except KeyError:
+            raise CheckpointMismatchError(f"missing normaliser tensors {prefix}.lo / {prefix}.hi") from None
+        if lo.shape != (dim,) or hi.shape != (dim,):
+            raise CheckpointMismatchError(f"normaliser {prefix} has shape {lo.shape}; the config says ({dim},)")
+        return cls(lo.astype(np.float64), hi.astype(np.float64))

@@ -1,0 +1,26 @@
+"""Shared control: blenders mix the human action with an agent's, control-ratio policies choose γ.
+
+γ is the agent's share everywhere: γ = 0 the human alone, γ = 1 full autonomy.
+"""
+
+from __future__ import annotations
+
+from dexshare.blend.base import Blender, BlendResult, check_gamma
+from dexshare.blend.blenders import BLENDERS, DiffusionBlender, IdentityBlender, LinearBlender, make_blender
+from dexshare.blend.ratio import AdaptiveRatio, ControlRatio, FixedRatio, ManualRatio, RatioUpdate
+
+__all__ = [
+    "BLENDERS",
+    "AdaptiveRatio",
+    "BlendResult",
+    "Blender",
+    "ControlRatio",
+    "DiffusionBlender",
+    "FixedRatio",
+    "IdentityBlender",
+    "LinearBlender",
+    "ManualRatio",
+    "RatioUpdate",
+    "check_gamma",
+    "make_blender",
+]

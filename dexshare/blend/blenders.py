@@ -1,0 +1,182 @@
+"""The blenders: identity (human only), linear, and diffusion (partial forward diffusion + denoising)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from dexshare.agents._arrays import RngLike, as_generator
+from dexshare.agents.base import Agent
+from dexshare.agents.diffusion import Backend
+from dexshare.blend.base import Blender, BlendResult
+from dexshare.errors import IncompatibleAgentError, ShapeMismatchError, UnknownBlenderError
+from dexshare.registry import Registry
+
+BLENDERS: Registry[type[Blender]] = Registry("blender", UnknownBlenderError)
+
+
+@BLENDERS.decorator("identity")
+class IdentityBlender(Blender):
+    """The human alone (a baseline): returns a copy of ``a_h`` for every γ; γ is validated and reported."""
+
+    name = "identity"
+
+    def __init__(self, action_dim: int | None = None) -> None:
+        self._dim = action_dim
+
+    @property
+    def action_dim(self) -> int | None:
+        """D if given at construction, else any."""
+        return self._dim
+
+    def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:
+        return BlendResult(self._shape_out(a_h.copy(), single), gamma, {"agent_used": False})
+
+
+def _check_agent(agent: Any, blender: str) -> Agent:
+    if not isinstance(agent, Agent):
+        raise IncompatibleAgentError(
+            f"{blender} needs a fitted dexshare Agent, got {type(agent).__name__}; valid: DiffusionAgent, "
+            "BCAgent, BCRNNAgent (or any Agent subclass)"
+        )
+    if not agent.fitted:
+        raise IncompatibleAgentError(f"{blender} needs a fitted agent: call agent.fit(...) or Agent.load(dir)")
+    if getattr(agent.config, "action_horizon", 1) != 1:
+        raise IncompatibleAgentError(
+            f"{blender} blends single actions; the agent predicts chunks of "
+            f"{agent.config.action_horizon} (valid: action_horizon = 1)"  # type: ignore[attr-defined]
+        )
+    return agent
+
+
+@BLENDERS.decorator("linear")
+class LinearBlender(Blender):
+    """a_s = (1 − γ) a_h + γ a_r, with a_r = ``agent.act(state)`` (one sample for a stochastic agent).
+
+    γ = 0 returns a_h bit for bit and γ = 1 returns a_r, without evaluating the other term; rows of a
+    per-row γ that are 0 get a_h exactly.
+    """
+
+    name = "linear"
+
+    def __init__(self, agent: Agent, *, deterministic: bool = False) -> None:
+        self.agent = _check_agent(agent, "LinearBlender")
+        self.deterministic = deterministic
+
+    @property
+    def action_dim(self) -> int | None:
+        """D of the agent."""
+        return self.agent.action_dim
+
+    def reset(self) -> None:
+        """Reset the agent's per-episode memory."""
+        self.agent.reset()
+
+    def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:
+        g = np.asarray(gamma)
+        if g.ndim == 0 and float(g) == 0.0:
+            self.agent.check_state(state)
+            return BlendResult(self._shape_out(a_h.copy(), single), float(g), {"agent_used": False})
+        a_r = np.asarray(self.agent.act(state, rng, deterministic=self.deterministic), dtype=np.float64)
+        a_r = a_r.reshape(-1, a_h.shape[1])
+        if a_r.shape[0] != a_h.shape[0]:
+            raise ShapeMismatchError("state", np.shape(state), [f"a batch of {a_h.shape[0]} matching a_h"])
+        if g.ndim == 0:
+            out = a_r.copy() if float(g) == 1.0 else (1.0 - g) * a_h + g * a_r
+        else:
+            gc = g[:, None]
+            out = np.where(gc == 0.0, a_h, np.where(gc == 1.0, a_r, (1.0 - gc) * a_h + gc * a_r))
+        return BlendResult(
+            self._shape_out(out, single), gamma, {"agent_used": True, "a_r": self._shape_out(a_r, single)}
+        )
+
+
+@BLENDERS.decorator("diffusion")
+class DiffusionBlender(Blender):
+    """Diffusion blending: noise the human action part-way, then let the agent denoise it.
+
+    With K the agent's diffusion steps, **k = floor(γ K + 1/2)** (γ K rounded half up; γ = 0.5, K = 50 gives
+    k = 25). The human action is normalised with the agent's action normaliser, x0 = n(a_h); then
+
+    - k = 0: a_h is returned exactly (bit for bit, no network call);
+    - 0 < k < K: x_k = sqrt(ᾱ_k) x0 + sqrt(1 − ᾱ_k) ε, ε ~ N(0, I) (closed-form forward diffusion with the
+      agent's schedule), followed by the k reverse steps k → 0 conditioned on the state;
+    - k = K: x_K ~ N(0, I) is drawn without looking at a_h (plain sampling from pure noise), so the output
+      is independent of a_h. (With the default schedule ᾱ_K ≈ 0.07, so the forward marginal at K would
+      still carry a little of a_h; drawing pure noise is what "full autonomy" means here.)
+
+    The returned ``gamma`` is the effective k / K. ``deterministic=True`` uses DDIM (η = 0) reverse steps, so
+    the only randomness left is ε, drawn from ``rng``: with a fixed seed runs are reproducible either way.
+    ``info["human_out_of_range"]`` counts rows whose normalised human action lies outside [-1, 1] (the data
+    range), which the sampler's x0 clipping pulls into the range.
+    """
+
+    name = "diffusion"
+
+    def __init__(self, agent: Agent, *, deterministic: bool = False, backend: Backend = "numpy") -> None:
+        from dexshare.agents.diffusion import DiffusionAgent
+
+        if not isinstance(agent, DiffusionAgent):
+            raise IncompatibleAgentError(
+                f"DiffusionBlender needs a DiffusionAgent, got {type(agent).__name__}; valid: DiffusionAgent "
+                "(use LinearBlender for other agents)"
+            )
+        self.agent: DiffusionAgent = _check_agent(agent, "DiffusionBlender")  # type: ignore[assignment]
+        self.deterministic = deterministic
+        self.backend = backend
+
+    @property
+    def action_dim(self) -> int | None:
+        """D of the agent."""
+        return self.agent.action_dim
+
+    @property
+    def steps(self) -> int:
+        """K, the agent's diffusion steps."""
+        return self.agent.steps
+
+    def k_of(self, gamma: float | np.ndarray) -> int | np.ndarray:
+        """The number of denoising steps for γ: floor(γ K + 1/2)."""
+        k = np.floor(np.asarray(gamma) * self.steps + 0.5).astype(np.int64)
+        return int(k) if k.ndim == 0 else k
+
+    def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:
+        agent = self.agent
+        cond, _ = agent.check_state(state)
+        B = a_h.shape[0]
+        if cond.shape[0] != B:
+            raise ShapeMismatchError("state", np.shape(state), [f"a batch of {B} matching a_h"])
+        k = self.k_of(gamma)
+        K = self.steps
+        info: dict[str, Any] = {"k": k, "K": K, "gamma_requested": gamma}
+        k_arr = np.broadcast_to(np.asarray(k), (B,))
+        if not np.any(k_arr > 0):
+            info["human_out_of_range"] = 0
+            return BlendResult(self._shape_out(a_h.copy(), single), 0.0, info)
+        gen = as_generator(rng, agent._rng)
+        x0 = agent.normalize_x(a_h)
+        info["human_out_of_range"] = int(np.count_nonzero(np.any(np.abs(x0) > 1.0, axis=1)))
+        eps = gen.standard_normal(x0.shape)
+        x_k = agent.diffuse(x0, k_arr, eps)
+        full = k_arr == K
+        if np.any(full):
+            x_k[full] = eps[full]  # pure noise: N(0, I), independent of a_h
+        c = agent.normalize_cond(cond)
+        x0_hat = agent.denoise(x_k, k, c, gen, deterministic=self.deterministic, backend=self.backend)
+        out = agent.unnormalize_x(x0_hat)
+        zero = k_arr == 0
+        if np.any(zero):
+            out[zero] = a_h[zero]
+        g_eff: float | np.ndarray = float(k) / K if np.ndim(k) == 0 else np.asarray(k) / K
+        return BlendResult(self._shape_out(out, single), g_eff, info)
+
+
+def make_blender(name: str, agent: Agent | None = None, **kwargs: Any) -> Blender:
+    """A blender by registered name: ``identity``, ``linear`` or ``diffusion`` (the last two need an agent)."""
+    cls = BLENDERS.get(name)
+    if cls is IdentityBlender:
+        return IdentityBlender(agent.action_dim if agent is not None else None)
+    if agent is None:
+        raise IncompatibleAgentError(f"blender {name!r} needs an agent; valid without one: identity")
+    return cls(agent, **kwargs)  # type: ignore[call-arg]
