@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dexshare.errors import InvalidFieldError
+from dexshare.errors import InvalidFieldError, UnknownChoiceError
 from dexshare.retarget import SolverConfig, load_retargeter
 from dexshare.retarget.chains import FrameKinematics
 from dexshare.robot import list_robots, load_robot
@@ -134,3 +134,28 @@ def test_solver_config_rejects_bad_values():
         SolverConfig(mu_down=1.0)
     with pytest.raises(InvalidFieldError, match="max_iters"):
         SolverConfig(max_iters=0)
+
+
+@pytest.mark.parametrize(
+    ("robot", "method"), [("allegro_right", "vector"), ("human_hand", "position"), ("allegro_left", "dexpilot")]
+)
+def test_numba_kernel_matches_numpy_path(robot, method, human_keypoints_file):
+    """The compiled loop and the numpy path are one algorithm: same joints to round-off, same iterations."""
+    data = np.load(human_keypoints_file)[:120]
+    fast = load_retargeter(robot, method, mirror=True, solver_config=SolverConfig(backend="numba"))
+    ref = load_retargeter(robot, method, mirror=True, solver_config=SolverConfig(backend="numpy"))
+    assert (fast.solver.backend, ref.solver.backend) == ("numba", "numpy")
+    for k in data:
+        a, b = fast.retarget(k), ref.retarget(k)
+        np.testing.assert_allclose(a.q, b.q, atol=1e-9, rtol=0)
+        assert a.info["iterations"] == b.info["iterations"]
+        assert a.info["cost"] == pytest.approx(b.info["cost"], rel=1e-9, abs=1e-15)
+
+
+def test_backend_choice():
+    assert load_retargeter("allegro_right").solver.backend == "numba"
+    assert load_retargeter("allegro_right", self_collision=True).solver.backend == "numpy"  # collision rows
+    with pytest.raises(UnknownChoiceError, match="numpy"):
+        load_retargeter("allegro_right", self_collision=True, solver_config=SolverConfig(backend="numba"))
+    with pytest.raises(UnknownChoiceError, match="numba"):
+        SolverConfig(backend="cuda")

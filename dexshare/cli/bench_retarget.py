@@ -58,7 +58,12 @@ def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> di
     type=click.Path(exists=True, dir_okay=False),
     help="An .npy array (N, 21, 3) of right-hand keypoints in the canonical wrist frame [m].",
 )
-@click.option("--solvers", default="gn,placo", show_default=True, help="Comma-separated solvers to compare.")
+@click.option(
+    "--solvers",
+    default="gn,gn-numpy,placo",
+    show_default=True,
+    help="Comma-separated solvers to compare: gn (compiled loop), gn-numpy (the same solver in numpy), placo.",
+)
 @click.option("--roundtrip-samples", default=100, show_default=True, help="Random in-limit q for the round trip.")
 @click.option("--hold", default=8, show_default=True, help="Frames each round-trip pose is held.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
@@ -68,19 +73,32 @@ def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_sample
 
     The round trip: random in-limit q -> the robot's keypoint frames mapped back to human keypoints ->
     retarget from a reset, the pose held for --hold frames -> mean fingertip distance to FK(q).
+    Before timing, one frame on a throwaway retargeter loads the compiled solver (``warmup_s``).
     """
     from dexshare.hand.keypoints import HandKeypoints
-    from dexshare.retarget import load_retargeter
+    from dexshare.retarget import SolverConfig, load_retargeter
 
     one_core()
     data = np.load(keypoints_file)
     rows = {}
+    variants = {"gn": ("gn", "auto"), "gn-numpy": ("gn", "numpy"), "placo": ("placo", "auto")}
     for solver in solvers.split(","):
-        rt = load_retargeter(robot_name, method, solver=solver)
+        if solver not in variants:
+            from dexshare.errors import UnknownChoiceError
+
+            raise UnknownChoiceError("bench solver", solver, variants)
+        name, backend = variants[solver]
+        options = {"solver": name, "solver_config": SolverConfig(backend=backend)}
+        t0 = time.perf_counter()
+        load_retargeter(robot_name, method, **options).retarget(data[0])  # compiles (or loads) the numba kernel
+        warmup_s = time.perf_counter() - t0
+        rt = load_retargeter(robot_name, method, **options)
         kps = [HandKeypoints(k, side="right") for k in data]
         if rt.side == "left":
             kps = [k.mirrored() for k in kps]
         rows[solver] = _measure(rt, np.stack([k.positions for k in kps]), roundtrip_samples, hold)
+        rows[solver]["backend"] = getattr(rt.solver, "backend", name)
+        rows[solver]["warmup_s"] = round(warmup_s, 3)
     main = rows[solvers.split(",")[0]]
     out = {"robot": robot_name, "method": method, "frames": len(data), **main, "solvers": rows}
     if as_json:

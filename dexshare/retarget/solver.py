@@ -35,12 +35,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexshare.errors import InvalidFieldError, RetargetError, UnknownChoiceError
+from dexshare.errors import InvalidFieldError, MissingDependencyError, RetargetError, UnknownChoiceError
 
 if TYPE_CHECKING:
     from dexshare.robot.model import RobotModel
 
 SOLVERS = ("gn", "placo")
+BACKENDS = ("auto", "numba", "numpy")
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,9 @@ class SolverConfig:
         max_step: largest joint step [rad] of one Gauss-Newton iteration (a trust region).
         mu0, mu_min, mu_up, mu_down: (``gn``) Marquardt damping: initial value, floor, factor on a rejected step,
             factor on an accepted one (the damping is carried from frame to frame).
+        backend: (``gn``) ``numba`` (the per-frame loop compiled, :mod:`dexshare.retarget._lm_kernel`), ``numpy``
+            (the same algorithm in batched numpy), or ``auto``: numba where it is importable and no collision
+            penalty is on, numpy otherwise. Both give the same answers to round-off.
 
     """
 
@@ -75,8 +79,11 @@ class SolverConfig:
     mu_min: float = 1e-6
     mu_up: float = 8.0
     mu_down: float = 0.5
+    backend: str = "auto"
 
     def __post_init__(self) -> None:
+        if self.backend not in BACKENDS:
+            raise UnknownChoiceError("gn solver backend", self.backend, BACKENDS)
         if not (isinstance(self.max_iters, int) and self.max_iters >= 1):
             raise InvalidFieldError("max_iters", self.max_iters, "an integer >= 1")
         for name in ("tol", "smooth_weight", "damping", "collision_weight", "collision_margin", "max_step", "rtol"):
@@ -190,6 +197,61 @@ class GaussNewtonSolver(Solver):
         self._collide = bool(terms.collision_pairs) and config.collision_weight > 0
         self._make_groups()
         self._mu = np.full(self._n_groups, config.mu0)  # Marquardt damping per group, carried between frames
+        self.backend = self._pick_backend(config.backend)
+        if self.backend == "numba":
+            self._pack_kernel()
+
+    def _pick_backend(self, wanted: str) -> str:
+        if wanted == "numpy" or (wanted == "auto" and self._collide):
+            return "numpy"
+        if wanted == "numba" and self._collide:
+            raise UnknownChoiceError("gn backend with collision penalties", wanted, ("auto", "numpy"))
+        try:
+            import numba  # noqa: F401
+        except ImportError:
+            if wanted == "numba":
+                raise MissingDependencyError("numba", "pip install numba==0.68.1 (a dexshare dependency)") from None
+            return "numpy"
+        return "numba"
+
+    def _pack_kernel(self) -> None:
+        """The kinematics, terms and groups as the flat arrays :func:`_lm_kernel.lm_solve` takes."""
+        from dexshare.retarget import _lm_kernel
+
+        kin = self.kin
+        nj, K = kin._nj, len(kin.frames)
+        kin_i = np.zeros((4, max(nj, K, 1)), dtype=np.int64)
+        kin_i[0, :nj], kin_i[1, :nj], kin_i[2, :nj] = kin._qidx, kin._parent, kin._prismatic
+        kin_i[3, :K] = kin._fparent
+        cfg = self.config
+        self._kargs = (
+            self._originT,
+            self.lower,
+            self.upper,
+            kin_i,
+            np.stack([kin._mult, kin._off]) if nj else np.zeros((2, 1)),
+            np.ascontiguousarray(kin._basis),
+            np.ascontiguousarray(kin._fpoint[:, :, 0]),
+            kin._axis,
+            kin.ancestry,
+            kin._QT,
+            self._joint_group.astype(np.int64),
+            self._row_group.astype(np.int64),
+        )
+        self._kcfg = np.array(
+            [
+                cfg.smooth_weight,
+                cfg.damping,
+                cfg.max_step,
+                cfg.rtol,
+                cfg.atol,
+                cfg.tol,
+                cfg.mu_down,
+                cfg.mu_min,
+                cfg.mu_up,
+            ]
+        )
+        self._kernel = _lm_kernel.lm_solve
 
     def _make_groups(self) -> None:
         """Independent groups of joints (union-find): joints moving frames of one term (or collision pair)."""
@@ -260,6 +322,41 @@ class GaussNewtonSolver(Solver):
     def solve(
         self, targets: np.ndarray, q0: np.ndarray, q_prev: np.ndarray, weights: np.ndarray | None = None
     ) -> tuple[np.ndarray, SolveStats]:
+        """Damped, box-constrained Levenberg-Marquardt from ``q0`` (see :meth:`_solve_numpy`)."""
+        if self.backend == "numpy":
+            return self._solve_numpy(targets, q0, q_prev, weights)
+        w = self.terms.weights if weights is None else np.asarray(weights, dtype=float)
+        (originT, lo, hi, kin_i, kin_f, basis, fpoint, axis, anc, QT, jg, rg) = self._kargs
+        q = np.empty(self.robot.nq)
+        it, cost, converged, evals = self._kernel(
+            np.asarray(targets, dtype=float),
+            np.asarray(q0, dtype=float),
+            np.asarray(q_prev, dtype=float),
+            w,
+            self._S,
+            originT,
+            lo,
+            hi,
+            self._mu,
+            kin_i,
+            kin_f,
+            basis,
+            fpoint,
+            axis,
+            anc,
+            QT,
+            jg,
+            rg,
+            self._n_groups,
+            self._kcfg,
+            self.config.max_iters,
+            q,
+        )
+        return q, SolveStats(int(it), float(cost), bool(converged), int(evals))
+
+    def _solve_numpy(
+        self, targets: np.ndarray, q0: np.ndarray, q_prev: np.ndarray, weights: np.ndarray | None = None
+    ) -> tuple[np.ndarray, SolveStats]:
         """Damped, box-constrained Levenberg-Marquardt from ``q0``, one damping and stopping test per group.
 
         A group (usually a finger) stops when the decrease the Gauss-Newton model predicts for its next step, or
@@ -317,7 +414,7 @@ class GaussNewtonSolver(Solver):
                 q = np.where(accept[jg], q_new, q)
                 dprev = q - q_prev
                 if r_new.shape == r.shape and not self._collide:
-                    rows = accept[self._row_group]
+                    rows = np.append(accept, False)[self._row_group]  # group G: rows that no joint moves
                     r = np.where(rows, r_new, r)
                     Jr = np.where(rows[None, :], Jr_new, Jr)
                 else:  # collision rows come and go: evaluate the mixed configuration
