@@ -97,7 +97,7 @@ def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_sample
         if rt.side == "left":
             kps = [k.mirrored() for k in kps]
         rows[solver] = _measure(rt, np.stack([k.positions for k in kps]), roundtrip_samples, hold)
-        rows[solver]["backend"] = getattr(rt.solver, "backend", name)
+        rows[solver]["backend"] = getattr(getattr(rt, "solver", None), "backend", name)
         rows[solver]["warmup_s"] = round(warmup_s, 3)
     main = rows[solvers.split(",")[0]]
     out = {"robot": robot_name, "method": method, "frames": len(data), **main, "solvers": rows}
