@@ -48,6 +48,19 @@ _LAZY: dict[str, str] = {
     "SceneObject": "dexshare.viz",
     "ViewConfig": "dexshare.viz",
     "render_episode": "dexshare.viz",
+    "Agent": "dexshare.agents",
+    "BCAgent": "dexshare.agents",
+    "BCRNNAgent": "dexshare.agents",
+    "DiffusionAgent": "dexshare.agents",
+    "DiffusionConfig": "dexshare.agents",
+    "load_agent": "dexshare.agents",
+    "AdaptiveRatio": "dexshare.blend",
+    "Blender": "dexshare.blend",
+    "DiffusionBlender": "dexshare.blend",
+    "FixedRatio": "dexshare.blend",
+    "IdentityBlender": "dexshare.blend",
+    "LinearBlender": "dexshare.blend",
+    "ManualRatio": "dexshare.blend",
 }
 
 __all__ = ["DexshareError", "__version__", *sorted(_LAZY)]

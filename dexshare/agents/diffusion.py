@@ -198,6 +198,7 @@ class DiffusionAgent(Agent):
         *,
         deterministic: bool = False,
         backend: Backend = "numpy",
+        z: np.ndarray | None = None,
     ) -> np.ndarray:
         """Run the k reverse steps k -> 0 from the normalised sample ``x_k`` (B, X).
 
@@ -208,6 +209,8 @@ class DiffusionAgent(Agent):
             rng: numpy Generator or seed for the DDPM noise; ``None`` the agent's own stream.
             deterministic: DDIM (eta = 0) reverse steps: no noise is drawn.
             backend: ``numpy`` (the fast path) or ``torch`` (the network itself; the reference).
+            z: (k_max, B, X) the standard-normal draws of the DDPM steps (``z[j - 1]`` for step j -> j - 1)
+                instead of drawing them from ``rng``.
 
         Returns:
             (B, X) normalised x_0 (float64).
@@ -217,7 +220,12 @@ class DiffusionAgent(Agent):
         gen = as_generator(rng, self._rng)
         k_max = int(np.max(k))
         B = x_k.shape[0]
-        z = None if deterministic or k_max == 0 else gen.standard_normal((k_max, B, self.x_dim))
+        if deterministic or k_max == 0:
+            z = None
+        elif z is None:
+            z = gen.standard_normal((k_max, B, self.x_dim))
+        elif z.shape != (k_max, B, self.x_dim):
+            raise ShapeMismatchError("z", z.shape, [f"({k_max}, {B}, {self.x_dim})"])
         if backend == "numpy":
             return self.fast_denoiser().run(x_k, k, cond, z, deterministic=deterministic)
         if backend == "torch":

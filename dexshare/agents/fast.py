@@ -61,12 +61,23 @@ class FastDenoiser:
             ]
             w_last = lins[-1].weight.double().numpy().T  # (H, X)
             b_last = lins[-1].bias.double().numpy()
-        neg_b = -schedule.b  # (K + 1,)
-        self.w_last_k = (neg_b[:, None, None] * w_last[None]).astype(self.dtype)  # (K + 1, H, X)
-        self.b_last_k = (neg_b[:, None] * b_last[None]).astype(self.dtype)  # (K + 1, X)
-        self.a = schedule.a.astype(self.dtype)
+        H = w1.shape[1]
+        # middle layers with the bias as an extra input row (the input buffers carry a constant 1 column)
+        self.mid_aug = [np.vstack([w, b[None, :]]).astype(self.dtype) for w, b in self.mid]
+        # the last layer, per step k and reverse kind, fused with x0_hat = a x - b eps and with c0 (> 0):
+        # c0 * x0_hat = [h, 1, x] @ c0 * [[-b W_last], [-b b_last], [a I]], so the clip becomes [-c0, c0].
+        self.last_aug: dict[bool, np.ndarray] = {}
+        for det in (False, True):
+            c0 = schedule.coefficients(det)[0]
+            tab = np.empty((K + 1, H + 1 + x_dim, x_dim))
+            for k in range(K + 1):
+                tab[k, :H] = -schedule.b[k] * w_last
+                tab[k, H] = -schedule.b[k] * b_last
+                tab[k, H + 1 :] = schedule.a[k] * np.eye(x_dim)
+                tab[k] *= c0[k]
+            self.last_aug[det] = tab.astype(self.dtype)
         self.tables = {det: tuple(t.astype(self.dtype) for t in schedule.coefficients(det)) for det in (False, True)}
-        self.x_dim, self.cond_dim, self.hidden = x_dim, cond_dim, w1.shape[1]
+        self.x_dim, self.cond_dim, self.hidden = x_dim, cond_dim, H
 
     def run(
         self,
@@ -101,42 +112,44 @@ class FastDenoiser:
         dt = self.dtype
         per_row = np.ndim(k) > 0
         k_max = int(np.max(k)) if per_row else int(k)
-        x = np.array(x_in, dtype=dt)
         if k_max == 0:
-            return x.astype(np.float64)
-        B = x.shape[0]
+            return np.array(x_in, dtype=np.float64)
+        B, H, X = x_in.shape[0], self.hidden, self.x_dim
         c0, ck, sigma = self.tables[deterministic]
+        last = self.last_aug[deterministic]
         # state block of the first layer once, plus the per-step table: (k_max, B, H)
         pre = (cond.astype(dt) @ self.w_c)[None, :, :] + self.step_table[1 : k_max + 1, None, :]
         noise = None if deterministic or z is None else (sigma[1 : k_max + 1, None, None] * z.astype(dt))
-        h = np.empty((B, self.hidden), dt)
-        h2 = np.empty((B, self.hidden), dt)
-        x0 = np.empty((B, self.x_dim), dt)
-        tmp = np.empty((B, self.x_dim), dt)
-        mid = self.mid
+        # u = [h_last (H), 1, x (X)]: the input of the fused last layer; x lives inside it
+        u = np.ones((B, H + 1 + X), dt)
+        x = u[:, H + 1 :]
+        x[...] = x_in
+        bufs = [np.ones((B, H + 1), dt), np.ones((B, H + 1), dt)]
+        n_mid = len(self.mid_aug)
+        # layer i (0 = first) writes into outs[i][:, :H]; the last hidden layer writes into u
+        outs = [bufs[i % 2] for i in range(n_mid)] + [u]
+        views = [o[:, :H] for o in outs]
+        first_out = views[0]
+        mids = [(outs[i], self.mid_aug[i], views[i + 1]) for i in range(n_mid)]
+        x0 = np.empty((B, X), dt)
+        k_rows = np.asarray(k)[:, None] if per_row else None
         for j in range(k_max, 0, -1):
-            np.matmul(x, self.w_x, out=h)
-            h += pre[j - 1]
-            softplus(h)
-            for w, b in mid:
-                np.matmul(h, w, out=h2)
-                h2 += b
-                softplus(h2)
-                h, h2 = h2, h
-            np.matmul(h, self.w_last_k[j], out=x0)
-            np.multiply(x, self.a[j], out=tmp)
-            x0 += tmp
-            x0 += self.b_last_k[j]
+            np.matmul(x, self.w_x, out=first_out)
+            first_out += pre[j - 1]
+            softplus(first_out)
+            for src, w, dst in mids:
+                np.matmul(src, w, out=dst)
+                softplus(dst)
+            np.matmul(u, last[j], out=x0)  # = c0[j] * x0_hat before clipping
             if self.clip_sample:
-                np.minimum(x0, 1.0, out=x0)
-                np.maximum(x0, -1.0, out=x0)
-            if per_row:
+                np.minimum(x0, c0[j], out=x0)
+                np.maximum(x0, -c0[j], out=x0)
+            if k_rows is not None:
                 x_prev = x.copy()
             x *= ck[j]
-            x0 *= c0[j]
             x += x0
             if noise is not None:
                 x += noise[j - 1]
-            if per_row:
-                x = np.where((np.asarray(k) >= j)[:, None], x, x_prev)
+            if k_rows is not None:
+                x[...] = np.where(k_rows >= j, x, x_prev)
         return x.astype(np.float64)

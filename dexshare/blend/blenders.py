@@ -157,16 +157,29 @@ class DiffusionBlender(Blender):
         gen = as_generator(rng, agent._rng)
         x0 = agent.normalize_x(a_h)
         info["human_out_of_range"] = int(np.count_nonzero(np.any(np.abs(x0) > 1.0, axis=1)))
-        eps = gen.standard_normal(x0.shape)
-        x_k = agent.diffuse(x0, k_arr, eps)
-        full = k_arr == K
-        if np.any(full):
-            x_k[full] = eps[full]  # pure noise: N(0, I), independent of a_h
+        k_max = int(k_arr.max())
+        # one draw for everything: noise[0] the forward-diffusion noise, noise[1:] the DDPM steps' z
+        noise = gen.standard_normal((k_max if self.deterministic else k_max + 1, B, x0.shape[1]))
+        eps = noise[0]
+        if np.ndim(k) == 0:
+            x_k = eps.copy() if k == K else agent.diffuse(x0, k, eps)  # k = K: pure noise, independent of a_h
+        else:
+            x_k = agent.diffuse(x0, k_arr, eps)
+            full = k_arr == K
+            x_k[full] = eps[full]
         c = agent.normalize_cond(cond)
-        x0_hat = agent.denoise(x_k, k, c, gen, deterministic=self.deterministic, backend=self.backend)
+        x0_hat = agent.denoise(
+            x_k,
+            k,
+            c,
+            gen,
+            deterministic=self.deterministic,
+            backend=self.backend,
+            z=None if self.deterministic else noise[1:],
+        )
         out = agent.unnormalize_x(x0_hat)
-        zero = k_arr == 0
-        if np.any(zero):
+        if np.ndim(k) > 0:
+            zero = k_arr == 0
             out[zero] = a_h[zero]
         g_eff: float | np.ndarray = float(k) / K if np.ndim(k) == 0 else np.asarray(k) / K
         return BlendResult(self._shape_out(out, single), g_eff, info)

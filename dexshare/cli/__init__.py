@@ -46,7 +46,9 @@ COMMANDS: dict[str, str] = {
 BENCHMARKS: dict[str, str] = {
     "experts": "dexshare.cli.tasks:bench_experts",
     "dataset": "dexshare.learn.cli:bench_dataset",
+    "blend": "dexshare.cli.bench_blend:bench_blend",
     "fk": "dexshare.cli.bench:bench_fk",
+    "train": "dexshare.cli.bench_blend:bench_train",
     "retarget": "dexshare.cli.bench_retarget:bench_retarget",
     "viz": "dexshare.cli.viz:bench_viz",
 }

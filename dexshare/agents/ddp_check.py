@@ -1,0 +1,57 @@
+"""Data-parallel training check: run one (or a few) DDP optimisation steps and save the result.
+
+Launch with torchrun (2 CPU processes on gloo)::
+
+    python -m torch.distributed.run --standalone --nproc_per_node 2 -m dexshare.agents.ddp_check --out DIR
+
+Every rank fits the same :func:`check_agent` on the same :func:`check_data`; rank 0 saves the checkpoint to
+``DIR``. ``tests/test_ddp.py`` compares it with the same fit in one process (same global batch): the
+parameters must agree to 1e-5.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from dexshare.agents.diffusion import DiffusionAgent, DiffusionConfig
+from dexshare.agents.synthetic import smooth_demos
+
+
+def check_data() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The small dataset of the check: 4 smooth random episodes of 50 steps, 6-D states, 4-D actions."""
+    return smooth_demos(episodes=4, length=50, state_dim=6, action_dim=4, seed=3)
+
+
+def check_agent(steps: int) -> DiffusionAgent:
+    """The agent of the check: default network, global batch 64, ``steps`` steps, no warm-up."""
+    return DiffusionAgent(DiffusionConfig(batch_size=64, steps=steps, warmup_steps=0, seed=5))
+
+
+def main() -> None:
+    """Entry point of ``python -m dexshare.agents.ddp_check``."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True, help="folder for rank 0's checkpoint")
+    parser.add_argument("--steps", type=int, default=1, help="optimisation steps")
+    args = parser.parse_args()
+    agent = check_agent(args.steps)
+    result = agent.fit(*check_data())
+    rank = int(os.environ.get("RANK", "0"))
+    if rank == 0:
+        agent.save(args.out)
+        (Path(args.out) / "ddp_result.json").write_text(
+            json.dumps({"world_size": result.world_size, "steps": result.steps, "loss_last": result.loss_last})
+        )
+    import torch.distributed as dist
+
+    if dist.is_initialized():
+        dist.barrier()
+        dist.destroy_process_group()
+
+
+if __name__ == "__main__":
+    main()

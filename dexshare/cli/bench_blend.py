@@ -1,0 +1,102 @@
+"""``dexshare bench blend`` and ``dexshare bench train``: shared-control benchmarks (one JSON line each)."""
+
+from __future__ import annotations
+
+import time
+
+import click
+
+from dexshare.cli._util import dexshare_errors, one_core, print_json
+
+
+@click.command("blend")
+@click.option("--state-dim", default=38, show_default=True, help="State dimension S of the agent.")
+@click.option("--action-dim", default=22, show_default=True, help="Action dimension D (22 = dexterous hand).")
+@click.option("--repeats", default=300, show_default=True, help="Timed blend calls per row (after warm-up).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
+@dexshare_errors
+def bench_blend(state_dim: int, action_dim: int, repeats: int, as_json: bool) -> None:
+    """Blending time per action: linear and diffusion blenders, γ in {0.25, 0.5, 0.75, 1}, batch 1 and 64.
+
+    The agent is the default DiffusionAgent (K = 50, 4 x 128 softplus MLP) after a short fit (200 steps) on
+    synthetic smooth demos; the time does not depend on how well it is trained. One torch / BLAS thread.
+    ``ms_per_action`` is the time of one blend call divided by the batch size.
+    """
+    import numpy as np
+    import torch
+
+    from dexshare.agents import DiffusionAgent
+    from dexshare.agents.synthetic import smooth_demos
+    from dexshare.blend import DiffusionBlender, LinearBlender
+
+    one_core()
+    torch.set_num_threads(1)
+    s, a, ends = smooth_demos(episodes=4, length=100, state_dim=state_dim, action_dim=action_dim, seed=0)
+    agent = DiffusionAgent()
+    agent.fit(s, a, ends, steps=200)
+    rng = np.random.default_rng(0)
+    rows: list[dict[str, object]] = []
+    for name, blender in (("linear", LinearBlender(agent)), ("diffusion", DiffusionBlender(agent))):
+        for batch in (1, 64):
+            idx = rng.integers(0, len(s), batch)
+            state, a_h = (s[idx[0]], a[idx[0]]) if batch == 1 else (s[idx], a[idx])
+            for gamma in (0.25, 0.5, 0.75, 1.0):
+                for _ in range(20):
+                    blender.blend(a_h, state, gamma, rng=rng)
+                n = max(1, repeats if batch == 1 else repeats // 4)
+                t0 = time.perf_counter()
+                for _ in range(n):
+                    blender.blend(a_h, state, gamma, rng=rng)
+                ms = (time.perf_counter() - t0) / n * 1e3 / batch
+                rows.append({"blender": name, "gamma": gamma, "K": agent.steps, "batch": batch, "ms_per_action": ms})
+    if as_json:
+        print_json({"results": rows})
+        return
+    for r in rows:
+        click.echo(
+            f"{r['blender']:9s} gamma={r['gamma']:.2f} K={r['K']} batch={r['batch']:3d} {r['ms_per_action']:.4f} ms"
+        )
+
+
+@click.command("train")
+@click.option("--demos", default=10, show_default=True, help="Synthetic demonstrations.")
+@click.option("--length", default=300, show_default=True, help="Steps per demonstration.")
+@click.option("--steps", default=None, type=int, help="Optimisation steps (default: the config's default).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
+@dexshare_errors
+def bench_train(demos: int, length: int, steps: int | None, as_json: bool) -> None:
+    """Wall time of a default DiffusionAgent fit and its optimisation steps per second.
+
+    Data: ``dexshare.agents.synthetic.smooth_demos`` (random smooth state trajectories, 38-D states, 22-D
+    actions, a fixed learnable function of the state change). One core; the default config trains with one
+    torch thread.
+    """
+    from dexshare.agents import DiffusionAgent
+    from dexshare.agents.synthetic import smooth_demos
+
+    import torch  # imported before timing: the figure is the fit, not the one-off torch import
+
+    one_core()
+    torch.set_num_threads(1)
+    s, a, ends = smooth_demos(episodes=demos, length=length, seed=0)
+    agent = DiffusionAgent()
+    t0 = time.perf_counter()
+    result = agent.fit(s, a, ends, steps=steps)
+    wall = time.perf_counter() - t0
+    row = {
+        "steps_per_s": result.steps / result.wall_s,
+        "fit_wall_s": wall,
+        "steps": result.steps,
+        "batch_size": agent.config.batch_size,
+        "demos": demos,
+        "samples": result.samples,
+        "loss_first": result.loss_first,
+        "loss_last": result.loss_last,
+    }
+    if as_json:
+        print_json(row)
+        return
+    click.echo(
+        f"default fit: {row['steps']} steps (batch {row['batch_size']}) on {demos} demos x {length} steps in "
+        f"{wall:.1f} s ({row['steps_per_s']:.0f} steps/s); loss {result.loss_first:.3f} -> {result.loss_last:.3f}"
+    )
