@@ -3,7 +3,7 @@
 Pure numpy spends ~1 us of interpreter and dispatch overhead per array operation, and one Levenberg-Marquardt
 iteration needs ~60 of them on arrays of 16 joints; compiled, an iteration is a few hundred nanoseconds. The
 kernel does exactly what the numpy path does (forward kinematics level by level, Jacobian columns
-``z_j x (p_k - o_j)``, selection-matrix residuals, per-group damping, active set, trust region, stopping
+``z_j x (p_k - o_j)``, term residuals (two frames per term), per-group damping, active set, trust region, stopping
 tests), so ``tests/test_retarget_solver.py`` can compare the two. Collision penalties (rows that come and go)
 stay on the numpy path. Imported only when a ``gn`` solver is built (numba is not imported by
 ``import dexshare``); compiled once per machine and cached (``cache=True``).
@@ -16,7 +16,7 @@ from numba import njit
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, QT, P, Jq, Tw):  # pragma: no cover - compiled
+def _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, P, Jq, Tw):  # pragma: no cover - compiled
     """Frame positions P (K, 3) and Jacobians Jq (nq, 3, K) at q; Tw (nj + 1, 4, 4) is scratch."""
     nj = basis.shape[0]
     K = fpoint.shape[0]
@@ -44,8 +44,16 @@ def _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, QT, P, Jq, Tw):  # pr
         p = fparent[k]
         for a in range(3):
             P[k, a] = Tw[p, a, 0] * fpoint[k, 0] + Tw[p, a, 1] * fpoint[k, 1] + Tw[p, a, 2] * fpoint[k, 2] + Tw[p, a, 3]
-    Jj = np.zeros((nj, 3, K))
+    # Jacobian columns straight into q columns: Jq[qidx[j]] += mult[j] * (z_j x (p_k - o_j)) (mimic: mult).
+    for i in range(nq):
+        for a in range(3):
+            for k in range(K):
+                Jq[i, a, k] = 0.0
     for j in range(nj):
+        m = mult[j]
+        if m == 0.0:
+            continue  # a joint held outside q
+        i = qidx[j]
         z0 = Tw[j, 0, 0] * axis[j, 0] + Tw[j, 0, 1] * axis[j, 1] + Tw[j, 0, 2] * axis[j, 2]
         z1 = Tw[j, 1, 0] * axis[j, 0] + Tw[j, 1, 1] * axis[j, 1] + Tw[j, 1, 2] * axis[j, 2]
         z2 = Tw[j, 2, 0] * axis[j, 0] + Tw[j, 2, 1] * axis[j, 1] + Tw[j, 2, 2] * axis[j, 2]
@@ -53,42 +61,39 @@ def _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, QT, P, Jq, Tw):  # pr
         for k in range(K):
             if anc[k, j]:
                 if prismatic[j]:
-                    Jj[j, 0, k], Jj[j, 1, k], Jj[j, 2, k] = z0, z1, z2
+                    Jq[i, 0, k] += m * z0
+                    Jq[i, 1, k] += m * z1
+                    Jq[i, 2, k] += m * z2
                 else:
                     d0, d1, d2 = P[k, 0] - o0, P[k, 1] - o1, P[k, 2] - o2
-                    Jj[j, 0, k] = z1 * d2 - z2 * d1
-                    Jj[j, 1, k] = z2 * d0 - z0 * d2
-                    Jj[j, 2, k] = z0 * d1 - z1 * d0
-    for i in range(nq):
-        for a in range(3):
-            for k in range(K):
-                s = 0.0
-                for j in range(nj):
-                    s += QT[i, j] * Jj[j, a, k]
-                Jq[i, a, k] = s
+                    Jq[i, 0, k] += m * (z1 * d2 - z2 * d1)
+                    Jq[i, 1, k] += m * (z2 * d0 - z0 * d2)
+                    Jq[i, 2, k] += m * (z0 * d1 - z1 * d0)
 
 
 @njit(cache=True, fastmath=False, nogil=True)
 def _residual(
-    q, targetsT, w, S, Sw, originT, kin_i, kin_f, basis, fpoint, axis, anc, QT, r, Jr, P, Jq, Tw
+    q, targetsT, w, ab, originT, kin_i, kin_f, basis, fpoint, axis, anc, r, Jr, P, Jq, Tw
 ):  # pragma: no cover
-    """Weighted residual r (3T,) and Jr (nq, 3T) at q, layout (3, T) raveled as in the numpy path."""
-    _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, QT, P, Jq, Tw)
-    K, T = S.shape
+    """Weighted residual r (3T,) and Jr (nq, 3T) at q, layout (3, T) raveled as in the numpy path.
+
+    Term t is ``P[ab[0, t]] - P[ab[1, t]]`` (or ``- originT[:, t]`` where ``ab[1, t] < 0``).
+    """
+    _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, P, Jq, Tw)
+    T = ab.shape[1]
     nq = q.shape[0]
-    for a in range(3):
-        for t in range(T):
-            s = 0.0
-            for k in range(K):
-                s += P[k, a] * S[k, t]
-            r[a * T + t] = (s - originT[a, t] - targetsT[a, t]) * w[t]
-    for i in range(nq):
+    for t in range(T):
+        ka, kb, wt = ab[0, t], ab[1, t], w[t]
         for a in range(3):
-            for t in range(T):
-                s = 0.0
-                for k in range(K):
-                    s += Jq[i, a, k] * Sw[k, t]
-                Jr[i, a * T + t] = s
+            v = P[ka, a] - originT[a, t]
+            if kb >= 0:
+                v -= P[kb, a]
+            r[a * T + t] = (v - targetsT[a, t]) * wt
+            for i in range(nq):
+                jv = Jq[i, a, ka]
+                if kb >= 0:
+                    jv -= Jq[i, a, kb]
+                Jr[i, a * T + t] = jv * wt
 
 
 @njit(cache=True, fastmath=False, nogil=True)
@@ -134,20 +139,21 @@ def _cholesky_solve(H, g, out):  # pragma: no cover - compiled
 
 @njit(cache=True, fastmath=False, nogil=True)
 def lm_solve(  # pragma: no cover - compiled
-    targets, q0, q_prev, w, S, originT, lo, hi, mu, kin_i, kin_f, basis, fpoint, axis, anc, QT,
-    joint_group, row_group, G, cfg, max_iters, q_out,
+    targets, q0, q_prev, w, ab, originT, lo, hi, mu, kin_i, kin_f, basis, fpoint, axis, anc, nk,
+    joint_group, row_group, G, cfg, max_iters, q_out, P_out,
 ):  # fmt: skip
-    """One frame; returns (iterations, cost, converged, evaluations); q_out and mu (G,) are written.
+    """One frame: returns (iterations, cost, converged, evaluations); writes q_out, P_out and mu.
+
+    P_out (K, 3) are the frame positions at q_out; mu (G,) is the damping carried to the next frame.
 
     cfg = [smooth_weight, damping, max_step, rtol, atol, tol, mu_down, mu_min, mu_up].
     """
     ls, damping, max_step, rtol, atol, tol = cfg[0], cfg[1], cfg[2], cfg[3], cfg[4], cfg[5]
     mu_down, mu_min, mu_up = cfg[6], cfg[7], cfg[8]
     nq = q0.shape[0]
-    K, T = S.shape
+    K, T = nk, ab.shape[1]
     nj = basis.shape[0]
     targetsT = targets.T.copy()
-    Sw = S * w.reshape(1, T)
     P = np.empty((K, 3))
     Jq = np.empty((nq, 3, K))
     Tw = np.zeros((nj + 1, 4, 4))
@@ -160,7 +166,7 @@ def lm_solve(  # pragma: no cover - compiled
     Jr = np.empty((nq, 3 * T))
     r_new = np.empty(3 * T)
     Jr_new = np.empty((nq, 3 * T))
-    _residual(q, targetsT, w, S, Sw, originT, kin_i, kin_f, basis, fpoint, axis, anc, QT, r, Jr, P, Jq, Tw)
+    _residual(q, targetsT, w, ab, originT, kin_i, kin_f, basis, fpoint, axis, anc, r, Jr, P, Jq, Tw)
     dprev = q - q_prev
     cost = np.empty(G)
     _group_cost(r, dprev, row_group, joint_group, G, ls, cost)
@@ -226,9 +232,7 @@ def lm_solve(  # pragma: no cover - compiled
             if done[joint_group[i]]:
                 dq[i] = 0.0
             q_new[i] = min(max(q[i] - dq[i], lo[i]), hi[i])
-        _residual(
-            q_new, targetsT, w, S, Sw, originT, kin_i, kin_f, basis, fpoint, axis, anc, QT, r_new, Jr_new, P, Jq, Tw
-        )
+        _residual(q_new, targetsT, w, ab, originT, kin_i, kin_f, basis, fpoint, axis, anc, r_new, Jr_new, P, Jq, Tw)
         evals += 1
         d_new = q_new - q_prev
         _group_cost(r_new, d_new, row_group, joint_group, G, ls, cost_new)
@@ -262,4 +266,5 @@ def lm_solve(  # pragma: no cover - compiled
             break
     for i in range(nq):
         q_out[i] = q[i]
+    _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, P_out, Jq, Tw)
     return it, cost.sum(), done.all(), evals

@@ -195,6 +195,7 @@ class GaussNewtonSolver(Solver):
         self._originT = np.where((terms.b < 0)[:, None], terms.origin, 0.0).T.copy()  # (3, T)
         self._diag = np.diag_indices(robot.nq)
         self._collide = bool(terms.collision_pairs) and config.collision_weight > 0
+        self._last: tuple[bytes, np.ndarray] | None = None  # (q of the last kernel solve, its frame positions)
         self._make_groups()
         self._mu = np.full(self._n_groups, config.mu0)  # Marquardt damping per group, carried between frames
         self.backend = self._pick_backend(config.backend)
@@ -225,6 +226,7 @@ class GaussNewtonSolver(Solver):
         kin_i[3, :K] = kin._fparent
         cfg = self.config
         self._kargs = (
+            np.stack([self.terms.a, np.where(self.terms.b >= 0, self.terms.b, -1)]).astype(np.int64),
             self._originT,
             self.lower,
             self.upper,
@@ -234,7 +236,6 @@ class GaussNewtonSolver(Solver):
             np.ascontiguousarray(kin._fpoint[:, :, 0]),
             kin._axis,
             kin.ancestry,
-            kin._QT,
             self._joint_group.astype(np.int64),
             self._row_group.astype(np.int64),
         )
@@ -290,12 +291,15 @@ class GaussNewtonSolver(Solver):
             raise RetargetError("internal: collision pairs span several groups")  # pragma: no cover
 
     def points(self, q: np.ndarray) -> np.ndarray:
-        """Frame positions at ``q`` (root frame) [m]."""
-        return self.kin.positions(q)
+        """Frame positions at ``q`` (root frame) [m] (those of the last solve's answer are kept, not recomputed)."""
+        q = np.asarray(q, dtype=float)
+        if self._last is not None and q.tobytes() == self._last[0]:
+            return self._last[1].copy()
+        return self.kin.positions(q).copy()
 
     def vectors(self, q: np.ndarray) -> np.ndarray:
         """The terms' robot vectors ``p_a - p_b`` (T, 3) [m] at ``q``."""
-        return (self.kin.positions(q).T @ self._S - self._originT).T
+        return (self.points(q).T @ self._S - self._originT).T
 
     def _residual(
         self, q: np.ndarray, targetsT: np.ndarray, w: np.ndarray, Sw: np.ndarray
@@ -326,14 +330,15 @@ class GaussNewtonSolver(Solver):
         if self.backend == "numpy":
             return self._solve_numpy(targets, q0, q_prev, weights)
         w = self.terms.weights if weights is None else np.asarray(weights, dtype=float)
-        (originT, lo, hi, kin_i, kin_f, basis, fpoint, axis, anc, QT, jg, rg) = self._kargs
+        (ab, originT, lo, hi, kin_i, kin_f, basis, fpoint, axis, anc, jg, rg) = self._kargs
         q = np.empty(self.robot.nq)
+        P = np.empty((len(self.terms.frames), 3))
         it, cost, converged, evals = self._kernel(
             np.asarray(targets, dtype=float),
             np.asarray(q0, dtype=float),
             np.asarray(q_prev, dtype=float),
             w,
-            self._S,
+            ab,
             originT,
             lo,
             hi,
@@ -344,14 +349,16 @@ class GaussNewtonSolver(Solver):
             fpoint,
             axis,
             anc,
-            QT,
+            len(self.terms.frames),
             jg,
             rg,
             self._n_groups,
             self._kcfg,
             self.config.max_iters,
             q,
+            P,
         )
+        self._last = (q.tobytes(), P)
         return q, SolveStats(int(it), float(cost), bool(converged), int(evals))
 
     def _solve_numpy(
