@@ -94,8 +94,12 @@ def test_bad_input_and_choices():
         load_retargeter("allegro_right", "gripper")
     with pytest.raises(UnknownChoiceError, match="placo"):
         load_retargeter("allegro_right", solver="nope")
-    with pytest.raises(RetargetError):
-        load_retargeter("panda_arm")
+    with pytest.raises(UnknownChoiceError, match="arm"):
+        load_retargeter("panda_arm", "vector")
+    from dexshare.retarget.arm import ArmRetargeter
+
+    with pytest.raises(RetargetError, match="not an arm"):
+        ArmRetargeter(rt.robot, rt.config)
 
 
 def test_gripper_aperture():

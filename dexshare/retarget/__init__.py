@@ -2,7 +2,7 @@
 
 ``load_retargeter(robot, method=...)`` builds one: ``vector``, ``position``, ``dexpilot`` for dexterous hands
 (``allegro_right``, ``allegro_left``, ``human_hand``), ``gripper`` for parallel grippers (``panda_gripper``),
-an arm (``panda_arm``) is not supported yet.
+``arm`` for an arm with a gripper (``panda_arm``: wrist delta -> end-effector target -> arm IK).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ __all__ = [
 ]
 
 _DEFAULT_METHOD = {"hand": "vector", "gripper": "gripper", "arm": "arm"}
-_KIND_METHODS = {"hand": ("vector", "position", "dexpilot"), "gripper": ("gripper",), "arm": ()}
+_KIND_METHODS = {"hand": ("vector", "position", "dexpilot"), "gripper": ("gripper",), "arm": ("arm",)}
 
 
 def default_method(kind: str) -> str:
@@ -52,13 +52,6 @@ def load_retargeter(robot: Any, method: str | None = None, **options: Any) -> Re
     from dexshare.robot.model import RobotModel
 
     model = robot if isinstance(robot, RobotModel) else load_robot(robot)
-    if model.kind == "arm":
-        from dexshare.errors import RetargetError
-
-        raise RetargetError(
-            f"robot {model.name!r} is an arm: the arm IK retargeter is not implemented yet; valid robots: "
-            "hands (vector, position, dexpilot) and grippers (gripper)"
-        )
     valid = _KIND_METHODS[model.kind]
     method = method or _DEFAULT_METHOD[model.kind]
     if method not in valid:
@@ -72,6 +65,10 @@ def load_retargeter(robot: Any, method: str | None = None, **options: Any) -> Re
         from dexshare.retarget.hand import HandRetargeter
 
         return HandRetargeter(model, config)
+    if model.kind == "arm":
+        from dexshare.retarget.arm import ArmRetargeter
+
+        return ArmRetargeter(model, config)
     from dexshare.retarget.gripper import GripperRetargeter
 
     return GripperRetargeter(model, config)

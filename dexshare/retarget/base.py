@@ -15,7 +15,7 @@ from dexshare.retarget.solver import SOLVERS, SolverConfig
 if TYPE_CHECKING:
     from dexshare.robot.model import RobotModel
 
-METHODS = ("vector", "position", "dexpilot", "gripper")
+METHODS = ("vector", "position", "dexpilot", "gripper", "arm")
 
 
 @dataclass(frozen=True)
@@ -24,6 +24,7 @@ class RetargetConfig:
 
     Attributes:
         method: ``vector``, ``position``, ``dexpilot`` (dexterous hands), ``gripper`` (parallel grippers),
+            ``arm`` (an arm with a gripper: wrist delta -> end-effector target -> arm IK),
         solver: ``gn`` (pinocchio Gauss-Newton, default) or ``placo``.
         mirror: mirror keypoints of the other hand instead of raising :class:`HandednessError`.
         scaling: robot length / human length; ``None`` takes ``robot.yaml``'s ``scaling``.
@@ -33,6 +34,9 @@ class RetargetConfig:
             closer than ``pinch_on_m`` and stops when they are farther than ``pinch_off_m`` [m].
         pinch_distance_m: target distance [m] between the robot's tip frames of a pinching pair.
         pinch_weight: weight of a pinching pair's term relative to the others.
+        R_world_ref: (3, 3) rotation from the keypoints' reference frame (the camera, for an estimator) to the
+            robot's world frame, applied to the wrist delta ``[dp, dr]``; ``None`` is the identity.
+        translation_scale: robot metres per human metre of wrist motion.
 
     """
 
@@ -46,6 +50,8 @@ class RetargetConfig:
     pinch_off_m: float = 0.045
     pinch_distance_m: float = 0.0
     pinch_weight: float = 5.0
+    R_world_ref: tuple[tuple[float, float, float], ...] | None = None
+    translation_scale: float = 1.0
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -60,6 +66,14 @@ class RetargetConfig:
             raise InvalidFieldError("pinch_distance_m", self.pinch_distance_m, "a distance >= 0 [m]")
         if not (np.isfinite(self.pinch_weight) and self.pinch_weight > 0):
             raise InvalidFieldError("pinch_weight", self.pinch_weight, "a positive weight")
+        if self.R_world_ref is not None:
+            R = np.asarray(self.R_world_ref, dtype=float)
+            if R.shape != (3, 3) or not np.all(np.isfinite(R)) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6):
+                raise InvalidFieldError("R_world_ref", self.R_world_ref, "None or a 3x3 rotation matrix")
+            if np.linalg.det(R) < 0:
+                raise InvalidFieldError("R_world_ref", self.R_world_ref, "a proper rotation (det +1), not a reflection")
+        if not (np.isfinite(self.translation_scale) and self.translation_scale > 0):
+            raise InvalidFieldError("translation_scale", self.translation_scale, "a positive scale")
 
 
 @dataclass(frozen=True)
@@ -98,7 +112,8 @@ class Retargeter(abc.ABC):
         self.side = robot.side if robot.side in ("left", "right") else "right"
         from dexshare.retarget.wrist import WristDelta
 
-        self.wrist = WristDelta()
+        R_world_ref = None if config.R_world_ref is None else np.asarray(config.R_world_ref, dtype=float)
+        self.wrist = WristDelta(R_world_ref, config.translation_scale)
         self.q = robot.neutral()
 
     @property
@@ -136,6 +151,10 @@ class Retargeter(abc.ABC):
     def hold(self) -> RetargetResult:
         """The last command again, flagged ``tracking_lost`` (for frames without a hand), with a zero wrist delta."""
         return self._result(self.q, np.zeros(0), (), np.zeros(6), {"tracking_lost": True, "held": True})
+
+    def action_for(self, q: np.ndarray, delta: np.ndarray) -> np.ndarray:
+        """The action of README "Conventions" for joints ``q`` and a wrist delta ``[dp, dr]`` (6)."""
+        return np.concatenate([np.asarray(delta, dtype=float), self._action_tail(self.robot.check_q(q))])
 
     def _result(
         self, q: np.ndarray, error: np.ndarray, targets: tuple[str, ...], delta: np.ndarray, info: dict[str, Any]

@@ -23,6 +23,12 @@ CLOSED_M = 0.02
 OPEN_M = 0.10
 
 
+def aperture_fraction(d: float) -> tuple[float, bool]:
+    """The opening fraction in [0, 1] for a human thumb-index tip distance ``d`` [m], and whether it saturated."""
+    u = (d - CLOSED_M) / (OPEN_M - CLOSED_M)
+    return min(max(u, 0.0), 1.0), not 0.0 <= u <= 1.0
+
+
 class GripperRetargeter(Retargeter):
     """Thumb-index aperture -> gripper width (see the module docstring)."""
 
@@ -45,9 +51,7 @@ class GripperRetargeter(Retargeter):
 
     def _retarget(self, kp: HandKeypoints) -> RetargetResult:
         d = float(np.linalg.norm(kp.positions[4] - kp.positions[8]))
-        u = (d - CLOSED_M) / (OPEN_M - CLOSED_M)
-        saturated = not 0.0 <= u <= 1.0
-        u = min(max(u, 0.0), 1.0)
+        u, saturated = aperture_fraction(d)
         target = self.min_width + u * (self.max_width - self.min_width)
         q = np.array([self.robot.lower[0] + (target - self.min_width) / self._per_unit])
         q = np.clip(q, self.robot.lower, self.robot.upper)

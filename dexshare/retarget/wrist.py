@@ -3,7 +3,9 @@
 The delta is ``dp = p_t+1 - p_t`` and ``dr = log(R_t+1 R_t^T)`` (axis-angle), both in the frame the keypoints'
 wrist pose is expressed in (``HandKeypoints.ref_frame``: the camera for an estimator), rotated into the world
 frame by ``R_world_ref``. From a monocular camera the wrist rotation is well measured; its translation is
-approximate (see ``dexshare.hand.mediapipe``: depth from the apparent hand size).
+approximate (see ``dexshare.hand.mediapipe_estimator``: depth from the apparent hand size under assumed
+intrinsics). :func:`apply_delta` applies a delta to a pose (``p' = p + dp``, ``R' = exp([dr]x) R``): the arm
+retargeter integrates the commanded end-effector pose with it.
 """
 
 from __future__ import annotations
@@ -14,10 +16,21 @@ import numpy as np
 
 
 def rotvec(R: np.ndarray) -> np.ndarray:
-    """Axis-angle vector [rad] of a rotation matrix (robust near 0 and pi)."""
-    from scipy.spatial.transform import Rotation
+    """Axis-angle vector [rad] of a rotation matrix (robust near 0 and pi; pinocchio's ``log3``)."""
+    import pinocchio as pin
 
-    return np.asarray(Rotation.from_matrix(R).as_rotvec())
+    return np.asarray(pin.log3(np.asarray(R, dtype=float)))
+
+
+def apply_delta(T_world_ee: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """The pose ``T_world_ee`` moved by a world-frame delta ``[dp (3) [m], dr (3) [rad]]`` (README Conventions)."""
+    import pinocchio as pin
+
+    T = np.array(T_world_ee, dtype=float, copy=True)
+    d = np.asarray(delta, dtype=float)
+    T[:3, 3] = T[:3, 3] + d[:3]
+    T[:3, :3] = pin.exp3(d[3:6]) @ T[:3, :3]
+    return T
 
 
 class WristDelta:

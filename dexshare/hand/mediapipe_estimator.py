@@ -1,0 +1,470 @@
+"""``MediaPipeHandEstimator``: hand keypoints from a video file, a camera or a folder of images (MediaPipe Tasks).
+
+Built on ``mediapipe.tasks.python.vision.HandLandmarker`` (mediapipe 1.2.3): VIDEO running mode for a video file
+or a camera (timestamps strictly increasing, in ms), IMAGE mode for a folder of images. The model bundle is found
+by :func:`dexshare.hand.model_bundle.find_hand_model` (explicit path > ``$DEXSHARE_HAND_MODEL`` > user cache >
+``dexshare models download``).
+
+**Keypoints.** The hand's *shape* comes from MediaPipe's world landmarks (metric, [m], origin at the hand's
+centre, axes aligned with the camera: x right, y down, z forward). Their *position* in the camera frame is
+approximate: a monocular camera does not measure depth, so the translation ``t`` is the least-squares solution
+of ``project(world + t) = image landmarks`` under assumed pinhole intrinsics (``horizontal_fov_deg``, principal
+point at the image centre, or an explicit ``camera_matrix``). Depth therefore scales with the assumed focal
+length and with MediaPipe's estimate of the hand's size (an error of x % in either is about x % in depth); the
+image-plane position and the wrist *rotation* are well measured. The frames carry ``info["reprojection_px"]``
+(RMS residual of that fit). Keypoints are reported in the camera frame (``frame="camera"``); the retargeters
+convert them to the canonical wrist frame, whose pose in the camera, ``T_ref_wrist``, drives the wrist delta
+action (``dexshare.retarget.wrist``).
+
+**Handedness.** Measured with mediapipe 1.2.3 on the shared, non-mirrored recording of a right hand
+(``shared/data/human_hand_video.mp4``): all 621 frames are labelled ``Right``, and the world landmarks are
+geometrically a right hand (fitted as a right hand, every fingertip lies on the palm side of its MCP: the fingers
+curl into the palm; fitted as a left hand they would bend backwards by up to 8 cm). So the label describes the
+hand *as it appears in the image given to MediaPipe*. The rule used here:
+
+- ``mirrored_input=False`` (default; a video file, a world-facing camera, unflipped frames): the label is the
+  operator's hand;
+- ``mirrored_input=True`` (a selfie-view stream that was flipped left-right, as webcam previews often are): the
+  image shows the mirror image of the hand, so both the label and the geometry are mirrored back (the side
+  flips and the camera-frame x flips: ``HandKeypoints.mirrored``).
+
+Every detected hand also gets ``info["geometric_side"]`` (the side whose fit makes the fingers curl into the
+palm) and ``info["handedness_agrees"]``; the label decides ``side``.
+
+**No hand** gives ``HandFrame(keypoints=None)``, never zeros. A video that cannot be opened, or that ends before
+the frame count in its header (truncated), raises :class:`VideoSourceError` naming the file and the frame; a
+camera index that does not open raises it too (never an empty stream).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dexshare.errors import InvalidFieldError, UnknownChoiceError, VideoSourceError
+from dexshare.hand._threads import Prefetch
+from dexshare.hand.estimator import HandEstimator, HandFrame
+from dexshare.hand.keypoints import HandKeypoints
+
+IMAGE_SUFFIXES = (".bmp", ".jpeg", ".jpg", ".png", ".tif", ".tiff", ".webp")
+MODES = ("video", "image")
+SIDE_FILTERS = ("any", "left", "right")
+_TIPS = np.array([8, 12, 16, 20])
+_MCPS = np.array([5, 9, 13, 17])
+
+
+@dataclass(frozen=True)
+class MediaPipeConfig:
+    """Options of :class:`MediaPipeHandEstimator`.
+
+    Attributes:
+        model_path: the ``hand_landmarker.task`` bundle; ``None`` looks it up (see the module docstring).
+        mirrored_input: the frames are mirror images (selfie view): mirror the label and the geometry back.
+        num_hands: how many hands MediaPipe looks for; the frame reports the best-scored one of ``side``.
+        side: ``any`` (the best-scored hand), or only a ``left`` / ``right`` hand (after normalisation).
+        min_detection_confidence, min_presence_confidence, min_tracking_confidence: MediaPipe's thresholds.
+        horizontal_fov_deg: assumed horizontal field of view [deg] for the camera translation (ignored with
+            ``camera_matrix``).
+        camera_matrix: optional 3x3 intrinsics ``((fx, 0, cx), (0, fy, cy), (0, 0, 1))`` [px].
+        fps: frame rate [Hz] for timestamps where the source has none (image folders, a video without a rate).
+        prefetch: frames decoded ahead by the reader thread (bounded: memory stays constant).
+        max_frames: stop after this many frames (``None``: the whole source).
+
+    """
+
+    model_path: str | None = None
+    mirrored_input: bool = False
+    num_hands: int = 1
+    side: str = "any"
+    min_detection_confidence: float = 0.5
+    min_presence_confidence: float = 0.5
+    min_tracking_confidence: float = 0.5
+    horizontal_fov_deg: float = 60.0
+    camera_matrix: tuple[tuple[float, float, float], ...] | None = None
+    fps: float = 30.0
+    prefetch: int = 4
+    max_frames: int | None = None
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.num_hands, int) and 1 <= self.num_hands <= 4):
+            raise InvalidFieldError("num_hands", self.num_hands, "an integer in 1..4")
+        if self.side not in SIDE_FILTERS:
+            raise UnknownChoiceError("hand side filter", self.side, SIDE_FILTERS)
+        for name in ("min_detection_confidence", "min_presence_confidence", "min_tracking_confidence"):
+            v = getattr(self, name)
+            if not 0.0 <= v <= 1.0:
+                raise InvalidFieldError(name, v, "a confidence in [0, 1]")
+        if not 1.0 < self.horizontal_fov_deg < 179.0:
+            raise InvalidFieldError("horizontal_fov_deg", self.horizontal_fov_deg, "a field of view in (1, 179) deg")
+        if self.camera_matrix is not None:
+            K = np.asarray(self.camera_matrix, dtype=float)
+            if K.shape != (3, 3) or not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0:
+                raise InvalidFieldError("camera_matrix", self.camera_matrix, "3x3 intrinsics with fx, fy > 0 [px]")
+        if not (math.isfinite(self.fps) and self.fps > 0):
+            raise InvalidFieldError("fps", self.fps, "a positive frame rate [Hz]")
+        if not (isinstance(self.prefetch, int) and self.prefetch >= 1):
+            raise InvalidFieldError("prefetch", self.prefetch, "an integer >= 1")
+        if self.max_frames is not None and not (isinstance(self.max_frames, int) and self.max_frames >= 0):
+            raise InvalidFieldError("max_frames", self.max_frames, "None or an integer >= 0")
+
+
+# ---------------------------------------------------------------------------------------------- sources
+def classify_source(source: str | os.PathLike[str] | int) -> tuple[str, Any]:
+    """``("camera", index)``, ``("video", Path)`` or ``("images", Path)``; raise :class:`VideoSourceError`."""
+    if isinstance(source, bool):
+        raise VideoSourceError(repr(source), "not a source; valid: a video file, a camera index, a folder of images")
+    if isinstance(source, int):
+        return "camera", source
+    text = os.fspath(source)
+    if isinstance(text, str) and text.isdigit() and not Path(text).exists():
+        return "camera", int(text)
+    path = Path(text).expanduser()
+    if path.is_dir():
+        return "images", path
+    if path.is_file():
+        return "video", path
+    raise VideoSourceError(
+        str(source),
+        "no such file or folder; valid sources: a video file, a camera index (0, 1, ...), a folder of images",
+    )
+
+
+def read_video(path: str | os.PathLike[str], default_fps: float = 30.0) -> Iterator[tuple[int, float, np.ndarray]]:
+    """Decode a video file: ``(index, timestamp [s], rgb (H, W, 3) uint8)`` per frame.
+
+    Raises:
+        VideoSourceError: the file cannot be opened or decoded (frame 0), or the stream ends before the frame
+            count of its header (truncated: the message names the first missing frame).
+
+    """
+    import cv2
+
+    name = os.fspath(path)
+    cap = cv2.VideoCapture(name)
+    try:
+        if not cap.isOpened():
+            raise VideoSourceError(
+                name, "cannot be opened or decoded as a video (missing, truncated or not a video)", frame=0
+            )
+        fps = float(cap.get(cv2.CAP_PROP_FPS))
+        if not (math.isfinite(fps) and fps > 0):
+            fps = default_fps
+        expected = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+        i = 0
+        while True:
+            ok, bgr = cap.read()
+            if not ok or bgr is None:
+                break
+            yield i, i / fps, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+            i += 1
+        if i == 0:
+            raise VideoSourceError(name, "no frame could be decoded (unreadable or empty video)", frame=0)
+        if expected > 0 and i < expected - 1:
+            raise VideoSourceError(
+                name, f"the stream ended after {i} of the {expected} frames its header announces (truncated)", frame=i
+            )
+    finally:
+        cap.release()
+
+
+def read_camera(index: int) -> Iterator[tuple[int, float, np.ndarray]]:
+    """Frames of camera ``index``: ``(index, monotonic time since the first frame [s], rgb)``.
+
+    Raises:
+        VideoSourceError: the camera does not open, or delivers no frame.
+
+    """
+    import cv2
+
+    cap = cv2.VideoCapture(int(index))
+    try:
+        if not cap.isOpened():
+            raise VideoSourceError(f"camera {index}", "cannot be opened (no such camera, or it is in use)", frame=0)
+        t0 = None
+        i = 0
+        while True:
+            ok, bgr = cap.read()
+            now = time.monotonic()
+            if not ok or bgr is None:
+                if i == 0:
+                    raise VideoSourceError(f"camera {index}", "opened but delivered no frame", frame=0)
+                raise VideoSourceError(f"camera {index}", "stopped delivering frames", frame=i)
+            t0 = now if t0 is None else t0
+            yield i, now - t0, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+            i += 1
+    finally:
+        cap.release()
+
+
+def read_images(folder: str | os.PathLike[str], fps: float = 30.0) -> Iterator[tuple[int, float, np.ndarray]]:
+    """The images of a folder in name order: ``(index, index / fps [s], rgb)``.
+
+    Raises:
+        VideoSourceError: the folder holds no image (the message lists the suffixes), or an image is unreadable.
+
+    """
+    import cv2
+
+    root = Path(folder)
+    files = sorted(p for p in root.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
+    if not files:
+        raise VideoSourceError(str(root), f"no image files; valid suffixes: {', '.join(IMAGE_SUFFIXES)}", frame=0)
+    for i, f in enumerate(files):
+        bgr = cv2.imread(str(f), cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise VideoSourceError(str(f), "cannot be read as an image", frame=i)
+        yield i, i / fps, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def _with_image(it: Iterator[tuple[int, float, np.ndarray]]) -> Iterator[tuple[int, float, np.ndarray, Any]]:
+    """Add MediaPipe's ``mp.Image`` to every frame (built in the reader thread: it copies the pixels)."""
+    import mediapipe as mp
+
+    for index, t, rgb in it:
+        yield index, t, rgb, mp.Image(image_format=mp.ImageFormat.SRGB, data=np.ascontiguousarray(rgb))
+
+
+# ---------------------------------------------------------------------------------------------- geometry
+def geometric_side(world: np.ndarray) -> str:
+    """The side whose canonical fit makes the fingers curl into the palm (see the module docstring).
+
+    Fitted as a right hand (``x ∝ (index MCP - wrist) x (middle MCP - wrist)``), a right hand's fingertips lie
+    on +x (the palm side) of their MCPs; a left hand's on -x.
+    """
+    from dexshare.hand.keypoints import fit_wrist_frame
+
+    T, _ = fit_wrist_frame(world, "right")
+    curl = float(np.mean((world[_TIPS] - world[_MCPS]) @ T[:3, 0]))
+    return "right" if curl >= 0 else "left"
+
+
+def camera_translation(world: np.ndarray, uv: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, float]:
+    """Translation ``t`` [m] so that ``world + t`` projects onto the pixels ``uv`` (21, 2); and the RMS residual [px].
+
+    Linear least squares of ``fx (X + tx) = (u - cx)(Z + tz)``, ``fy (Y + ty) = (v - cy)(Z + tz)`` (world
+    landmark axes aligned with the camera's, as MediaPipe's are).
+    """
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    u, v = uv[:, 0] - cx, uv[:, 1] - cy
+    n = world.shape[0]
+    A = np.zeros((2 * n, 3))
+    b = np.empty(2 * n)
+    A[:n, 0], A[:n, 2], b[:n] = fx, -u, u * world[:, 2] - fx * world[:, 0]
+    A[n:, 1], A[n:, 2], b[n:] = fy, -v, v * world[:, 2] - fy * world[:, 1]
+    t = np.linalg.lstsq(A, b, rcond=None)[0]
+    P = world + t
+    z = np.where(np.abs(P[:, 2]) > 1e-9, P[:, 2], 1e-9)
+    res = np.concatenate([fx * P[:, 0] / z - u, fy * P[:, 1] / z - v])
+    return t, float(np.sqrt(np.mean(res**2)))
+
+
+# ---------------------------------------------------------------------------------------------- estimator
+class MediaPipeHandEstimator(HandEstimator):
+    """Hand keypoints from MediaPipe's HandLandmarker (Tasks API); see the module docstring.
+
+    Args:
+        source: a video file, a camera index (``0`` or ``"0"``), a folder of images, or ``None`` to call
+            :meth:`estimate` on your own frames (``mode`` then says VIDEO or IMAGE running mode).
+        config: :class:`MediaPipeConfig`; keyword ``options`` override its fields.
+        mode: for ``source=None`` only: ``video`` (timestamps must increase) or ``image``.
+
+    Raises:
+        VideoSourceError: the source does not exist or is not a valid kind.
+        HandModelNotFoundError: no model bundle (the message names every place looked at).
+
+    """
+
+    def __init__(
+        self,
+        source: str | os.PathLike[str] | int | None = None,
+        config: MediaPipeConfig | None = None,
+        *,
+        mode: str = "video",
+        **options: Any,
+    ) -> None:
+        from dataclasses import fields, replace
+
+        from dexshare.errors import UnknownFieldError
+        from dexshare.hand.model_bundle import find_hand_model
+
+        names = [f.name for f in fields(MediaPipeConfig)]
+        for key in options:
+            if key not in names:
+                raise UnknownFieldError(key, names)
+        self.config = replace(config or MediaPipeConfig(), **options)
+        if source is None:
+            if mode not in MODES:
+                raise UnknownChoiceError("running mode", mode, MODES)
+            self.kind, self.location = "frames", None
+        else:
+            self.kind, self.location = classify_source(source)
+            mode = "image" if self.kind == "images" else "video"
+        self.mode = mode
+        self.source = source
+        self.model_path = find_hand_model(self.config.model_path)
+        from mediapipe.tasks.python import vision
+        from mediapipe.tasks.python.core.base_options import BaseOptions
+
+        running = vision.RunningMode.VIDEO if mode == "video" else vision.RunningMode.IMAGE
+        c = self.config
+        opts = vision.HandLandmarkerOptions(
+            base_options=BaseOptions(model_asset_path=str(self.model_path)),
+            running_mode=running,
+            num_hands=c.num_hands,
+            min_hand_detection_confidence=c.min_detection_confidence,
+            min_hand_presence_confidence=c.min_presence_confidence,
+            min_tracking_confidence=c.min_tracking_confidence,
+        )
+        self._landmarker: Any = vision.HandLandmarker.create_from_options(opts)
+        self._last_ms = -1
+        self._prefetch: Prefetch | None = None
+        self._K_cache: dict[tuple[int, int], np.ndarray] = {}
+        #: Seconds spent inside MediaPipe's ``detect*`` calls so far (the benchmark's raw figure).
+        self.detect_seconds = 0.0
+
+    # ------------------------------------------------------------------------------------------ frames
+    def _reader(self) -> Iterator[tuple[int, float, np.ndarray]]:
+        loc = self.location
+        if self.kind == "video" and loc is not None:
+            return read_video(loc, self.config.fps)
+        if self.kind == "camera" and loc is not None:
+            return read_camera(int(loc))
+        if self.kind == "images" and loc is not None:
+            return read_images(loc, self.config.fps)
+        raise VideoSourceError("(none)", "this estimator has no source; call estimate(rgb, timestamp) instead")
+
+    def frames(self) -> Iterator[HandFrame]:
+        """Decode (in a background thread, ``prefetch`` frames ahead) and estimate every frame of the source."""
+        reader = self._reader()
+        if self.kind == "camera":  # open the camera now: a camera that does not open is an error, not an empty stream
+            first = next(reader)
+            reader = _chain_first(first, reader)
+        prefetch = Prefetch(_with_image(reader), self.config.prefetch)
+        self._prefetch = prefetch
+        limit = self.config.max_frames
+        try:
+            for n, (index, t, rgb, image) in enumerate(prefetch):
+                if limit is not None and n >= limit:
+                    return
+                yield self._estimate(rgb, t, index, image)
+        finally:
+            prefetch.close()
+            self._prefetch = None
+
+    def estimate(self, rgb: np.ndarray, timestamp: float, index: int = 0) -> HandFrame:
+        """Estimate the hand in one RGB image (H, W, 3) uint8 taken at ``timestamp`` [s].
+
+        In VIDEO mode timestamps must increase (MediaPipe tracks the hand between frames); two frames within the
+        same millisecond get consecutive millisecond stamps.
+        """
+        return self._estimate(rgb, timestamp, index, None)
+
+    def _estimate(self, rgb: np.ndarray, timestamp: float, index: int, image: Any) -> HandFrame:
+        import mediapipe as mp
+
+        arr = np.asarray(rgb)
+        if arr.ndim != 3 or arr.shape[2] != 3 or arr.dtype != np.uint8:
+            raise VideoSourceError(
+                str(self.source), f"expected an RGB image (H, W, 3) uint8, got {arr.shape} {arr.dtype}", frame=index
+            )
+        if not math.isfinite(timestamp):
+            raise InvalidFieldError("timestamp", timestamp, "a finite time [s]")
+        if image is None:
+            image = mp.Image(image_format=mp.ImageFormat.SRGB, data=np.ascontiguousarray(arr))
+        t0 = time.perf_counter()
+        if self.mode == "video":
+            ms = round(timestamp * 1000.0)
+            if ms <= self._last_ms:
+                if timestamp * 1000.0 < self._last_ms - 0.5:
+                    raise InvalidFieldError(
+                        "timestamp", timestamp, f"a time after the previous frame's {self._last_ms} ms"
+                    )
+                ms = self._last_ms + 1
+            self._last_ms = ms
+            result = self._landmarker.detect_for_video(image, ms)
+        else:
+            result = self._landmarker.detect(image)
+        self.detect_seconds += time.perf_counter() - t0
+        return self._frame(result, arr.shape[1], arr.shape[0], timestamp, index)
+
+    def _K(self, width: int, height: int) -> np.ndarray:
+        key = (width, height)
+        if key not in self._K_cache:
+            if self.config.camera_matrix is not None:
+                self._K_cache[key] = np.asarray(self.config.camera_matrix, dtype=float)
+            else:
+                f = (width / 2.0) / math.tan(math.radians(self.config.horizontal_fov_deg) / 2.0)
+                self._K_cache[key] = np.array([[f, 0.0, width / 2.0], [0.0, f, height / 2.0], [0.0, 0.0, 1.0]])
+        return self._K_cache[key]
+
+    def _frame(self, result: Any, width: int, height: int, timestamp: float, index: int) -> HandFrame:
+        info: dict[str, Any] = {"hands": len(result.hand_world_landmarks), "mode": self.mode}
+        best: HandKeypoints | None = None
+        for k, world_lm in enumerate(result.hand_world_landmarks):
+            category = result.handedness[k][0]
+            label = str(category.category_name).lower()
+            if label not in ("left", "right"):
+                continue
+            world = np.array([[p.x, p.y, p.z] for p in world_lm], dtype=float)
+            image_lm = result.hand_landmarks[k]
+            uv = np.array([[p.x * width, p.y * height] for p in image_lm], dtype=float)
+            vis = [p.visibility if p.visibility is not None else p.presence for p in image_lm]
+            conf = None if any(v is None for v in vis) else np.clip(np.asarray(vis, dtype=float), 0.0, 1.0)
+            t, res_px = camera_translation(world, uv, self._K(width, height))
+            geo = geometric_side(world)
+            kp = HandKeypoints(
+                world + t,
+                frame="camera",
+                side=label,  # type: ignore[arg-type]
+                confidence=conf,
+                timestamp=timestamp,
+                info={
+                    "handedness_label": category.category_name,
+                    "handedness_score": float(category.score),
+                    "reprojection_px": res_px,
+                    "depth_m": float(t[2]),
+                    "translation": "approximate: least-squares reprojection of the world landmarks, assumed intrinsics",
+                    "per_point_confidence": conf is not None,
+                },
+            )
+            if self.config.mirrored_input:
+                kp = kp.mirrored()
+                geo = "left" if geo == "right" else "right"
+            kp.info["geometric_side"] = geo
+            kp.info["handedness_agrees"] = geo == kp.side
+            if self.config.side != "any" and kp.side != self.config.side:
+                continue
+            if best is None or kp.info["handedness_score"] > best.info["handedness_score"]:
+                best = kp
+        if best is not None:
+            info["handedness_score"] = best.info["handedness_score"]
+        return HandFrame(index, float(timestamp), best, info)
+
+    def close(self) -> None:
+        """Stop the reader thread and release MediaPipe."""
+        if self._prefetch is not None:
+            self._prefetch.close()
+            self._prefetch = None
+        lm, self._landmarker = self._landmarker, None
+        if lm is not None:
+            lm.close()
+
+    def __del__(self) -> None:  # mediapipe's own __del__ fails at interpreter exit; close while we still can
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+def _chain_first(
+    first: tuple[int, float, np.ndarray], rest: Iterator[tuple[int, float, np.ndarray]]
+) -> Iterator[tuple[int, float, np.ndarray]]:
+    yield first
+    yield from rest
