@@ -3,6 +3,9 @@
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
 from dexshare.retarget import SolverConfig, load_retargeter
@@ -134,6 +137,8 @@ def test_solver_config_rejects_bad_values():
         SolverConfig(mu_down=1.0)
     with pytest.raises(InvalidFieldError, match="max_iters"):
         SolverConfig(max_iters=0)
+    with pytest.raises(InvalidFieldError, match="damping"):
+        SolverConfig(damping=0.0)
 
 
 @pytest.mark.parametrize(
@@ -159,3 +164,23 @@ def test_backend_choice():
         load_retargeter("allegro_right", self_collision=True, solver_config=SolverConfig(backend="numba"))
     with pytest.raises(UnknownChoiceError, match="numba"):
         SolverConfig(backend="cuda")
+
+
+_BACKEND_RT: dict = {}
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    backend=st.sampled_from(["numba", "numpy"]),
+    robot=st.sampled_from(["human_hand", "allegro_left"]),
+    scale=st.sampled_from([0.0, 1e-6, 0.1, 10.0]),
+    noise=arrays(np.float64, (21, 3), elements=st.floats(-1.0, 1.0)),
+)
+def test_any_finite_keypoints_give_joints_within_limits(backend, robot, scale, noise):
+    key = (backend, robot)
+    if key not in _BACKEND_RT:
+        _BACKEND_RT[key] = load_retargeter(robot, "vector", mirror=True, solver_config=SolverConfig(backend=backend))
+    rt = _BACKEND_RT[key]
+    res = rt.retarget(noise * scale)
+    assert np.all(np.isfinite(res.q)) and rt.robot.within_limits(res.q, tol=0.0)
+    assert np.all(np.isfinite(res.error))

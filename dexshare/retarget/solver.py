@@ -54,7 +54,7 @@ class SolverConfig:
         rtol, atol: (``gn``) stop when the cost decrease of an accepted step, or the one the Gauss-Newton model
             predicts for the next step, is below ``rtol * cost + atol`` [m^2].
         smooth_weight: weight of ``||q - q_prev||^2`` [m^2/rad^2] (temporal smoothness, part of the objective).
-        damping: initial Levenberg-Marquardt damping [m^2/rad^2].
+        damping: constant Levenberg-Marquardt damping [m^2/rad^2] added to the normal equations (> 0).
         collision_weight: weight of the finger self-collision penalty (0 turns it off).
         collision_margin: minimum distance [m] kept between the fingertip frames of different fingers.
         max_step: largest joint step [rad] of one Gauss-Newton iteration (a trust region).
@@ -86,7 +86,9 @@ class SolverConfig:
             raise UnknownChoiceError("gn solver backend", self.backend, BACKENDS)
         if not (isinstance(self.max_iters, int) and self.max_iters >= 1):
             raise InvalidFieldError("max_iters", self.max_iters, "an integer >= 1")
-        for name in ("tol", "smooth_weight", "damping", "collision_weight", "collision_margin", "max_step", "rtol"):
+        if not (np.isfinite(self.damping) and self.damping > 0):
+            raise InvalidFieldError("damping", self.damping, "a finite number > 0 (keeps H positive definite)")
+        for name in ("tol", "smooth_weight", "collision_weight", "collision_margin", "max_step", "rtol"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
                 raise InvalidFieldError(name, value, "a finite number >= 0")
@@ -358,6 +360,8 @@ class GaussNewtonSolver(Solver):
             q,
             P,
         )
+        if not np.all(np.isfinite(q)):  # cannot happen with finite targets; never hand out a non-finite command
+            raise RetargetError(f"gn solver: non-finite joints {q} from targets {np.asarray(targets).tolist()}")
         self._last = (q.tobytes(), P)
         return q, SolveStats(int(it), float(cost), bool(converged), int(evals))
 
