@@ -36,17 +36,11 @@ class LazyGroup(click.Group):
 # Sub-commands of `dexshare`, one line each; layers add theirs here.
 COMMANDS: dict[str, str] = {
     "bench": "dexshare.cli.bench:bench",
-    "calibrate": "dexshare.cli.calibrate:calibrate",
-    "collect": "dexshare.cli.learn:collect",
     "demo": "dexshare.cli.demo:demo",
-    "downstream": "dexshare.cli.learn:downstream",
     "models": "dexshare.cli.retarget:models",
     "robots": "dexshare.cli.robots:robots",
     "retarget": "dexshare.cli.retarget:retarget",
-    "study": "dexshare.cli.learn:study",
     "tasks": "dexshare.cli.tasks:tasks",
-    "teleop": "dexshare.cli.teleop:teleop",
-    "train": "dexshare.cli.learn:train",
     "viz": "dexshare.cli.viz:viz",
 }
 
@@ -56,10 +50,8 @@ BENCHMARKS: dict[str, str] = {
     "dataset": "dexshare.learn.cli:bench_dataset",
     "blend": "dexshare.cli.bench_blend:bench_blend",
     "fk": "dexshare.cli.bench:bench_fk",
-    "operators": "dexshare.cli.calibrate:bench_operators",
     "train": "dexshare.cli.bench_blend:bench_train",
     "retarget": "dexshare.cli.bench_retarget:bench_retarget",
-    "teleop": "dexshare.cli.teleop:bench_teleop",
     "video": "dexshare.cli.bench_video:bench_video",
     "viz": "dexshare.cli.viz:bench_viz",
 }
