@@ -407,3 +407,12 @@ class OperatorActionError(DexshareError, ValueError):
         self.value = value
         self.expected = expected
         super().__init__(f"{what}: got {value}; expected {expected}")
+
+
+# ----------------------------------------------------------------- learn: simulated operators, calibration
+class CalibrationError(DexshareError, ValueError):
+    """A vision-noise calibration cannot be measured or read (the message says how to make one)."""
+
+
+class ReplayError(DexshareError, ValueError):
+    """A recorded keypoint stream cannot be replayed (wrong shape, too short, asked past its end)."""

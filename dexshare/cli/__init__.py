@@ -36,6 +36,7 @@ class LazyGroup(click.Group):
 # Sub-commands of `dexshare`, one line each; layers add theirs here.
 COMMANDS: dict[str, str] = {
     "bench": "dexshare.cli.bench:bench",
+    "calibrate": "dexshare.cli.calibrate:calibrate",
     "demo": "dexshare.cli.demo:demo",
     "models": "dexshare.cli.retarget:models",
     "robots": "dexshare.cli.robots:robots",
@@ -50,6 +51,7 @@ BENCHMARKS: dict[str, str] = {
     "dataset": "dexshare.learn.cli:bench_dataset",
     "blend": "dexshare.cli.bench_blend:bench_blend",
     "fk": "dexshare.cli.bench:bench_fk",
+    "operators": "dexshare.cli.calibrate:bench_operators",
     "train": "dexshare.cli.bench_blend:bench_train",
     "retarget": "dexshare.cli.bench_retarget:bench_retarget",
     "video": "dexshare.cli.bench_video:bench_video",

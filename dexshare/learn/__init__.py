@@ -11,6 +11,11 @@ from typing import Any
 
 _LAZY: dict[str, str] = {
     "ActionReplayOperator": "dexshare.learn.operators",
+    "BCProxyOperator": "dexshare.learn.proxy",
+    "ReplayOperator": "dexshare.learn.proxy",
+    "SimulatedHuman": "dexshare.learn.human",
+    "SkillLevel": "dexshare.learn.human",
+    "calibrated_noise": "dexshare.learn.calibration",
     "DatasetWriter": "dexshare.learn.dataset",
     "DexshareDataset": "dexshare.learn.dataset",
     "EpisodeInfo": "dexshare.learn.dataset",

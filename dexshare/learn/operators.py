@@ -294,6 +294,24 @@ _REGISTRY.register("noisy_pilot", NoisyPilot)
 _REGISTRY.register("laggy_pilot", LaggyPilot)
 
 
+def _lazy(path: str) -> Callable[..., Operator]:
+    """A factory that imports ``module:Class`` when first called (those modules import this one)."""
+
+    def factory(**kwargs: Any) -> Operator:
+        import importlib
+
+        module, attr = path.split(":")
+        cls: Callable[..., Operator] = getattr(importlib.import_module(module), attr)
+        return cls(**kwargs)
+
+    return factory
+
+
+_REGISTRY.register("simulated_human", _lazy("dexshare.learn.human:SimulatedHuman"))
+_REGISTRY.register("bc_proxy", _lazy("dexshare.learn.proxy:BCProxyOperator"))
+_REGISTRY.register("replay", _lazy("dexshare.learn.proxy:ReplayOperator"))
+
+
 def register_operator(name: str, factory: Callable[..., Operator]) -> Callable[..., Operator]:
     """Register an operator class (or factory) under ``name`` (duplicates are rejected)."""
     return _REGISTRY.register(name, factory)

@@ -1,0 +1,318 @@
+"""Vision-noise calibration: measure a real hand tracker on a real video, as a :class:`VisionNoise`.
+
+``dexshare calibrate --video ../shared/data/human_hand_video.mp4 --json`` runs the SDK's
+:class:`~dexshare.hand.mediapipe_estimator.MediaPipeHandEstimator` over every frame and measures:
+
+- **dropout rate** (``dropout_prob``): the fraction of frames without a hand (MediaPipe's thresholds at their
+  defaults); the mean length of the runs of lost frames is reported too (``VisionNoise`` draws dropouts
+  independently per frame).
+- **jitter** (``jitter_m``): the high-frequency residual of MediaPipe's *world landmarks* (the metric hand
+  shape, hand-centred: each frame's centroid removed) after removing the smooth motion with a centred
+  Savitzky-Golay fit (``window`` frames, polynomial order 2) on every coordinate of every keypoint, over each
+  run of consecutive detected frames. For white noise of standard deviation σ the residual's standard deviation
+  is ``σ sqrt(1 - h0)`` (``h0`` the filter's centre tap), so the residual's is divided by ``sqrt(1 - h0)``.
+  Any real motion faster than the fit also lands in the residual, so this is an upper bound of the
+  per-frame noise; MediaPipe's own temporal tracking makes part of its error slow, which a high-pass measure
+  does not see. The residuals at other windows are reported (``jitter_by_window_m``) to show the sensitivity.
+- **depth error** (``depth_bias_m``): monocular depth is inferred from the hand's apparent size, so the relative
+  frame-to-frame variation of the hand's measured size (the sum of its 20 bone lengths, which a real hand
+  keeps constant) is a relative depth error; ``depth_bias_m`` is that relative standard deviation times the
+  estimator's median depth on the video. ``VisionNoise`` applies it as a constant offset along the camera z,
+  which cancels in the wrist *deltas* the SDK turns into actions (only the wrist-frame fit sees it).
+- **lag** (``lag_frames``, at the control rate): the mean time spent in MediaPipe per frame on this machine's
+  one core, plus half a video frame interval (a frame waits on average half an interval for the next control
+  tick), in control steps (rounded): ``round((detect_s + 0.5 / fps) * control_hz)``. Camera exposure and
+  transfer latency are not measurable from a file and are not included.
+
+Also measured and reported, but not representable in ``VisionNoise`` (its jitter is independent per keypoint):
+the jitter of the estimator's camera-frame wrist *position* per axis (``wrist_translation_jitter_m``: the
+translation is fitted by reprojection, so its depth component is much noisier than the shape).
+
+The committed result is ``dexshare/learn/calibration.json`` (``dexshare calibrate ... --write``);
+:func:`calibrated_noise` reads it (``SimulatedHuman(noise="calibrated")``). The lag depends on the machine that
+ran the command; the other figures only on the video, the model and mediapipe's version.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dexshare.errors import CalibrationError, InvalidFieldError
+from dexshare.hand.estimator import HandFrame
+from dexshare.hand.synthetic import VisionNoise
+
+__all__ = [
+    "CALIBRATION_PATH",
+    "Calibration",
+    "calibrate_video",
+    "calibrated_noise",
+    "load_calibration",
+    "measure_frames",
+]
+
+#: The committed calibration (written by ``dexshare calibrate --video ... --write``).
+CALIBRATION_PATH = Path(__file__).with_name("calibration.json")
+#: Bones of the hand (keypoint index pairs): wrist to each finger base, then along each finger.
+BONES = (
+    (0, 1), (1, 2), (2, 3), (3, 4), (0, 5), (5, 6), (6, 7), (7, 8), (0, 9), (9, 10), (10, 11), (11, 12),
+    (0, 13), (13, 14), (14, 15), (15, 16), (0, 17), (17, 18), (18, 19), (19, 20),
+)  # fmt: skip
+WINDOWS = (5, 7, 9, 15)
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A measured vision-noise calibration.
+
+    Attributes:
+        noise: the :class:`VisionNoise` (``lag_frames`` at ``control_hz``).
+        control_hz: the control rate the lag was converted to [Hz].
+        lag_s: the lag [s] before conversion.
+        measured: every figure measured (frames, detections, jitter by window, wrist translation jitter, hand
+            size variation, depth, detect time, dropout runs).
+        source: what was measured (video name, size, sha256, frames, fps; mediapipe version).
+        method: the measurement settings (window, polynomial order, formulae).
+
+    """
+
+    noise: VisionNoise
+    control_hz: float
+    lag_s: float
+    measured: dict[str, Any] = field(default_factory=dict)
+    source: dict[str, Any] = field(default_factory=dict)
+    method: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (the layout of ``calibration.json``)."""
+        return {
+            "vision_noise": asdict(self.noise),
+            "control_hz": self.control_hz,
+            "lag_s": self.lag_s,
+            "measured": self.measured,
+            "source": self.source,
+            "method": self.method,
+        }
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, stop)`` of the runs of True in a boolean array."""
+    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
+
+
+def _jitter(shapes: np.ndarray, detected: np.ndarray, window: int, order: int = 2) -> tuple[float, int]:
+    """White-noise-equivalent standard deviation [m] of the Savitzky-Golay residual, and the samples used."""
+    from scipy.signal import savgol_coeffs, savgol_filter
+
+    h0 = float(savgol_coeffs(window, order)[window // 2])
+    res = []
+    for a, b in _runs(detected):
+        if b - a < window:
+            continue
+        seg = shapes[a:b]
+        r = seg - savgol_filter(seg, window, order, axis=0, mode="interp")
+        res.append(r[window // 2 : len(r) - window // 2].reshape(-1))  # centred fits only
+    if not res:
+        return float("nan"), 0
+    all_res = np.concatenate(res)
+    return float(np.std(all_res) / np.sqrt(1.0 - h0)), int(all_res.size)
+
+
+def measure_frames(
+    frames: Iterable[HandFrame],
+    fps: float,
+    *,
+    window: int = 5,
+    control_hz: float = 20.0,
+    detect_s_per_frame: float | None = None,
+) -> Calibration:
+    """Measure a stream of estimator frames (see the module docstring).
+
+    Args:
+        frames: the estimator's frames in order (``keypoints=None`` where no hand was found); camera-frame
+            keypoints whose ``positions - centroid`` is the estimator's metric hand shape.
+        fps: the stream's frame rate [Hz].
+        window: Savitzky-Golay window [frames] of the jitter measure (odd, >= 5).
+        control_hz: control rate [Hz] the lag is converted to.
+        detect_s_per_frame: mean estimator time per frame [s]; ``None``: lag_frames = 0 and lag_s = the half
+            frame interval only (said in ``measured["lag_note"]``).
+
+    Raises:
+        CalibrationError: too few detected frames to fit ``window``.
+        InvalidFieldError: a setting out of range.
+
+    """
+    if isinstance(window, bool) or not isinstance(window, int) or window < 5 or window % 2 == 0:
+        raise InvalidFieldError("window", window, "an odd number of frames >= 5")
+    for name, value in (("fps", fps), ("control_hz", control_hz)):
+        if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+            raise InvalidFieldError(name, value, "a positive rate [Hz]")
+    shapes, wrists, depths, sizes, detected = [], [], [], [], []
+    for frame in frames:
+        kp = frame.keypoints
+        detected.append(kp is not None)
+        if kp is None:
+            shapes.append(np.full((21, 3), np.nan))
+            wrists.append(np.full(3, np.nan))
+            sizes.append(np.nan)
+            continue
+        p = np.asarray(kp.positions, dtype=float)
+        shapes.append(p - p.mean(axis=0))
+        wrists.append(p[0].copy())
+        sizes.append(float(sum(np.linalg.norm(p[i] - p[j]) for i, j in BONES)))
+        depth = kp.info.get("depth_m")
+        if depth is not None:
+            depths.append(float(depth))
+    det = np.array(detected, dtype=bool)
+    n, n_det = len(det), int(det.sum())
+    if n_det < window:
+        raise CalibrationError(
+            f"only {n_det} of {n} frames have a hand; the jitter measure needs at least window={window} "
+            "consecutive detected frames (valid input: a video in which the hand is visible)"
+        )
+    S, W, L = np.array(shapes), np.array(wrists), np.array(sizes)
+    jitter, samples = _jitter(S.reshape(n, 63), det, window)
+    by_window = {str(w): round(_jitter(S.reshape(n, 63), det, w)[0], 6) for w in WINDOWS if w <= n_det}
+    wrist_jitter = [round(_jitter(W[:, [k]], det, window)[0], 6) for k in range(3)]
+    size_rel = L / np.median(L[det])  # NaN where no hand
+    # relative size variation as a high-pass residual too (slow changes are the hand turning, not noise)
+    size_jitter, _ = _jitter(size_rel[:, None], det, window)
+    depth_median = float(np.median(depths)) if depths else float("nan")
+    depth_bias = size_jitter * depth_median if depths and np.isfinite(size_jitter) else 0.0
+    lost_runs = [b - a for a, b in _runs(~det)]
+    half_frame = 0.5 / float(fps)
+    lag_s = half_frame + (detect_s_per_frame or 0.0)
+    noise = VisionNoise(
+        jitter_m=round(jitter, 6),
+        dropout_prob=round(1.0 - n_det / n, 6),
+        depth_bias_m=round(float(depth_bias), 6),
+        lag_frames=round(lag_s * control_hz) if detect_s_per_frame is not None else 0,
+    )
+    measured: dict[str, Any] = {
+        "frames": n,
+        "detected": n_det,
+        "dropout_runs": len(lost_runs),
+        "dropout_run_mean_frames": round(float(np.mean(lost_runs)), 3) if lost_runs else 0.0,
+        "jitter_m": round(jitter, 6),
+        "jitter_samples": samples,
+        "jitter_by_window_m": by_window,
+        "wrist_translation_jitter_m": wrist_jitter,
+        "hand_size_m_median": round(float(np.median(L[det])), 5),
+        "hand_size_rel_jitter": round(float(size_jitter), 6),
+        "hand_size_rel_std_total": round(float(np.std(size_rel[det])), 6),
+        "depth_m_median": round(depth_median, 4),
+        "detect_s_per_frame": None if detect_s_per_frame is None else round(float(detect_s_per_frame), 5),
+    }
+    if detect_s_per_frame is None:
+        measured["lag_note"] = "no estimator timing given: lag_frames = 0"
+    method = {
+        "window": window,
+        "polyorder": 2,
+        "jitter": "std of the Savitzky-Golay residual of the centroid-removed keypoints / sqrt(1 - h0)",
+        "depth_bias": "hand-size relative jitter x median depth",
+        "lag": "round((detect_s_per_frame + 0.5 / fps) * control_hz)",
+    }
+    return Calibration(noise, float(control_hz), round(lag_s, 5), measured, {"fps": float(fps)}, method)
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def calibrate_video(
+    video: str | os.PathLike[str],
+    *,
+    model_path: str | None = None,
+    window: int = 5,
+    control_hz: float = 20.0,
+    max_frames: int | None = None,
+) -> Calibration:
+    """Run the SDK's MediaPipe estimator over ``video`` and measure it (:func:`measure_frames`).
+
+    Raises:
+        VideoSourceError: the video cannot be opened or is truncated.
+        HandModelNotFoundError: no MediaPipe hand model.
+        CalibrationError: too few frames with a hand.
+
+    """
+    import cv2
+
+    from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
+
+    path = Path(video)
+    cap = cv2.VideoCapture(str(path))
+    fps = float(cap.get(cv2.CAP_PROP_FPS) or 30.0) if cap.isOpened() else 30.0
+    cap.release()
+    est = MediaPipeHandEstimator(path, model_path=model_path, fps=fps, max_frames=max_frames)
+    try:
+        t0 = time.perf_counter()
+        frames = list(est.frames())
+        wall = time.perf_counter() - t0
+        detect_s = est.detect_seconds / max(len(frames), 1)
+    finally:
+        est.close()
+    cal = measure_frames(frames, fps, window=window, control_hz=control_hz, detect_s_per_frame=detect_s)
+    import mediapipe
+
+    source = {
+        "video": path.name,
+        "bytes": path.stat().st_size,
+        "sha256": _sha256(path),
+        "fps": fps,
+        "frames": len(frames),
+        "mediapipe": getattr(mediapipe, "__version__", "unknown"),
+        "wall_s": round(wall, 2),
+    }
+    return Calibration(cal.noise, cal.control_hz, cal.lag_s, cal.measured, source, cal.method)
+
+
+def load_calibration(path: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+    """The calibration JSON (default: the committed ``dexshare/learn/calibration.json``).
+
+    Raises:
+        CalibrationError: the file is missing or not a calibration (the message says how to make one).
+
+    """
+    p = Path(path) if path is not None else CALIBRATION_PATH
+    hint = "run `dexshare calibrate --video ../shared/data/human_hand_video.mp4 --write` to create it"
+    try:
+        data = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise CalibrationError(f"no calibration file at {p}; {hint}") from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise CalibrationError(f"calibration file {p} cannot be read ({exc}); {hint}") from None
+    if not isinstance(data, dict) or not isinstance(data.get("vision_noise"), dict) or "lag_s" not in data:
+        raise CalibrationError(f"{p} is not a calibration (needs 'vision_noise', 'lag_s', 'control_hz'); {hint}")
+    return data
+
+
+def calibrated_noise(control_hz: float = 20.0, path: str | os.PathLike[str] | None = None) -> VisionNoise:
+    """The calibrated :class:`VisionNoise`, its lag in frames of ``control_hz`` (``round(lag_s * control_hz)``)."""
+    if not (isinstance(control_hz, (int, float)) and np.isfinite(control_hz) and control_hz > 0):
+        raise InvalidFieldError("control_hz", control_hz, "a positive rate [Hz]")
+    data = load_calibration(path)
+    v = dict(data["vision_noise"])
+    names = {"jitter_m", "dropout_prob", "depth_bias_m", "lag_frames"}
+    if set(v) != names:
+        raise CalibrationError(f"vision_noise fields {sorted(v)}; valid fields: {sorted(names)}")
+    if abs(float(data.get("control_hz", 0.0)) - control_hz) > 1e-9:
+        v["lag_frames"] = round(float(data["lag_s"]) * control_hz)
+    return VisionNoise(
+        jitter_m=float(v["jitter_m"]),
+        dropout_prob=float(v["dropout_prob"]),
+        depth_bias_m=float(v["depth_bias_m"]),
+        lag_frames=int(v["lag_frames"]),
+    )
