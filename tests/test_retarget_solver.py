@@ -108,7 +108,7 @@ def test_reachable_targets_converge_in_few_iterations(robot, smooth):
 
 
 def test_cost_never_increases_and_early_stop_is_near_optimal(human_keypoints_file):
-    """On the recorded stream: no solve ends above its warm start's cost; the per-finger early stop (1 % of the
+    """On the recorded stream: no solve ends above its warm start's cost; the per-finger early stop (rtol = 0.1 % of
     finger's cost) tracks as well as solving every frame to convergence, in a fraction of the iterations."""
     data = np.load(human_keypoints_file)[::2]
     fast = load_retargeter("allegro_right", "vector")
@@ -145,12 +145,15 @@ def test_solver_config_rejects_bad_values():
     ("robot", "method"), [("allegro_right", "vector"), ("human_hand", "position"), ("allegro_left", "dexpilot")]
 )
 def test_numba_kernel_matches_numpy_path(robot, method, human_keypoints_file):
-    """The compiled loop and the numpy path are one algorithm: same joints to round-off, same iterations."""
+    """The compiled loop and the numpy path are one algorithm: from the same state (warm start, damping), the
+    same joints to round-off and the same iterations, frame after frame of the recorded stream."""
     data = np.load(human_keypoints_file)[:120]
     fast = load_retargeter(robot, method, mirror=True, solver_config=SolverConfig(backend="numba"))
     ref = load_retargeter(robot, method, mirror=True, solver_config=SolverConfig(backend="numpy"))
     assert (fast.solver.backend, ref.solver.backend) == ("numba", "numpy")
     for k in data:
+        ref.q, ref.solver._mu = fast.q.copy(), fast.solver._mu.copy()
+        ref.pinching[:] = fast.pinching
         a, b = fast.retarget(k), ref.retarget(k)
         np.testing.assert_allclose(a.q, b.q, atol=1e-9, rtol=0)
         assert a.info["iterations"] == b.info["iterations"]

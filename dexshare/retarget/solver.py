@@ -73,7 +73,7 @@ class SolverConfig:
     collision_weight: float = 0.0
     collision_margin: float = 0.02
     max_step: float = 0.2
-    rtol: float = 1e-2
+    rtol: float = 1e-3
     atol: float = 1e-10
     mu0: float = 1e-3
     mu_min: float = 1e-6
