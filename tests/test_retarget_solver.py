@@ -108,8 +108,8 @@ def test_reachable_targets_converge_in_few_iterations(robot, smooth):
 
 
 def test_cost_never_increases_and_early_stop_is_near_optimal(human_keypoints_file):
-    """On the recorded stream: no solve ends above its warm start's cost; the per-finger early stop (rtol = 0.1 % of
-    finger's cost) tracks as well as solving every frame to convergence, in a fraction of the iterations."""
+    """On the recorded stream: no solve ends above its warm start's cost; the per-finger early stop (rtol = 0.1 %
+    of the finger's cost) tracks as well as solving every frame to convergence, in a fraction of the iterations."""
     data = np.load(human_keypoints_file)[::2]
     fast = load_retargeter("allegro_right", "vector")
     converge = SolverConfig(rtol=1e-8, atol=0, tol=0, max_iters=200)
