@@ -187,3 +187,28 @@ def test_any_finite_keypoints_give_joints_within_limits(backend, robot, scale, n
     res = rt.retarget(noise * scale)
     assert np.all(np.isfinite(res.q)) and rt.robot.within_limits(res.q, tol=0.0)
     assert np.all(np.isfinite(res.error))
+
+
+def test_bench_retarget_command(tmp_path, human_keypoints_file, monkeypatch):
+    import json
+
+    from click.testing import CliRunner
+
+    from dexshare.cli import bench_retarget as module
+    from dexshare.cli.bench_retarget import bench_retarget
+
+    # The command limits the whole process to one thread; keep that out of the rest of the test session.
+    monkeypatch.setattr(module, "one_core", lambda: None)
+
+    path = tmp_path / "kp.npy"
+    np.save(path, np.load(human_keypoints_file)[:30])
+    args = ["--keypoints", str(path), "--roundtrip-samples", "3", "--hold", "3", "--json"]
+    out = CliRunner().invoke(bench_retarget, [*args, "--solvers", "gn,gn-numpy"])
+    assert out.exit_code == 0, out.output
+    row = json.loads(out.output)
+    assert row["frames"] == 30 and row["backend"] == "numba"
+    gn, ref = row["solvers"]["gn"], row["solvers"]["gn-numpy"]
+    assert gn["joint_limit_violations"] == ref["joint_limit_violations"] == 0
+    assert gn["mean_iterations"] == ref["mean_iterations"] and gn["roundtrip_mean_mm"] < 0.5
+    bad = CliRunner().invoke(bench_retarget, [*args, "--solvers", "gn,fast"])
+    assert bad.exit_code != 0 and "gn-numpy" in bad.output and "placo" in bad.output
