@@ -4,9 +4,10 @@ Launch with torchrun (2 CPU processes on gloo)::
 
     python -m torch.distributed.run --standalone --nproc_per_node 2 -m dexshare.agents.ddp_check --out DIR
 
-Every rank fits the same :func:`check_agent` on the same :func:`check_data`; rank 0 saves the checkpoint to
-``DIR``. ``tests/test_ddp.py`` compares it with the same fit in one process (same global batch): the
-parameters must agree to 1e-5.
+Every rank fits the same :func:`check_agent` on the same :func:`check_data` (``--steps`` steps), then
+finetunes it for ``--finetune-steps`` more; rank 0 saves both checkpoints, to ``DIR/fit`` and
+``DIR/finetune``. ``tests/test_ddp.py`` compares them with the same calls in one process (same global
+batches): the parameters must agree to 1e-5.
 """
 
 from __future__ import annotations
@@ -36,16 +37,21 @@ def main() -> None:
     """Entry point of ``python -m dexshare.agents.ddp_check``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, help="folder for rank 0's checkpoint")
-    parser.add_argument("--steps", type=int, default=1, help="optimisation steps")
+    parser.add_argument("--steps", type=int, default=1, help="optimisation steps of the fit")
+    parser.add_argument("--finetune-steps", type=int, default=2, help="optimisation steps of the finetune")
     args = parser.parse_args()
     agent = check_agent(args.steps)
-    result = agent.fit(*check_data())
     rank = int(os.environ.get("RANK", "0"))
-    if rank == 0:
-        agent.save(args.out)
-        (Path(args.out) / "ddp_result.json").write_text(
-            json.dumps({"world_size": result.world_size, "steps": result.steps, "loss_last": result.loss_last})
-        )
+    out = Path(args.out)
+    for name, call in (
+        ("fit", lambda: agent.fit(*check_data())),
+        ("finetune", lambda: agent.finetune(*check_data(), steps=args.finetune_steps)),
+    ):
+        result = call()
+        if rank == 0:  # loss_last is rank 0's loss on its half of the global batch
+            agent.save(out / name)
+            info = {"world_size": result.world_size, "steps": result.steps, "loss_last": result.loss_last}
+            (out / name / "ddp_result.json").write_text(json.dumps(info))
     import torch.distributed as dist
 
     if dist.is_initialized():

@@ -102,7 +102,7 @@ class FastDenoiser:
             (B, X) float64 x_0.
 
         """
-        with np.errstate(over="ignore"):
+        with np.errstate(over="ignore", invalid="ignore"):
             out = self._run(x, k, cond, z, deterministic, _softplus_fast)
         if not np.all(np.isfinite(out)):  # exp overflowed in a softplus: redo this call with the safe form
             out = self._run(x, k, cond, z, deterministic, _softplus_safe)

@@ -71,10 +71,10 @@ def bench_train(demos: int, length: int, steps: int | None, as_json: bool) -> No
     actions, a fixed learnable function of the state change). One core; the default config trains with one
     torch thread.
     """
+    import torch  # imported before timing: the figure is the fit, not the one-off torch import
+
     from dexshare.agents import DiffusionAgent
     from dexshare.agents.synthetic import smooth_demos
-
-    import torch  # imported before timing: the figure is the fit, not the one-off torch import
 
     one_core()
     torch.set_num_threads(1)

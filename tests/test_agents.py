@@ -1,0 +1,251 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from _small_agents import D, S, small_agents, small_data
+
+from dexshare.agents import (
+    AGENTS,
+    Agent,
+    BCAgent,
+    BCRNNAgent,
+    BCRNNConfig,
+    DiffusionAgent,
+    DiffusionConfig,
+    NoiseSchedule,
+    load_agent,
+)
+from dexshare.agents._arrays import future_windows, history_windows
+from dexshare.agents.schedule import make_betas
+from dexshare.errors import (
+    CheckpointError,
+    CheckpointMismatchError,
+    InvalidFieldError,
+    NonFiniteError,
+    NotFittedError,
+    ShapeMismatchError,
+    StateDimensionError,
+    UnknownAgentError,
+)
+
+
+@pytest.fixture(scope="module")
+def agents():
+    return small_agents()
+
+
+def test_defaults_follow_the_method_supplement():
+    c = DiffusionConfig()
+    assert (c.diffusion_steps, c.beta_schedule, c.beta_start, c.beta_end) == (50, "sigmoid", 1e-4, 0.1)
+    assert (c.hidden, c.layers, c.lr) == (128, 4, 1e-3) and c.ema_decay > 0
+    assert (c.obs_horizon, c.action_horizon) == (1, 1)
+    betas = make_betas("sigmoid", 50, 1e-4, 0.1)
+    assert betas[0] == pytest.approx(1e-4, abs=3e-4) and betas[-1] == pytest.approx(0.1, abs=3e-4)
+    assert np.all(np.diff(betas) > 0)
+
+
+def test_schedule_tables_invert_an_exact_noise_estimate():
+    """With the true noise, x0_hat = x0 and DDIM maps the forward marginal at k to the one at k - 1."""
+    sch = NoiseSchedule(make_betas("sigmoid", 50, 1e-4, 0.1))
+    rng = np.random.default_rng(0)
+    x0, eps = rng.uniform(-1, 1, (5, 3)), rng.standard_normal((5, 3))
+    for k in (1, 7, 25, 50):
+        xk = sch.diffuse(x0, k, eps)
+        assert np.allclose(sch.a[k] * xk - sch.b[k] * eps, x0)
+        c0, ck, _ = sch.coefficients(True)
+        assert np.allclose(c0[k] * x0 + ck[k] * xk, sch.diffuse(x0, k - 1, eps))
+        c0, ck, sig = sch.coefficients(False)  # DDPM posterior mean is a convex-like mix, variance beta_tilde
+        ab, abp = sch.alpha_bar[k], sch.alpha_bar[k - 1]
+        assert sig[k] ** 2 == pytest.approx((1 - abp) / (1 - ab) * sch.betas[k - 1])
+    assert sch.alpha_bar[-1] < 0.1
+
+
+def test_config_validation():
+    for bad in (
+        {"diffusion_steps": 0},
+        {"layers": 1},
+        {"beta_start": 0.2, "beta_end": 0.1},
+        {"beta_schedule": "quadratic"},
+        {"fast_dtype": "float16"},
+        {"lr": 0.0},
+        {"batch_size": 0},
+        {"ema_decay": 1.0},
+        {"obs_horizon": 0},
+        {"num_threads": -1},
+    ):
+        with pytest.raises(InvalidFieldError):
+            DiffusionConfig(**bad)
+    with pytest.raises(InvalidFieldError):
+        BCRNNConfig(seq_len=0)
+    with pytest.raises(InvalidFieldError):
+        DiffusionAgent(BCRNNConfig())
+
+
+@pytest.mark.parametrize("kind", ["diffusion", "bc", "bc_rnn"])
+def test_fit_reduces_loss_and_acts(agents, kind):
+    s, a, e = small_data()
+    agent = agents[kind]
+    agent.reset()
+    out = agent.act(s[:5], rng=0)
+    assert out.shape == (5, D) and np.all(np.isfinite(out))
+    agent.reset()
+    assert agent.act(s[0], rng=0).shape == (D,)
+    fresh = AGENTS.get(kind)(agent.config)
+    r = fresh.fit(s, a, e)
+    assert r.loss_last < r.loss_first and r.samples == len(s) and r.episodes == len(e) and r.world_size == 1
+
+
+@pytest.mark.parametrize("kind", ["diffusion", "bc", "bc_rnn"])
+def test_save_load_gives_identical_outputs(agents, kind, tmp_path):
+    s = small_data()[0][:7]
+    agent = agents[kind]
+    agent.save(tmp_path / kind)
+    assert sorted(p.name for p in (tmp_path / kind).iterdir()) == ["config.json", "model.safetensors"]
+    loaded = Agent.load(tmp_path / kind)
+    assert type(loaded) is type(agent) and loaded.config == agent.config
+    for ag in (agent, loaded):
+        ag.reset()
+    for _ in range(3):  # several steps: BC-RNN's history too
+        assert np.array_equal(agent.act(s, rng=5), loaded.act(s, rng=5))
+    assert np.array_equal(load_agent(tmp_path / kind).state_norm.lo, agent.state_norm.lo)
+    assert type(agent).load(tmp_path / kind, expected_config=agent.config).config == agent.config
+
+
+def test_diffusion_save_load_sampling_identical(agents, tmp_path):
+    agent = agents["diffusion"]
+    agent.save(tmp_path / "d")
+    loaded = DiffusionAgent.load(tmp_path / "d")
+    s = small_data()[0][:3]
+    for backend in ("numpy", "torch"):
+        assert np.array_equal(agent.sample(s, 4, rng=1, backend=backend), loaded.sample(s, 4, rng=1, backend=backend))
+    assert agent.sample(s[0], 4, rng=1).shape == (4, D) and agent.sample(s, 4, rng=1).shape == (3, 4, D)
+
+
+def test_checkpoint_mismatches_raise_named_errors(agents, tmp_path):
+    agent = agents["diffusion"]
+    path = agent.save(tmp_path / "ckpt")
+    with pytest.raises(CheckpointMismatchError, match="'diffusion'"):
+        BCAgent.load(path)
+    with pytest.raises(CheckpointMismatchError, match="hidden"):
+        DiffusionAgent.load(path, expected_config=DiffusionConfig())
+    meta = json.loads((path / "config.json").read_text())
+    meta["config"]["hidden"] = 96  # the tensors no longer match the config
+    (path / "config.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointMismatchError, match="tensors do not match"):
+        Agent.load(path)
+    meta["config"]["hiden"] = 96
+    (path / "config.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointMismatchError, match="unknown field 'hiden'"):
+        Agent.load(path)
+    meta["kind"] = "gpt"
+    (path / "config.json").write_text(json.dumps(meta))
+    with pytest.raises(UnknownAgentError, match="bc, bc_rnn, diffusion"):
+        Agent.load(path)
+    with pytest.raises(CheckpointError):
+        Agent.load(tmp_path / "nothing_here")
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "config.json").write_text("{not json")
+    with pytest.raises(CheckpointError, match="not valid JSON"):
+        Agent.load(tmp_path / "junk")
+
+
+def test_bad_inputs_raise_named_errors(agents):
+    s, a, _e = small_data()
+    agent = agents["diffusion"]
+    with pytest.raises(NotFittedError):
+        DiffusionAgent().act(s[0])
+    with pytest.raises(NotFittedError):
+        BCAgent().save("/tmp/never")
+    with pytest.raises(StateDimensionError):
+        agent.act(np.zeros(S + 1))
+    with pytest.raises(ShapeMismatchError):
+        agent.act(np.zeros((2, 3, S)))
+    with pytest.raises(NonFiniteError):
+        agent.act(np.full(S, np.nan))
+    with pytest.raises(ShapeMismatchError):
+        agent.fit(s, a[:-1])
+    with pytest.raises(ShapeMismatchError):
+        agent.fit(s[:, 0], a)
+    bad = a.copy()
+    bad[3, 1] = np.inf
+    with pytest.raises(NonFiniteError):
+        agent.fit(s, bad)
+    for ends in ([10, 5, len(s)], [10, 20], [0, len(s)], [1.5, len(s)]):
+        with pytest.raises(ShapeMismatchError, match="episode_ends"):
+            agent.fit(s, a, ends)
+    with pytest.raises(StateDimensionError):
+        agent.finetune(np.zeros((10, S + 1)), np.zeros((10, D)))
+    with pytest.raises(ShapeMismatchError):
+        agent.finetune(np.zeros((10, S)), np.zeros((10, D + 1)))
+    with pytest.raises(ShapeMismatchError):
+        agent.sample(s[0], 0)
+
+
+def test_finetune_continues_from_current_weights(tmp_path):
+    s, a, e = small_data()
+    agent = DiffusionAgent(DiffusionConfig(steps=100, finetune_steps=30, hidden=32, batch_size=32))
+    agent.fit(s[:120], a[:120], [60, 120])
+    before = {k: v.clone() for k, v in agent._net.state_dict().items()}
+    norm_lo = agent.state_norm.lo.copy()
+    r = agent.finetune(s, a, e)
+    assert r.steps == 30 and agent.steps_trained == 130 and agent.rounds == 1
+    assert np.array_equal(agent.state_norm.lo, norm_lo)  # the normaliser is kept...
+    assert 0.0 < r.info["states_out_of_range"] <= 1.0  # ...and samples outside its range are reported
+    after = agent._net.state_dict()
+    assert any(not np.allclose(before[k].numpy(), after[k].numpy()) for k in before)
+    # continuing (finetune) is not the same as refitting from scratch on the same data
+    scratch = DiffusionAgent(agent.config)
+    scratch.fit(s, a, e, steps=30)
+    assert not np.allclose(scratch._net.linears[0].weight.detach().numpy(), after["linears.0.weight"].numpy())
+    agent.save(tmp_path / "ft")
+    assert Agent.load(tmp_path / "ft").rounds == 1
+
+
+def test_windows_respect_episode_boundaries():
+    x = np.arange(10.0)[:, None]
+    ends = np.array([4, 10])
+    h = history_windows(x, ends, 3)[:, :, 0]
+    assert h[0].tolist() == [0, 0, 0] and h[2].tolist() == [0, 1, 2] and h[4].tolist() == [4, 4, 4]
+    assert h[5].tolist() == [4, 4, 5]
+    f = future_windows(x, ends, 3)[:, :, 0]
+    assert f[2].tolist() == [2, 3, 3] and f[3].tolist() == [3, 3, 3] and f[8].tolist() == [8, 9, 9]
+
+
+def test_history_and_chunking(tmp_path):
+    s, a, e = small_data()
+    cfg = DiffusionConfig(steps=50, hidden=32, batch_size=32, obs_horizon=2, action_horizon=3)
+    agent = DiffusionAgent(cfg)
+    agent.fit(s, a, e)
+    hist = s[:2]
+    assert agent.act(hist, rng=0).shape == (3, D)
+    assert agent.act(np.stack([s[:2], s[2:4]]), rng=0).shape == (2, 3, D)
+    assert agent.sample(hist, 5, rng=0).shape == (5, 3, D)
+    with pytest.raises(ShapeMismatchError):
+        agent.act(s[0])  # a single state where a history of 2 is needed
+    agent.save(tmp_path / "h")
+    assert np.array_equal(Agent.load(tmp_path / "h").act(hist, rng=1), agent.act(hist, rng=1))
+
+
+def test_bc_rnn_uses_its_history_and_reset(agents):
+    s = small_data()[0]
+    rnn: BCRNNAgent = agents["bc_rnn"]
+    rnn.reset()
+    first = rnn.act(s[10], rng=0)
+    rnn.reset()
+    for t in range(3):
+        rnn.act(s[t], rng=0)
+    later = rnn.act(s[10], rng=0)
+    assert not np.allclose(first, later)
+    rnn.reset()
+    assert np.array_equal(rnn.act(s[10], rng=0), first)
+    with pytest.raises(ShapeMismatchError, match="reset"):
+        rnn.act(s[:2], rng=0)
+    rnn.reset()
+
+
+def test_import_does_not_pull_torch():
+    code = "import sys, dexshare.agents, dexshare.blend; print('torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "False"

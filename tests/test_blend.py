@@ -1,0 +1,202 @@
+import itertools
+
+import numpy as np
+import pytest
+from _small_agents import D, S, random_actions, small_agents, small_data, small_diffusion
+
+from dexshare.blend import BLENDERS, DiffusionBlender, IdentityBlender, LinearBlender, make_blender
+from dexshare.errors import (
+    IncompatibleAgentError,
+    InvalidGammaError,
+    NonFiniteError,
+    ShapeMismatchError,
+    StateDimensionError,
+    UnknownBlenderError,
+)
+
+
+@pytest.fixture(scope="module")
+def agent():
+    return small_diffusion()
+
+
+@pytest.fixture(scope="module")
+def data():
+    return small_data()
+
+
+def blenders(agent):
+    return {
+        "diffusion": DiffusionBlender(agent),
+        "diffusion_ddim": DiffusionBlender(agent, deterministic=True),
+        "linear": LinearBlender(agent),
+    }
+
+
+@pytest.mark.parametrize("name", ["diffusion", "diffusion_ddim", "linear"])
+def test_gamma_zero_returns_human_action_bit_for_bit(agent, data, name):
+    s = data[0]
+    rng = np.random.default_rng(0)
+    a_h = random_actions(agent, 8, rng) * 1.7  # also outside the data range
+    b = blenders(agent)[name]
+    r = b.blend(a_h, s[:8], 0.0, rng=1)
+    assert r.action.dtype == np.float64 and np.array_equal(r.action, a_h)
+    r1 = b.blend(a_h[3], s[3], 0.0, rng=1)
+    assert r1.action.shape == (D,) and np.array_equal(r1.action, a_h[3])
+    assert r.gamma == 0.0
+
+
+def test_identity_blender_is_the_human(data):
+    a_h = np.arange(8.0).reshape(2, 4)
+    r = IdentityBlender().blend(a_h, data[0][:2], 0.7)
+    assert np.array_equal(r.action, a_h) and r.action is not a_h and r.gamma == 0.7
+
+
+@pytest.mark.parametrize("name", ["diffusion", "diffusion_ddim", "linear"])
+def test_gamma_one_does_not_depend_on_human_action(agent, data, name):
+    s = data[0][:16]
+    rng = np.random.default_rng(1)
+    a1, a2 = random_actions(agent, 16, rng), random_actions(agent, 16, rng) * -3.0
+    b = blenders(agent)[name]
+    r1 = b.blend(a1, s, 1.0, rng=42)
+    r2 = b.blend(a2, s, 1.0, rng=42)
+    assert np.array_equal(r1.action, r2.action)
+    assert not np.allclose(r1.action, a1)
+
+
+@pytest.mark.parametrize("name", ["diffusion", "linear"])
+def test_distance_to_human_grows_with_gamma(agent, data, name):
+    s = data[0]
+    rng = np.random.default_rng(2)
+    idx = rng.integers(0, len(s), 256)
+    a_h = random_actions(agent, 256, rng)
+    b = blenders(agent)[name]
+    dist = [np.linalg.norm(b.blend(a_h, s[idx], g, rng=7).action - a_h, axis=1).mean() for g in (0, 0.25, 0.5, 0.75, 1)]
+    assert dist[0] == 0.0
+    assert all(x < y for x, y in itertools.pairwise(dist)), dist
+
+
+def test_diffusion_k_mapping_and_effective_gamma(agent, data):
+    b = DiffusionBlender(agent)
+    assert b.steps == 50
+    assert b.k_of(0.5) == 25 and b.k_of(0.01) == 1 and b.k_of(0.0099) == 0 and b.k_of(1.0) == 50
+    r = b.blend(data[1][0], data[0][0], 0.33, rng=0)
+    assert r.info["k"] == 17 and r.gamma == pytest.approx(17 / 50) and r.info["gamma_requested"] == 0.33
+
+
+def test_blend_is_seedable(agent, data):
+    s, a = data[0][:4], data[1][:4]
+    for b in blenders(agent).values():
+        assert np.array_equal(b.blend(a, s, 0.5, rng=3).action, b.blend(a, s, 0.5, rng=3).action)
+        assert not np.array_equal(b.blend(a, s, 0.5, rng=3).action, b.blend(a, s, 0.5, rng=4).action)
+    g1 = np.random.default_rng(9)
+    g2 = np.random.default_rng(9)
+    b = DiffusionBlender(agent)
+    assert np.array_equal(b.blend(a, s, 0.5, rng=g1).action, b.blend(a, s, 0.5, rng=g2).action)
+
+
+def test_ddim_reverse_is_deterministic_given_the_start(agent, data):
+    """DDIM draws only the forward noise: the same x_k gives the same output whatever the reverse stream."""
+    s = data[0][:4]
+    c = agent.normalize_cond(agent.check_state(s)[0])
+    x = np.random.default_rng(0).standard_normal((4, D))
+    o1 = agent.denoise(x, 25, c, rng=1, deterministic=True)
+    o2 = agent.denoise(x, 25, c, rng=2, deterministic=True)
+    o3 = agent.denoise(x, 25, c, rng=2, deterministic=False)
+    assert np.array_equal(o1, o2) and not np.allclose(o1, o3)
+
+
+def test_per_row_gamma(agent, data):
+    s, a = data[0][:4], data[1][:4] * 1.3
+    g = np.array([0.0, 0.5, 1.0, 0.0])
+    for b in (DiffusionBlender(agent), LinearBlender(agent)):
+        r = b.blend(a, s, g, rng=0)
+        assert np.array_equal(r.action[[0, 3]], a[[0, 3]])
+        r2 = b.blend(a * -2.0, s, g, rng=0)
+        assert np.array_equal(r.action[2], r2.action[2])  # γ = 1 row ignores a_h
+
+
+def test_numpy_and_torch_blends_agree(agent, data):
+    s, a = data[0][:8], data[1][:8]
+    fast = DiffusionBlender(agent).blend(a, s, 0.5, rng=5).action
+    ref = DiffusionBlender(agent, backend="torch").blend(a, s, 0.5, rng=5).action
+    scale = agent.action_norm.scale
+    assert np.max(np.abs(fast - ref) / scale) < 1e-5
+
+
+def test_out_of_range_human_action_is_reported(agent, data):
+    a = data[1][:3].copy()
+    a[1] = agent.action_norm.hi * 3
+    r = DiffusionBlender(agent).blend(a, data[0][:3], 0.5, rng=0)
+    assert r.info["human_out_of_range"] == 1
+
+
+@pytest.mark.parametrize("name", ["diffusion", "linear", "identity"])
+def test_bad_inputs_raise_named_errors(agent, data, name):
+    b = blenders(agent).get(name) or IdentityBlender(D)
+    s, a = data[0][:2], data[1][:2]
+    with pytest.raises(ShapeMismatchError):
+        b.blend(np.zeros(D + 1), s[0], 0.5)
+    with pytest.raises(ShapeMismatchError):
+        b.blend(np.zeros((2, 2, D)), s, 0.5)
+    bad = a.copy()
+    bad[0, 1] = np.nan
+    with pytest.raises(NonFiniteError):
+        b.blend(bad, s, 0.5)
+    for g in (-0.1, 1.5, float("nan"), True, "half", np.array([0.5, 0.5, 0.5])):
+        with pytest.raises(InvalidGammaError):
+            b.blend(a, s, g)
+    if name != "identity":
+        with pytest.raises(StateDimensionError):
+            b.blend(a, np.zeros((2, S + 1)), 0.5)
+        bad_s = s.copy()
+        bad_s[1, 0] = np.inf
+        with pytest.raises(NonFiniteError):
+            b.blend(a, bad_s, 0.5)
+        with pytest.raises(ShapeMismatchError):
+            b.blend(a, s[:1].repeat(3, axis=0), 0.5)  # batch of 3 states for 2 actions
+
+
+def test_error_messages_list_valid_choices(agent):
+    with pytest.raises(StateDimensionError, match=r"valid shapes: \(6,\), \(B, 6\)"):
+        DiffusionBlender(agent).blend(np.zeros(D), np.zeros(S + 2), 0.5)
+    with pytest.raises(InvalidGammaError, match=r"\[0, 1\]"):
+        LinearBlender(agent).blend(np.zeros(D), np.zeros(S), 2.0)
+
+
+def test_incompatible_agents():
+    agents = small_agents()
+    with pytest.raises(IncompatibleAgentError, match="DiffusionAgent"):
+        DiffusionBlender(agents["bc"])
+    from dexshare.agents import DiffusionAgent
+
+    with pytest.raises(IncompatibleAgentError, match="fitted"):
+        DiffusionBlender(DiffusionAgent())
+    with pytest.raises(IncompatibleAgentError):
+        LinearBlender("not an agent")
+    # every agent kind works with the linear blender
+    s, a, _ = small_data()
+    for ag in agents.values():
+        ag.reset()
+        r = LinearBlender(ag).blend(a[:3], s[:3], 0.5, rng=0)
+        assert r.action.shape == (3, D) and np.all(np.isfinite(r.action))
+
+
+def test_chunking_agent_is_refused_by_blenders():
+    from dexshare.agents import DiffusionAgent, DiffusionConfig
+
+    ag = DiffusionAgent(DiffusionConfig(steps=5, action_horizon=3, hidden=16, batch_size=16))
+    ag.fit(*small_data())
+    for cls in (DiffusionBlender, LinearBlender):
+        with pytest.raises(IncompatibleAgentError, match="action_horizon"):
+            cls(ag)
+
+
+def test_registry(agent):
+    assert BLENDERS.names() == ["diffusion", "identity", "linear"]
+    assert isinstance(make_blender("diffusion", agent), DiffusionBlender)
+    assert isinstance(make_blender("identity"), IdentityBlender)
+    with pytest.raises(UnknownBlenderError, match="diffusion, identity, linear"):
+        make_blender("mean", agent)
+    with pytest.raises(IncompatibleAgentError):
+        make_blender("linear")
