@@ -30,9 +30,15 @@ def test_demo_runs_end_to_end():
     result = CliRunner().invoke(main, ["demo", "--json", "--frames", "5"])
     assert result.exit_code == 0, result.output
     data = json.loads(result.output.strip().splitlines()[-1])
-    assert data["human_hand_motion"]["max_fk_disagreement_m"] < 1e-9
-    motion = data["human_hand_motion"]
-    assert motion["mean_tip_distance_grasp_mm"] < motion["mean_tip_distance_open_mm"]
+    assert {r["name"] for r in data["robots"]} >= {"allegro_right", "panda_gripper", "human_hand"}
+    rows = {(r["robot"], r["method"]): r for r in data["retargeting"]}
+    assert all(r["joint_limit_violations"] == 0 for r in rows.values())
+    assert rows["human_hand", "vector"]["tip_error_mean_mm"] < 1.0  # the human model follows itself
+    # DexPilot closes the Allegro's thumb on its index when the human pinches; the vector method does not.
+    dex, vec = rows["allegro_right", "dexpilot"]["thumb_index_mm"], rows["allegro_right", "vector"]["thumb_index_mm"]
+    assert dex["pinch"] < 0.3 * dex["open"] and dex["pinch"] < vec["pinch"]
+    width = rows["panda_gripper", "gripper"]["width_mm"]
+    assert width["open"] > width["power"] > width["pinch"] >= 0
 
 
 def test_bench_fk_json():
