@@ -79,8 +79,8 @@ def demo(frames: int, as_json: bool) -> None:
         print_json({"robots": robots, "retargeting": results})
         return
     click.echo("Robots:")
-    for r in robots:
-        click.echo(f"  {r['name']:16s} {r['kind']:8s} {r['side']:6s} dof={r['dof']}")
+    for row in robots:
+        click.echo(f"  {row['name']:16s} {row['kind']:8s} {row['side']:6s} dof={row['dof']}")
     click.echo("Synthetic hand open -> pinch -> power, retargeted:")
     for r in results:
         key = "thumb_index_mm" if r["kind"] == "hand" else "width_mm"
