@@ -47,6 +47,8 @@ _LAZY: dict[str, str] = {
     "HandKeypoints": "dexshare.hand",
     "SyntheticHand": "dexshare.hand.synthetic",
     "load_retargeter": "dexshare.retarget",
+    "MediaPipeHandEstimator": "dexshare.hand.mediapipe_estimator",
+    "RetargetPipeline": "dexshare.retarget.pipeline",
     "HandView": "dexshare.viz",
     "SceneObject": "dexshare.viz",
     "ViewConfig": "dexshare.viz",

@@ -10,12 +10,16 @@ from __future__ import annotations
 from typing import Any
 
 from dexshare.retarget.base import METHODS, RetargetConfig, Retargeter, RetargetResult
+from dexshare.retarget.pipeline import PipelineConfig, PipelineStep, RetargetPipeline
 from dexshare.retarget.solver import SOLVERS, SolverConfig
 
 __all__ = [
     "METHODS",
     "SOLVERS",
+    "PipelineConfig",
+    "PipelineStep",
     "RetargetConfig",
+    "RetargetPipeline",
     "RetargetResult",
     "Retargeter",
     "SolverConfig",
