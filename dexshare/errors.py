@@ -307,6 +307,32 @@ class BrowserError(VizError, RuntimeError):
     """Headless Chromium failed to render a page (the message carries its output)."""
 
 
+# ---------------------------------------------------------------------------------------------------- teleop
+class TeleopError(DexshareError):
+    """The live teleoperation loop (``dexshare.teleop``) cannot run as asked."""
+
+
+class GammaCommandError(TeleopError, ValueError):
+    """A control-ratio command typed at run time is not understood or not allowed; the message lists valid ones."""
+
+    def __init__(self, command: str, problem: str, valid: Iterable[str]) -> None:
+        self.command = command
+        self.problem = problem
+        self.valid = tuple(valid)
+        super().__init__(f"gamma command {command!r}: {problem}; valid commands: {', '.join(self.valid)}")
+
+
+class AgentRequiredError(TeleopError, ValueError):
+    """A control ratio above 0 was asked for without an agent to share control with."""
+
+    def __init__(self, gamma: object) -> None:
+        self.gamma = gamma
+        super().__init__(
+            f"gamma = {gamma!r} needs an agent (the agent's share of the action); valid without --agent: gamma 0 "
+            "(the human alone); or pass --agent CHECKPOINT (a folder saved by Agent.save)"
+        )
+
+
 # ------------------------------------------------------------------------------- learn: datasets, operators
 class DatasetError(DexshareError):
     """A dexshare / LeRobot v3.0 dataset cannot be written or read."""

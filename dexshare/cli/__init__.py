@@ -42,6 +42,7 @@ COMMANDS: dict[str, str] = {
     "robots": "dexshare.cli.robots:robots",
     "retarget": "dexshare.cli.retarget:retarget",
     "tasks": "dexshare.cli.tasks:tasks",
+    "teleop": "dexshare.cli.teleop:teleop",
     "viz": "dexshare.cli.viz:viz",
 }
 
@@ -54,6 +55,7 @@ BENCHMARKS: dict[str, str] = {
     "operators": "dexshare.cli.calibrate:bench_operators",
     "train": "dexshare.cli.bench_blend:bench_train",
     "retarget": "dexshare.cli.bench_retarget:bench_retarget",
+    "teleop": "dexshare.cli.teleop:bench_teleop",
     "video": "dexshare.cli.bench_video:bench_video",
     "viz": "dexshare.cli.viz:bench_viz",
 }
