@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -29,7 +30,11 @@ def viz() -> None:
 @click.option("--live", is_flag=True, help="Play it on a meshcat server on 127.0.0.1 (prints the address).")
 @click.option("--robot", "robot_name", default="allegro_right", show_default=True, help="Robot to draw.")
 @click.option("--frames", default=60, show_default=True, help="Frames of the episode.")
-@click.option("--gamma", default=0.5, show_default=True, help="Control ratio of the synthetic shared hand.")
+@click.option("--gamma", default=0.5, show_default=True, help="Control ratio (the agent's share) of the shared hand.")
+@click.option("--task", "task_name", default="hand_pick_place", show_default=True, help="Task of the real episode.")
+@click.option("--train-steps", default=400, show_default=True, help="Optimisation steps of the on-the-spot agent.")
+@click.option("--seed", default=0, show_default=True, help="Seed of the agent and the episode.")
+@click.option("--synthetic", is_flag=True, help="The built-in synthetic reach-and-grasp instead (no simulation).")
 @click.option("--loops", default=1, show_default=True, help="With --live: times to play it (0: until Ctrl-C).")
 @click.option(
     "--screenshot",
@@ -46,18 +51,24 @@ def demo(
     robot_name: str,
     frames: int,
     gamma: float,
+    task_name: str,
+    train_steps: int,
+    seed: int,
+    synthetic: bool,
     loops: int,
     png: Path | None,
     as_json: bool,
 ) -> None:
-    """Draw a synthetic reach-and-grasp episode (built in; no recorded data needed) as a page or live.
+    """Record a short real shared-control episode of the default task and draw it as a page or live.
 
-    The episode is synthetic, and the page says so: the white hand follows the human hand model's
-    open-to-grasp phase in joint space and the cyan hand mixes it with a scripted expert. It stands in
-    for a recorded shared-control episode until the retargeting, blending and simulation layers are in.
+    The task's scripted expert is the human (white: its action); a diffusion agent trained on the spot on
+    three expert demonstrations shares control at --gamma through the diffusion blender (cyan: the
+    executed action, in MuJoCo, with the task's objects). The page's caption says how the agent was
+    trained and whether the episode succeeded. --synthetic draws the built-in synthetic reach-and-grasp
+    instead (no simulation, no agent; the page says it is synthetic).
     """
     from dexshare.robot import load_robot
-    from dexshare.viz.demo import synthetic_grasp_episode
+    from dexshare.viz.demo import shared_control_episode, synthetic_grasp_episode
     from dexshare.viz.view import HandView
 
     if html_path is None and not live:
@@ -65,12 +76,34 @@ def demo(
     if png is not None and html_path is None:
         raise click.UsageError("--screenshot needs --html")
     robot = load_robot(robot_name)
-    episode = synthetic_grasp_episode(robot, frames, gamma)
-    out: dict[str, object] = {"robot": robot.name, "frames": frames, "gamma": gamma, "synthetic": True,
-                              "description": episode.description}  # fmt: skip
+    episode: Any
+    if synthetic:
+        episode = synthetic_grasp_episode(robot, frames, gamma)
+        extra: dict[str, object] = {}
+    else:
+        from dexshare.sim import make
+
+        task_robot = make(task_name).spec.robot
+        if task_robot != robot.name:
+            raise click.UsageError(
+                f"task {task_name!r} runs robot {task_robot!r}; valid: --robot {task_robot} (or --synthetic)"
+            )
+        episode = shared_control_episode(task_name, frames, gamma, seed=seed, train_steps=train_steps)
+        extra = dict(episode.info)
+    out: dict[str, object] = {"robot": robot.name, "frames": len(episode.frames), "gamma": gamma,
+                              "synthetic": synthetic, "description": episode.description, **extra}  # fmt: skip
     if html_path is not None:
-        view = HandView(robot)
-        recording = view.record(episode.frames)
+        if synthetic:
+            view = HandView(robot)
+            recording = view.record(episode.frames)
+        else:
+            from dexshare.viz.config import ViewConfig
+            from dexshare.viz.demo import episode_framing
+
+            spacing, target = episode_framing(robot, episode.frames)
+            view = HandView(robot, ViewConfig(spacing=spacing))
+            recording = view.record(episode.frames)
+            view.set_camera(target=target)
         page = view.to_html(html_path, caption=episode.description)
         view.close()
         out.update(html=str(page), html_bytes=page.stat().st_size, duration_s=round(recording.duration_s, 3))

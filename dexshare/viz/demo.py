@@ -1,11 +1,15 @@
-"""A built-in synthetic grasp episode for ``dexshare viz demo`` (works on a fresh install, no recorded data).
+"""The episodes behind ``dexshare viz demo`` (both work on a fresh install, no recorded data).
 
-It is *synthetic* and says so: the human hand model (``human_hand`` URDF) closes from open to a power grasp while
-its wrist reaches for a cylinder with a small side-to-side wobble; its 21 keypoints come from that model's
-forward kinematics. The robot's "human-only" joints follow the same open-to-grasp phase in joint space (no
-retargeting solver is involved), and the "shared" hand is the linear mix ``(1 - γ) human + γ expert`` with a
-scripted expert that reaches straight and closes earlier. Once the retargeting, blending and simulation layers
-are in, the demo records a real shared-control episode instead.
+:func:`shared_control_episode` (the default of ``viz demo``) is a *real* shared-control episode of a MuJoCo task:
+the task's scripted expert is the human, a diffusion agent trained on the spot on a few expert demonstrations
+shares control through the diffusion blender, and the frames show the human's action (white) beside the executed
+one (cyan) with the task's objects.
+
+:func:`synthetic_grasp_episode` (``viz demo --synthetic``) is *synthetic* and says so: the human hand model
+(``human_hand`` URDF) closes from open to a power grasp while its wrist reaches for a cylinder with a small
+side-to-side wobble; its 21 keypoints come from that model's forward kinematics. The robot's "human-only" joints
+follow the same open-to-grasp phase in joint space (no retargeting solver is involved), and the "shared" hand is
+the linear mix ``(1 - γ) human + γ expert`` with a scripted expert that reaches straight and closes earlier.
 """
 
 from __future__ import annotations
@@ -87,3 +91,127 @@ def synthetic_grasp_episode(robot: RobotModel, n_frames: int = 60, gamma: float 
         "shared-control episode"
     )
     return SyntheticEpisode(frames=tuple(frames), gamma=gamma, description=description)
+
+
+# ---------------------------------------------------------------------------------------------- a real episode
+@dataclass(frozen=True)
+class SharedControlEpisode:
+    """The frames of :func:`shared_control_episode` and what they are.
+
+    Attributes:
+        frames: one :class:`ViewFrame` per control step.
+        gamma: the requested control ratio.
+        description: the page's caption (what the hands are, how the agent was trained, success).
+        info: ``task``, ``seed``, ``success``, ``gamma_effective`` (mean k / K), ``agent`` (how it was trained) or
+            ``agent_error`` (why none could be trained: the episode is then the human alone).
+
+    """
+
+    frames: tuple[ViewFrame, ...]
+    gamma: float
+    description: str
+    info: dict[str, object]
+
+
+def shared_control_episode(
+    task_name: str = "hand_pick_place",
+    n_frames: int = 60,
+    gamma: float = 0.5,
+    *,
+    seed: int = 0,
+    demos: int = 3,
+    train_steps: int = 400,
+) -> SharedControlEpisode:
+    """A real shared-control episode of ``task_name`` in MuJoCo, for the view.
+
+    The human is the task's scripted expert (its actions a_h; it has no hand, so no keypoint skeleton); the agent
+    is a :class:`~dexshare.agents.DiffusionAgent` trained on the spot on ``demos`` expert demonstrations for
+    ``train_steps`` steps (:func:`dexshare.teleop.quick_agent.train_quick_agent`); the executed action is the
+    diffusion blend of a_h at ``gamma``. White: a_h's fingers at the wrist command a_h alone would give from the
+    current one (the expert closes its loop on the shared command); cyan: the simulated hand (commanded fingers,
+    actual wrist) with the task's objects.
+    If no agent can be trained (torch missing), the episode is the human alone and the caption says why.
+
+    Raises:
+        InvalidViewInputError: ``n_frames`` < 2 or ``gamma`` outside [0, 1].
+
+    """
+    if isinstance(n_frames, bool) or not isinstance(n_frames, int) or n_frames < 2:
+        raise InvalidViewInputError("n_frames", n_frames, "an integer >= 2")
+    if not 0.0 <= gamma <= 1.0:
+        raise InvalidViewInputError("gamma", gamma, "a control ratio in [0, 1] (0 = human alone)")
+    from dexshare.blend import IdentityBlender
+    from dexshare.retarget.wrist import apply_delta
+    from dexshare.sim import make
+    from dexshare.teleop.objects import task_objects
+
+    task = make(task_name, horizon=n_frames)
+    info: dict[str, object] = {"task": task.name, "seed": seed}
+    blender: object
+    try:
+        from dexshare.blend import DiffusionBlender
+        from dexshare.teleop.quick_agent import train_quick_agent
+
+        demo_task = make(task_name)  # the task's own horizon: the demonstrations run to the end
+        quick = train_quick_agent(demo_task, episodes=demos, steps=train_steps, seed=seed)
+        demo_task.close()
+        blender = DiffusionBlender(quick.agent)
+        info["agent"] = quick.describe()
+    except ImportError as exc:  # torch (or the agents layer) missing: say so, show the human alone
+        blender = IdentityBlender(task.action_size)
+        info["agent_error"] = f"no agent could be trained ({exc}); the human alone (γ = 0) is shown"
+    expert = task.make_expert()
+    obs, tinfo = task.reset(1000 + seed)  # a seed none of the demonstrations used
+    expert.reset()
+    frames, ks = [], []
+    for t in range(n_frames):
+        a_h = np.asarray(expert.act(obs, tinfo), dtype=float)
+        # The expert closes the loop on the shared command, so the human-only wrist is where a_h takes the wrist
+        # command from where it is (integrating a_h from the start would add up its corrections of the agent).
+        T_human = apply_delta(np.asarray(tinfo["T_world_wrist_cmd"], dtype=float), a_h[:6])
+        res = blender.blend(a_h, obs, gamma if "agent" in info else 0.0, rng=seed * 100_003 + t)
+        ks.append(float(np.asarray(res.gamma).reshape(-1)[0]))
+        obs, _r, terminated, truncated, tinfo = task.step(res.action)
+        objects = task_objects(task).objects
+        frames.append(ViewFrame(a_h[6:], np.asarray(tinfo["fingers_cmd"]), None, T_human, tinfo["T_world_wrist"],
+                                objects))  # fmt: skip
+        if terminated or truncated:
+            break
+    info.update(success=bool(tinfo["success"]), gamma_effective=round(float(np.mean(ks)), 4), frames=len(frames),
+                expert_phase=getattr(expert, "phase", None))  # fmt: skip
+    who = info.get("agent") or info["agent_error"]
+    description = (
+        f"{task.name}, a real MuJoCo episode ({len(frames)} steps at {task.spec.control_hz:g} Hz, γ = {gamma:g}): "
+        f"white = the human's action (the task's scripted expert, no camera hand), cyan = the executed "
+        f"diffusion-blended action with the objects; agent: {who}; success: {info['success']}"
+    )
+    task.close()
+    return SharedControlEpisode(tuple(frames), gamma, description, info)
+
+
+def episode_framing(robot: RobotModel, frames: tuple[ViewFrame, ...] | list[ViewFrame]) -> tuple[float, np.ndarray]:
+    """(column spacing [m], camera target [m, world]) that keep a moving episode's white hand left and cyan right.
+
+    The view's automatic framing looks at the first frame and spaces the columns by the hand's size; a task
+    episode moves the hands across the scene (sideways too), so a page of it is framed on the hands' mean
+    position, with the columns spaced so that, wherever the hands are in the episode, the human-only hand stays
+    in the left half of the default camera's image and the shared one in the right half.
+    """
+    from dexshare.viz.meshes import hand_extent, link_meshes
+
+    extent = hand_extent(robot, link_meshes(robot))
+    c_root = extent.mean(axis=0)
+    T_root_wrist = robot.fk(robot.neutral(), [robot.config.wrist_frame])[robot.config.wrist_frame]
+    c_wrist = np.linalg.inv(T_root_wrist) @ np.r_[c_root, 1.0]
+    pts = []
+    for f in frames:
+        for T in (f.T_world_wrist, f.T_world_wrist if f.T_world_wrist_shared is None else f.T_world_wrist_shared):
+            if T is not None:
+                pts.append((np.asarray(T, dtype=float) @ c_wrist)[:3])
+    if not pts:
+        raise InvalidViewInputError("frames", frames, "at least one frame with a wrist pose")
+    P = np.asarray(pts)
+    target = P.mean(axis=0)
+    half_hand = 0.5 * float(np.linalg.norm(extent[1] - extent[0]))
+    spacing = 2.0 * (float(np.max(np.abs(P[:, 1] - target[1]))) + half_hand)
+    return spacing, target

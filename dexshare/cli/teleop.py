@@ -1,0 +1,273 @@
+"""``dexshare teleop``: the live loop from a video or a camera, recorded to a dataset; ``dexshare bench teleop``."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from dexshare.cli._util import dexshare_errors, one_core, print_json
+
+DEFAULT_VIDEO = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "human_hand_video.mp4"
+WARMUP_FRAMES = 10  # excluded from the benchmark's steady-state rate (first-call imports and solver set-up)
+
+
+def _source_fps(source: str) -> float:
+    """The frame rate of a video file [Hz] (30 for a camera index or a video that does not say)."""
+    from dexshare.hand.mediapipe_estimator import classify_source
+
+    kind, location = classify_source(source)
+    if kind != "video":
+        return 30.0
+    import cv2
+
+    cap = cv2.VideoCapture(str(location))
+    try:
+        fps = float(cap.get(cv2.CAP_PROP_FPS))
+    finally:
+        cap.release()
+    return fps if math.isfinite(fps) and fps > 0 else 30.0
+
+
+def build_blender(agent_dir: Path | None, gamma: str, task: Any) -> tuple[Any, Any, Any]:
+    """(agent or None, blender, LiveRatio) for ``--agent`` / ``--gamma`` (refuses γ > 0 or auto without an agent)."""
+    from dexshare.blend import AdaptiveRatio, IdentityBlender
+    from dexshare.errors import TeleopError
+    from dexshare.teleop.control import LiveRatio
+
+    if agent_dir is None:
+        return None, IdentityBlender(task.action_size), LiveRatio(gamma, agent_available=False)
+    from dexshare.agents import DiffusionAgent, load_agent
+    from dexshare.blend import DiffusionBlender, LinearBlender
+
+    agent = load_agent(agent_dir)
+    if agent.state_dim != task.obs_size or agent.action_dim != task.action_size:
+        raise TeleopError(
+            f"agent {agent_dir} maps states ({agent.state_dim},) to actions ({agent.action_dim},); task "
+            f"{task.name!r} has states ({task.obs_size},) and actions ({task.action_size},); valid: an agent "
+            f"trained on {task.name!r}"
+        )
+    blender = DiffusionBlender(agent) if isinstance(agent, DiffusionAgent) else LinearBlender(agent)
+    scale = None
+    if agent.action_norm is not None:
+        import numpy as np
+
+        scale = np.maximum(np.asarray(agent.action_norm.scale, dtype=float).reshape(-1), 1e-6)
+    adaptive = AdaptiveRatio(0.5, smoothing=0.5, scale=scale)
+    return agent, blender, LiveRatio(gamma, adaptive=adaptive, agent_available=True)
+
+
+@click.command("teleop")
+@click.option("--source", required=True, help="A video file, a camera index (0, 1, ...) or a folder of images.")
+@click.option("--robot", "robot_name", default="allegro_right", show_default=True, help="Robot (the task's robot).")
+@click.option("--task", "task_name", default="hand_pick_place", show_default=True, help="Simulated task.")
+@click.option(
+    "--gamma",
+    default="0",
+    show_default=True,
+    help="The agent's share: a number in [0, 1] or 'auto' (adaptive). Above 0 needs --agent.",
+)
+@click.option(
+    "--agent",
+    "agent_dir",
+    type=click.Path(exists=True, file_okay=False, path_type=Path),
+    default=None,
+    help="Agent checkpoint folder (Agent.save): a DiffusionAgent is blended by diffusion, others linearly.",
+)
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=Path("runs/teleop"),
+    show_default=True,
+    help="Dataset folder to record the episode to (appended to if it exists).",
+)
+@click.option("--no-viewer", is_flag=True, help="Headless: no meshcat server.")
+@click.option("--model", "model_path", default=None, help="hand_landmarker.task (default: the usual lookup).")
+@click.option("--mirrored", is_flag=True, help="The frames are mirror images (a selfie-view camera stream).")
+@click.option("--max-frames", type=int, default=None, help="Stop after this many frames.")
+@click.option("--seed", default=0, show_default=True, help="The task's reset seed.")
+@click.option("--no-stdin", is_flag=True, help="Do not read gamma commands from stdin.")
+@click.option("--status-every", default=30, show_default=True, help="A status line on stderr every N frames (0: off).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
+@dexshare_errors
+def teleop(
+    source: str,
+    robot_name: str,
+    task_name: str,
+    gamma: str,
+    agent_dir: Path | None,
+    out: Path,
+    no_viewer: bool,
+    model_path: str | None,
+    mirrored: bool,
+    max_frames: int | None,
+    seed: int,
+    no_stdin: bool,
+    status_every: int,
+    as_json: bool,
+) -> None:
+    """Teleoperate a simulated task from a camera or a video, with an agent sharing control, recording a dataset.
+
+    Frames -> MediaPipe hand keypoints -> retargeting (One-Euro filter, hand-lost guard) -> blending -> MuJoCo
+    -> meshcat (127.0.0.1) -> the dataset in --out (one episode, one frame per camera frame; the task steps at
+    the source's frame rate). Without --agent γ must be 0: there is nothing to share control with.
+
+    Change γ while it runs by typing on stdin, one command per line: a number in [0, 1], '+' / '-' (0.1
+    steps), 'auto' (adaptive), 'h' (γ = 0, the human alone), 'q' (stop and record the episode).
+    """
+    from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
+    from dexshare.learn import DatasetWriter
+    from dexshare.robot import load_robot
+    from dexshare.teleop.control import StdinCommands
+    from dexshare.teleop.session import TeleopConfig, TeleopSession, make_teleop_task, teleop_features
+
+    robot = load_robot(robot_name)
+    fps = round(_source_fps(source))
+    task = make_teleop_task(task_name, fps)
+    agent, blender, ratio = build_blender(agent_dir, gamma, task)
+    estimator = MediaPipeHandEstimator(source, model_path=model_path, mirrored_input=mirrored)
+    view = None
+    if not no_viewer:
+        from dexshare.viz.view import HandView
+
+        view = HandView(robot, live=True)
+        click.echo(f"[teleop] meshcat viewer (127.0.0.1 only): {view.web_url}", err=True)
+    writer = DatasetWriter(out, fps=fps, features=teleop_features(task), robot_type=robot.name)
+    config = TeleopConfig(seed=seed, max_frames=max_frames, operator="teleop")
+    if not no_stdin:
+        StdinCommands(ratio).start()
+
+    def status(step: Any) -> None:
+        if status_every and (step.frame + 1) % status_every == 0:
+            hand = "yes" if step.detected else "lost"
+            sys.stderr.write(
+                f"[teleop] frame {step.frame + 1} hand={hand} gamma={step.gamma:.3f} ({ratio.mode}) "
+                f"clipped={','.join(step.clipped) or '-'}\n"
+            )
+            sys.stderr.flush()
+
+    try:
+        with writer:
+            session = TeleopSession(estimator, robot, task, blender, ratio, agent, view, writer, config=config)
+            result = session.run(status)
+    finally:
+        estimator.close()
+        if view is not None:
+            view.close()
+    row = {
+        "source": str(source),
+        "robot": robot.name,
+        "task": task.name,
+        "control_hz": fps,
+        "frames": result.frames,
+        "detected": result.detected,
+        "held_frames": result.held_frames,
+        "success": result.success,
+        "stopped_by": result.stopped_by,
+        "dataset": str(out),
+        "episode": None if result.episode is None else result.episode.index,
+        "gamma_min": round(result.gamma_range[0], 4),
+        "gamma_max": round(result.gamma_range[1], 4),
+        "gamma_commands": [r.command for r in ratio.history],
+        "loop_hz": round(result.loop_hz, 2),
+        "stage_ms": {k: round(v, 3) for k, v in result.stage_ms.items()},
+        "clipped": result.info["clipped"],
+        "viewer": view is not None,
+    }
+    if as_json:
+        print_json(row)
+    else:
+        click.echo(
+            f"recorded episode {row['episode']} to {out}: {result.frames} frames ({result.detected} with a hand, "
+            f"{result.held_frames} held), success={result.success}, stopped by {result.stopped_by}, "
+            f"{row['loop_hz']} frames/s"
+        )
+
+
+def _steady_rate(times: list[float]) -> tuple[float, float]:
+    """(frames per second, ms p95) over the per-frame wall times after the warm-up frames."""
+    import numpy as np
+
+    t = np.asarray(times[WARMUP_FRAMES:] if len(times) > 2 * WARMUP_FRAMES else times, dtype=float)
+    return float(len(t) / t.sum()), float(np.percentile(t, 95) * 1000.0)
+
+
+def _timed_run(video: Path, model: str | None, frames: int, viewer: bool) -> dict[str, Any]:
+    import time
+
+    from dexshare.blend import IdentityBlender
+    from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
+    from dexshare.robot import load_robot
+    from dexshare.teleop.control import LiveRatio
+    from dexshare.teleop.session import TeleopConfig, TeleopSession, make_teleop_task
+
+    robot = load_robot("allegro_right")
+    task = make_teleop_task("hand_pick_place", round(_source_fps(str(video))))
+    est = MediaPipeHandEstimator(video, model_path=model)
+    view = client = None
+    if viewer:
+        from dexshare.viz.live import WebsocketCounter
+        from dexshare.viz.view import HandView
+
+        view = HandView(robot, live=True)
+        client = WebsocketCounter(str(view.web_url))  # a browser tab stand-in: the server forwards every command
+    stamps: list[float] = []
+    stages: dict[str, list[float]] = {}
+
+    def on_step(step: Any) -> None:
+        stamps.append(time.perf_counter())
+        for k, v in step.seconds.items():
+            stages.setdefault(k, []).append(v)
+
+    config = TeleopConfig(max_frames=frames, end_on_success=False)
+    session = TeleopSession(est, robot, task, IdentityBlender(task.action_size), LiveRatio(0.0), view=view,
+                            config=config)  # fmt: skip
+    try:
+        t0 = time.perf_counter()
+        result = session.run(on_step)
+    finally:
+        est.close()
+        if client is not None:
+            client.close()
+        if view is not None:
+            view.close()
+    per_frame = list(__import__("numpy").diff([t0, *stamps]))
+    hz, p95 = _steady_rate(per_frame)
+    skip = WARMUP_FRAMES if len(per_frame) > 2 * WARMUP_FRAMES else 0
+    ms = {k: round(1000.0 * sum(v[skip:]) / max(len(v) - skip, 1), 3) for k, v in stages.items()}
+    return {"frames": result.frames, "fps": round(hz, 2), "ms_p95": round(p95, 2), "stage_ms": ms,
+            "mediapipe_ms": round(1000.0 * est.detect_seconds / max(result.frames, 1), 3)}  # fmt: skip
+
+
+@click.command("teleop")
+@click.option(
+    "--video",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    default=DEFAULT_VIDEO if DEFAULT_VIDEO.is_file() else None,
+    required=not DEFAULT_VIDEO.is_file(),
+    show_default=True,
+    help="The video to run the loop on (a camera stand-in).",
+)
+@click.option("--model", "model_path", default=None, help="hand_landmarker.task (default: the usual lookup).")
+@click.option("--frames", default=300, show_default=True, help="Frames per run.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
+@dexshare_errors
+def bench_teleop(video: Path, model_path: str | None, frames: int, as_json: bool) -> None:
+    """The teleop loop's rate on a video, one core, without and with the viewer.
+
+    First headless, then with a 127.0.0.1 meshcat server and a websocket client attached. Steady state (after
+    the first frames); the video is decoded in a thread.
+    """
+    one_core()
+    headless = _timed_run(video, model_path, frames, viewer=False)
+    viewer = _timed_run(video, model_path, frames, viewer=True)
+    row = {"video": str(video), "robot": "allegro_right", "task": "hand_pick_place", "warmup_frames": WARMUP_FRAMES,
+           "fps_no_viewer": headless["fps"], "fps_viewer": viewer["fps"], "no_viewer": headless,
+           "viewer": viewer}  # fmt: skip
+    if as_json:
+        print_json(row)
+    else:
+        click.echo(f"teleop loop: {row['fps_no_viewer']} frames/s headless, {row['fps_viewer']} with the viewer")

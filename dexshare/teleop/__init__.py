@@ -1,0 +1,41 @@
+"""Live teleoperation: a camera or a video -> estimator -> retarget -> blend -> MuJoCo -> meshcat -> dataset.
+
+``TeleopSession(source, robot, task, blender, ratio, agent=None, view=None, recorder=None).run()`` is the loop;
+``LiveRatio`` + ``StdinCommands`` change γ while it runs. ``dexshare teleop`` is the command line around it.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_LAZY: dict[str, str] = {
+    "FRONT_CAMERA": "dexshare.teleop.session",
+    "CommandResult": "dexshare.teleop.control",
+    "LiveRatio": "dexshare.teleop.control",
+    "StdinCommands": "dexshare.teleop.control",
+    "TaskObjects": "dexshare.teleop.objects",
+    "TeleopConfig": "dexshare.teleop.session",
+    "TeleopResult": "dexshare.teleop.session",
+    "TeleopSession": "dexshare.teleop.session",
+    "TeleopStep": "dexshare.teleop.session",
+    "make_teleop_task": "dexshare.teleop.session",
+    "physics_dt_for": "dexshare.teleop.session",
+    "task_objects": "dexshare.teleop.objects",
+    "teleop_features": "dexshare.teleop.session",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dexshare.teleop' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -1,0 +1,84 @@
+"""The objects of a MuJoCo task as :class:`~dexshare.viz.SceneObject` records, at their current simulated poses.
+
+Every geom of a body that is neither the world (table, floor), a mocap target nor the robot is drawn as a
+primitive: MuJoCo boxes as boxes (full extents), cylinders as cylinders, spheres as spheres. Capsules are
+drawn as cylinders of the same radius and total length and listed in ``approximated``; other shapes (meshes,
+ellipsoids, planes, height fields) are not drawn and listed in ``skipped``, never silently dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from dexshare.viz.config import SceneObject
+
+# mujoco.mjtGeom values (fixed by MuJoCo's C API).
+_PLANE, _HFIELD, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX = 0, 1, 2, 3, 4, 5, 6
+
+
+@dataclass(frozen=True)
+class TaskObjects:
+    """The drawable objects of a task at one instant.
+
+    Attributes:
+        objects: one :class:`SceneObject` per drawn geom (named ``<body>.<geom>``).
+        approximated: geoms drawn with another shape (capsules as cylinders).
+        skipped: geoms of object bodies that cannot be drawn as primitives (name and MuJoCo type).
+
+    """
+
+    objects: tuple[SceneObject, ...]
+    approximated: tuple[str, ...] = ()
+    skipped: tuple[str, ...] = ()
+
+
+def _rgb(model: Any, geom: int, avoid_hand_colors: bool) -> tuple[int, float]:
+    mat = int(model.geom_matid[geom])
+    rgba = model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[geom]
+    r, g, b, a = (float(np.clip(c, 0.0, 1.0)) for c in rgba)
+    if avoid_hand_colors and min(r, g, b) > 0.55 and max(r, g, b) - min(r, g, b) < 0.2:
+        r, g, b = 0.5 * r, 0.5 * g, 0.5 * b  # a light grey would read as the white (human-only) hand
+    return (round(r * 255) << 16) | (round(g * 255) << 8) | round(b * 255), max(a, 0.05)
+
+
+def task_objects(task: Any, *, avoid_hand_colors: bool = True) -> TaskObjects:
+    """The objects of ``task`` (a reset :class:`~dexshare.sim.mujoco_task.MujocoTask`) at their current poses.
+
+    With ``avoid_hand_colors`` a light grey object (MuJoCo's fixtures) is drawn at half its brightness, so that
+    white in the view can only be the human-only hand.
+    """
+    model, data = task.model, task.data
+    objects: list[SceneObject] = []
+    approximated: list[str] = []
+    skipped: list[str] = []
+    for geom in range(model.ngeom):
+        body = int(model.geom_bodyid[geom])
+        if body == 0 or int(model.body_mocapid[body]) >= 0 or task._is_robot(geom):
+            continue
+        if float(model.geom_rgba[geom][3]) == 0.0 and int(model.geom_matid[geom]) < 0:
+            continue  # invisible helper geom
+        gtype = int(model.geom_type[geom])
+        bname = model.body(body).name or f"body{body}"
+        gname = model.geom(geom).name or f"geom{geom}"
+        name = gname if gname.startswith(bname) else f"{bname}.{gname}"
+        name = "".join(c if c.isalnum() or c in "_-." else "_" for c in name)
+        size = np.asarray(model.geom_size[geom], dtype=float)
+        T = np.eye(4)
+        T[:3, :3] = np.asarray(data.geom_xmat[geom], dtype=float).reshape(3, 3)
+        T[:3, 3] = np.asarray(data.geom_xpos[geom], dtype=float)
+        color, alpha = _rgb(model, geom, avoid_hand_colors)
+        if gtype == _BOX:
+            objects.append(SceneObject(name, "box", tuple(2.0 * size[:3]), T, color, alpha))
+        elif gtype == _CYLINDER:
+            objects.append(SceneObject(name, "cylinder", (size[0], 2.0 * size[1]), T, color, alpha))
+        elif gtype == _SPHERE:
+            objects.append(SceneObject(name, "sphere", (size[0],), T, color, alpha))
+        elif gtype == _CAPSULE:
+            objects.append(SceneObject(name, "cylinder", (size[0], 2.0 * (size[1] + size[0])), T, color, alpha))
+            approximated.append(name)
+        else:
+            skipped.append(f"{name} (mjtGeom {gtype})")
+    return TaskObjects(tuple(objects), tuple(approximated), tuple(skipped))

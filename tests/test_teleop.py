@@ -1,0 +1,254 @@
+"""The live teleoperation loop: γ commands, hand-lost holds, recording, the CLI over the real shared video."""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from dexshare.blend import DiffusionBlender, IdentityBlender
+from dexshare.cli import main
+from dexshare.errors import AgentRequiredError, GammaCommandError, InvalidGammaError, TeleopError
+from dexshare.hand.estimator import HandFrame
+from dexshare.learn import DatasetWriter, DexshareDataset
+from dexshare.retarget.pipeline import keypoint_frames
+from dexshare.sim.base import TaskConfig
+from dexshare.teleop import (
+    LiveRatio,
+    StdinCommands,
+    TeleopConfig,
+    TeleopSession,
+    make_teleop_task,
+    physics_dt_for,
+    task_objects,
+    teleop_features,
+)
+from dexshare.teleop.quick_agent import train_quick_agent
+from dexshare.teleop.session import CLIPPED, TRACKING_LOST
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# ---------------------------------------------------------------------------------------------- γ commands
+def test_live_ratio_commands_change_gamma_and_never_clip():
+    r = LiveRatio(0.0, agent_available=True)
+    assert r.gamma == 0.0 and r.mode == "manual"
+    assert r.command("0.4").gamma == pytest.approx(0.4)
+    assert r.command(" + ").gamma == pytest.approx(0.5)
+    assert r.command("-").gamma == pytest.approx(0.4)
+    r.command("1")
+    with pytest.raises(GammaCommandError, match="leaves"):
+        r.command("+")  # 1.1 is refused, not clipped to 1
+    assert r.gamma == 1.0
+    with pytest.raises(InvalidGammaError):
+        r.command("1.5")
+    with pytest.raises(GammaCommandError, match="valid commands: .*auto"):
+        r.command("faster")
+    assert r.command("auto").mode == "auto" and r.gamma == pytest.approx(0.5)  # the adaptive policy's initial γ
+    assert r.command("h").gamma == 0.0 and r.mode == "manual"
+    assert not r.stop_requested and r.command("q").stop and r.stop_requested
+    assert [c.command for c in r.history] == ["0.4", "+", "-", "1", "auto", "h", "q"]
+
+
+def test_without_an_agent_only_the_human_alone():
+    with pytest.raises(AgentRequiredError, match="--agent"):
+        LiveRatio(0.3)
+    with pytest.raises(AgentRequiredError):
+        LiveRatio("auto")
+    r = LiveRatio(0.0)
+    for cmd in ("0.2", "+", "auto"):
+        with pytest.raises(AgentRequiredError):
+            r.command(cmd)
+    assert r.gamma == 0.0 and r.command("0").gamma == 0.0
+
+
+def test_stdin_commands_thread_applies_and_reports_refusals():
+    r = LiveRatio(0.0, agent_available=True)
+    lines: list[str] = []
+    reader = StdinCommands(r, io.StringIO("0.3\n\nbogus\n+\nq\n0.9\n"), report=lines.append).start()
+    reader._thread.join(5.0)
+    assert r.gamma == pytest.approx(0.4)  # 0.9 came after q: not read
+    assert [a.command for a in reader.applied] == ["0.3", "+", "q"]
+    assert reader.refused[0][0] == "bogus" and any(line.startswith("refused") for line in lines)
+    assert r.stop_requested
+
+
+# ---------------------------------------------------------------------------------------------- task helpers
+@pytest.mark.parametrize("hz", [20.0, 30.0, 25.0, 60.0, 29.0])
+def test_physics_step_divides_the_camera_period(hz):
+    dt = physics_dt_for(hz)
+    assert dt <= 0.002 + 1e-12
+    TaskConfig(control_hz=hz, physics_dt=dt)  # the task's own check accepts it
+
+
+def test_task_objects_are_drawn_at_their_simulated_poses():
+    task = make_teleop_task("hand_pick_place", 30)
+    task.reset(3)
+    objs = task_objects(task)
+    names = {o.name for o in objs.objects}
+    assert "block" in names and sum(n.startswith("container") for n in names) == 5 and not objs.skipped
+    block = next(o for o in objs.objects if o.name == "block")
+    p, R = task.body_pose("block")
+    np.testing.assert_allclose(block.T_world_object[:3, 3], p, atol=1e-9)
+    np.testing.assert_allclose(block.T_world_object[:3, :3], R, atol=1e-9)
+    assert block.size == pytest.approx((0.06, 0.1, 0.07))
+    floor = next(o for o in objs.objects if o.name == "container_floor")
+    r, g, b = (floor.color >> 16) & 255, (floor.color >> 8) & 255, floor.color & 255
+    assert max(r, g, b) < 170  # a light-grey fixture is darkened: it must not read as the white hand
+    raw = next(o for o in task_objects(task, avoid_hand_colors=False).objects if o.name == "container_floor")
+    assert raw.color == (191 << 16) | (191 << 8) | 199  # fixture_mat rgba 0.75 0.75 0.78 as given
+
+
+# ---------------------------------------------------------------------------------------------- the session
+@pytest.fixture(scope="module")
+def quick_agent():
+    """A real DiffusionAgent trained briefly on scripted-expert demonstrations at the camera's 30 Hz."""
+    task = make_teleop_task("hand_pick_place", 30, horizon=300)
+    return train_quick_agent(task, episodes=2, steps=150, seed=0)
+
+
+def _frames_with_gaps(keypoints_file, n=40, lost=range(10, 16)):
+    kp = np.load(keypoints_file, mmap_mode="r")[:n]
+    for f in keypoint_frames(kp, fps=30.0):
+        yield HandFrame(f.index, f.timestamp, None, {"source": "test gap"}) if f.index in lost else f
+
+
+def test_session_holds_on_lost_frames_and_records_them(human_keypoints_file, tmp_path, quick_agent):
+    task = make_teleop_task("hand_pick_place", 30)
+    blender = DiffusionBlender(quick_agent.agent)
+    ratio = LiveRatio(0.5, agent_available=True)
+    with DatasetWriter(tmp_path / "ds", fps=30, features=teleop_features(task), robot_type="allegro_right") as w:
+        session = TeleopSession(
+            _frames_with_gaps(human_keypoints_file), "allegro_right", task, blender, ratio, quick_agent.agent,
+            recorder=w, config=TeleopConfig(end_on_success=False),
+        )  # fmt: skip
+        steps = []
+        result = session.run(steps.append)
+    assert result.frames == 40 and result.held_frames == 6 and result.detected == 34
+    held = [s for s in steps if s.held]
+    assert [s.frame for s in held] == list(range(10, 16))
+    for s in held:  # the held command: zero wrist delta, the last fingers, no agent
+        np.testing.assert_array_equal(s.a_h[:6], 0.0)
+        np.testing.assert_array_equal(s.a_s, s.a_h)
+        np.testing.assert_allclose(s.a_h[6:], steps[9].a_h[6:])
+        assert s.gamma == 0.0 and s.keypoints is None
+    live = [s for s in steps if not s.held]
+    assert all(s.gamma == pytest.approx(0.5) for s in live)
+    assert any(np.abs(s.a_s - s.a_h).max() > 1e-3 for s in live)  # the agent really changed the action
+    ds = DexshareDataset(tmp_path / "ds")
+    ep = ds.episode(0)
+    assert ds.episodes[0].mode == "shared" and ds.episodes[0].extra["held_frame_indices"] == [[10, 15]]
+    lost = np.asarray(ep[TRACKING_LOST]).reshape(-1)
+    np.testing.assert_array_equal(np.flatnonzero(lost), np.arange(10, 16))
+    kp = np.asarray(ep["observation.hand_keypoints"])
+    assert np.all(np.isnan(kp[10:16])) and np.all(np.isfinite(kp[:10])) and np.all(np.isfinite(kp[16:]))
+    g = np.asarray(ep["gamma"]).reshape(-1)
+    np.testing.assert_allclose(g[10:16], 0.0)
+    np.testing.assert_allclose(g[:10], 0.5)
+    np.testing.assert_allclose(np.asarray(ep["action"]), np.stack([s.a_s for s in steps]), atol=1e-6)
+    assert set(np.asarray(ep[CLIPPED]).reshape(-1)) <= {0.0, 1.0}
+
+
+def test_before_the_first_hand_the_task_keeps_its_own_command(tmp_path):
+    task = make_teleop_task("hand_pick_place", 30)
+    frames = [HandFrame(i, i / 30, None, {}) for i in range(3)]
+    session = TeleopSession(frames, "allegro_right", task, IdentityBlender(22), LiveRatio(0.0))
+    obs0 = session.reset()
+    fingers0 = obs0[7:23].astype(float)
+    steps = [session.step(f) for f in frames]
+    for s in steps:
+        assert s.held and np.all(s.a_h[:6] == 0.0)
+        np.testing.assert_allclose(s.a_h[6:], fingers0, atol=0.05)  # the reset finger command, not neutral
+
+
+def test_session_rejects_mismatched_parts(quick_agent):
+    task = make_teleop_task("hand_pick_place", 30)
+    with pytest.raises(TeleopError, match="allegro_right"):
+        TeleopSession([], "panda_gripper", task, IdentityBlender(), LiveRatio(0.0))
+    with pytest.raises(TeleopError, match="22"):
+        TeleopSession([], "allegro_right", task, IdentityBlender(7), LiveRatio(0.0))
+    with pytest.raises(TeleopError, match="reset"):
+        TeleopSession([], "allegro_right", task, IdentityBlender(), LiveRatio(0.0)).step(HandFrame(0, 0.0, None))
+
+
+# ---------------------------------------------------------------------------------------------- the command
+def test_cli_refuses_gamma_without_an_agent():
+    result = CliRunner().invoke(main, ["teleop", "--source", "0", "--gamma", "0.4", "--no-viewer"])
+    assert result.exit_code != 0 and "AgentRequiredError" in result.output and "--agent" in result.output
+
+
+def test_cli_teleop_over_the_whole_shared_video(hand_video_file, hand_model_file, tmp_path):
+    out = tmp_path / "teleop"
+    args = ["teleop", "--source", str(hand_video_file), "--model", str(hand_model_file), "--no-viewer", "--out",
+            str(out), "--no-stdin", "--status-every", "0", "--json"]  # fmt: skip
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    row = json.loads(result.output.strip().splitlines()[-1])
+    assert row["stopped_by"] == "source" and row["frames"] == 621
+    ds = DexshareDataset(out)
+    assert len(ds.episodes) == 1 and ds.episodes[0].length == 621 and ds.fps == 30
+    kp = np.asarray(ds.episode(0)["observation.hand_keypoints"])
+    present = np.all(np.isfinite(kp), axis=1)
+    assert present.mean() >= 0.95, present.mean()
+    assert ds.episodes[0].mode == "human" and np.all(np.asarray(ds.episode(0)["gamma"]) == 0.0)
+    a = np.asarray(ds.episode(0)["action"])
+    assert np.abs(a[:, :3]).sum() > 0.05  # the wrist really moved with the recorded hand
+
+
+def test_cli_gamma_typed_on_stdin_lands_in_the_dataset(hand_video_file, hand_model_file, tmp_path, quick_agent):
+    """A real process, fed γ commands on stdin while it runs; the recorded gamma column shows the change."""
+    ckpt = quick_agent.agent.save(tmp_path / "agent")
+    out = tmp_path / "ds"
+    cmd = [sys.executable, "-m", "dexshare.cli", "teleop", "--source", str(hand_video_file), "--model",
+           str(hand_model_file), "--agent", str(ckpt), "--gamma", "0", "--no-viewer", "--out", str(out),
+           "--status-every", "10", "--max-frames", "400", "--json"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdin is not None and proc.stderr is not None and proc.stdout is not None
+    seen: list[int] = []
+    sent: dict[str, int] = {}
+
+    def read_status() -> None:
+        assert proc.stderr is not None
+        for line in proc.stderr:
+            if line.startswith("[teleop] frame "):
+                seen.append(int(line.split()[2]))
+
+    threading.Thread(target=read_status, daemon=True).start()
+    deadline = time.monotonic() + 240
+    for command, after in (("0.6", 30), ("q", 90)):
+        while (not seen or seen[-1] < after) and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        proc.stdin.write(command + "\n")
+        proc.stdin.flush()
+        sent[command] = seen[-1] if seen else -1
+    stdout, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stdout
+    row = json.loads(stdout.strip().splitlines()[-1])
+    assert row["stopped_by"] == "command" and row["gamma_commands"] == ["0.6", "q"]
+    ds = DexshareDataset(out)
+    g = np.asarray(ds.episode(0)["gamma"]).reshape(-1)
+    lost = np.asarray(ds.episode(0)[TRACKING_LOST]).reshape(-1) > 0
+    assert len(g) == row["frames"] < 400 and len(g) >= sent["q"]
+    first = int(np.flatnonzero(g > 0)[0])
+    assert first >= sent["0.6"]  # γ was 0 until the command arrived...
+    np.testing.assert_allclose(g[:first], 0.0)
+    np.testing.assert_allclose(g[first:][~lost[first:]], 0.6)  # ...and 0.6 after it (held frames: 0)
+    assert ds.episodes[0].mode == "shared"
+
+
+def test_cli_teleop_with_the_viewer_on_loopback(hand_video_file, hand_model_file, tmp_path):
+    args = ["teleop", "--source", str(hand_video_file), "--model", str(hand_model_file), "--out",
+            str(tmp_path / "ds"), "--no-stdin", "--max-frames", "15", "--json"]  # fmt: skip
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output + result.stderr
+    assert "http://127.0.0.1:" in result.stderr
+    row = json.loads(result.stdout.strip().splitlines()[-1])
+    assert row["viewer"] is True and row["frames"] == 15
