@@ -212,3 +212,15 @@ def test_bench_retarget_command(tmp_path, human_keypoints_file, monkeypatch):
     assert gn["mean_iterations"] == ref["mean_iterations"] and gn["roundtrip_mean_mm"] < 0.5
     bad = CliRunner().invoke(bench_retarget, [*args, "--solvers", "gn,fast"])
     assert bad.exit_code != 0 and "gn-numpy" in bad.output and "placo" in bad.output
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_reset_makes_runs_repeatable(backend, human_keypoints_file):
+    """Everything a solve carries to the next frame (warm start, damping) restarts at reset()."""
+    data = np.load(human_keypoints_file)[:40]
+    rt = load_retargeter("allegro_right", "dexpilot", solver_config=SolverConfig(backend=backend))
+    runs = []
+    for _ in range(2):
+        rt.reset()
+        runs.append(np.stack([rt.retarget(k).q for k in data]))
+    np.testing.assert_array_equal(runs[0], runs[1])

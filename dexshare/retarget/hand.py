@@ -214,6 +214,7 @@ class HandRetargeter(Retargeter):
         return targets, weights
 
     def reset(self, q: np.ndarray | None = None) -> None:
-        """Forget the previous frame (warm start, smoothness, pinch state, wrist pose)."""
+        """Forget the previous frame (warm start, smoothness, pinch state, wrist pose, solver damping)."""
         super().reset(q)
         self.pinching[:] = False
+        self.solver.reset()

@@ -161,6 +161,9 @@ class Solver(abc.ABC):
     ) -> tuple[np.ndarray, SolveStats]:
         """Solve from ``q0`` for ``targets`` (T, 3) [m]; ``weights`` (T,) override the terms' weights."""
 
+    def reset(self) -> None:  # noqa: B027 - a no-op unless the solver carries state between frames
+        """Forget what the solver carries from frame to frame (the damping of :class:`GaussNewtonSolver`)."""
+
     @abc.abstractmethod
     def points(self, q: np.ndarray) -> np.ndarray:
         """Positions (len(frames), 3) [m] of the terms' frames at ``q``."""
@@ -203,6 +206,11 @@ class GaussNewtonSolver(Solver):
         self.backend = self._pick_backend(config.backend)
         if self.backend == "numba":
             self._pack_kernel()
+
+    def reset(self) -> None:
+        """Restart the per-group damping at ``mu0`` (after a retargeter reset, same inputs give same answers)."""
+        self._mu = np.full(self._n_groups, self.config.mu0)
+        self._last = None
 
     def _pick_backend(self, wanted: str) -> str:
         if wanted == "numpy" or (wanted == "auto" and self._collide):
