@@ -10,7 +10,9 @@
   shape, hand-centred: each frame's centroid removed) after removing the smooth motion with a centred
   Savitzky-Golay fit (``window`` frames, polynomial order 2) on every coordinate of every keypoint, over each
   run of consecutive detected frames. For white noise of standard deviation σ the residual's standard deviation
-  is ``σ sqrt(1 - h0)`` (``h0`` the filter's centre tap), so the residual's is divided by ``sqrt(1 - h0)``.
+  is ``σ sqrt(1 - h0)`` (``h0`` the filter's centre tap), so the residual's is divided by ``sqrt(1 - h0)``, and
+  by ``sqrt(20 / 21)`` for the centroid removed (so that independent per-keypoint noise of σ measures σ, which is
+  what ``VisionNoise.jitter_m`` adds).
   Any real motion faster than the fit also lands in the residual, so this is an upper bound of the
   per-frame noise; MediaPipe's own temporal tracking makes part of its error slow, which a high-pass measure
   does not see. The residuals at other windows are reported (``jitter_by_window_m``) to show the sensitivity.
@@ -180,8 +182,11 @@ def measure_frames(
             "consecutive detected frames (valid input: a video in which the hand is visible)"
         )
     S, W, L = np.array(shapes), np.array(wrists), np.array(sizes)
+    # removing each frame's centroid removes 1/21 of independent per-keypoint noise's variance: undo that
+    centroid = float(np.sqrt(1.0 - 1.0 / 21.0))
     jitter, samples = _jitter(S.reshape(n, 63), det, window)
-    by_window = {str(w): round(_jitter(S.reshape(n, 63), det, w)[0], 6) for w in WINDOWS if w <= n_det}
+    jitter /= centroid
+    by_window = {str(w): round(_jitter(S.reshape(n, 63), det, w)[0] / centroid, 6) for w in WINDOWS if w <= n_det}
     wrist_jitter = [round(_jitter(W[:, [k]], det, window)[0], 6) for k in range(3)]
     size_rel = L / np.median(L[det])  # NaN where no hand
     # relative size variation as a high-pass residual too (slow changes are the hand turning, not noise)
@@ -217,7 +222,7 @@ def measure_frames(
     method = {
         "window": window,
         "polyorder": 2,
-        "jitter": "std of the Savitzky-Golay residual of the centroid-removed keypoints / sqrt(1 - h0)",
+        "jitter": "std of the Savitzky-Golay residual of the centroid-removed keypoints / sqrt(1 - h0) / sqrt(20/21)",
         "depth_bias": "hand-size relative jitter x median depth",
         "lag": "round((detect_s_per_frame + 0.5 / fps) * control_hz)",
     }

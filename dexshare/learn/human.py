@@ -49,6 +49,7 @@ from dexshare.hand.synthetic import VisionNoise
 from dexshare.learn.operators import Operator, OperatorAction
 
 if TYPE_CHECKING:
+    from dexshare.retarget.base import Retargeter
     from dexshare.sim.base import Expert, Task
 
 __all__ = [
@@ -187,8 +188,6 @@ class SimulatedHuman(Operator):
         blend_frames: int = 3,
     ) -> None:
         from dexshare.hand.filters import TrackingGuard
-        from dexshare.retarget import load_retargeter
-        from dexshare.retarget.wrist import WristDelta
         from dexshare.sim import make
         from dexshare.sim.base import Task
 
@@ -212,8 +211,8 @@ class SimulatedHuman(Operator):
         self.noise = self._noise(noise)
         self.seed = int(seed)
         self.expert: Expert = task.make_expert()
-        self.retargeter = load_retargeter(task.spec.robot, retarget_method)
-        self.retargeter.wrist = WristDelta(R_world_ref=T_WORLD_CAMERA[:3, :3])
+        self._retarget_args = (task.spec.robot, retarget_method)
+        self.retargeter = self._make_retargeter()
         self.robot = self.retargeter.robot
         self.is_hand = self.robot.kind == "hand"
         self.guard = TrackingGuard(blend_frames)
@@ -242,6 +241,15 @@ class SimulatedHuman(Operator):
         self._episode_ready = False
 
     # -------------------------------------------------------------------------------------- configuration
+    def _make_retargeter(self) -> Retargeter:
+        """The SDK's retargeter for the task's robot, its wrist delta rotated from the camera into the world."""
+        from dexshare.retarget import load_retargeter
+        from dexshare.retarget.wrist import WristDelta
+
+        retargeter = load_retargeter(*self._retarget_args)
+        retargeter.wrist = WristDelta(R_world_ref=T_WORLD_CAMERA[:3, :3])
+        return retargeter
+
     def _noise(self, noise: VisionNoise | str | None) -> VisionNoise:
         if noise is None:
             return VisionNoise()
@@ -292,7 +300,9 @@ class SimulatedHuman(Operator):
         self.drift_p = self.rng.normal(0.0, 1.0, 3) * sk.drift_pos_m  # start in the stationary distribution
         self.drift_r = self.rng.normal(0.0, 1.0, 3) * sk.drift_rot_rad
         self.expert.reset()
-        self.retargeter.reset()
+        # A fresh retargeter per episode: its solver carries state between frames (e.g. the LM damping) that
+        # ``Retargeter.reset`` does not clear, and an episode must depend on (seed, episode seed) only.
+        self.retargeter = self._make_retargeter()
         self.guard.reset()
         self._pending: deque[np.ndarray] = deque()
         self._applied: deque[np.ndarray] = deque(maxlen=self.noise.lag_frames)

@@ -27,6 +27,7 @@ from dexshare.learn.operators import Operator, OperatorAction
 
 if TYPE_CHECKING:
     from dexshare.hand.keypoints import HandKeypoints
+    from dexshare.retarget.base import Retargeter
     from dexshare.sim.base import Task
 
 __all__ = ["BCProxyOperator", "ReplayOperator"]
@@ -195,8 +196,6 @@ class ReplayOperator(Operator):
         estimator_options: Mapping[str, Any] | None = None,
     ) -> None:
         from dexshare.hand.filters import TrackingGuard
-        from dexshare.retarget import load_retargeter
-        from dexshare.retarget.wrist import WristDelta
 
         for what, value in (("fps", fps), ("control_hz", control_hz)):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value) and value > 0):
@@ -205,16 +204,24 @@ class ReplayOperator(Operator):
         self.frames, self.fps, self.source_kind = self._load(source, float(fps), side, dict(estimator_options or {}))
         if not self.frames:
             raise ReplayError("the recording has no frames; valid: at least one frame")
-        self.retargeter = load_retargeter(robot_name, mirror=True)
         R = np.eye(3) if R_world_camera is None else np.asarray(R_world_camera, dtype=float)
         if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
             raise InvalidFieldError("R_world_camera", R_world_camera, "a (3, 3) rotation matrix")
-        self.retargeter.wrist = WristDelta(R_world_ref=R)
+        self.robot_name, self.R_world_camera = robot_name, R
+        self.retargeter = self._make_retargeter()
         self.control_hz = float(control_hz)
         self.guard = TrackingGuard(blend_frames)
         tail = self.retargeter.hold().action[6:]
         super().__init__(6 + tail.size)
         self._t = 0
+
+    def _make_retargeter(self) -> Retargeter:
+        from dexshare.retarget import load_retargeter
+        from dexshare.retarget.wrist import WristDelta
+
+        retargeter = load_retargeter(self.robot_name, mirror=True)
+        retargeter.wrist = WristDelta(R_world_ref=self.R_world_camera)
+        return retargeter
 
     @staticmethod
     def _load(
@@ -264,7 +271,7 @@ class ReplayOperator(Operator):
         return int(np.floor((len(self.frames) - 1) * self.control_hz / self.fps + 1e-9)) + 1
 
     def _reset(self, seed: int | None) -> None:
-        self.retargeter.reset()
+        self.retargeter = self._make_retargeter()  # fresh: its solver carries state that reset() does not clear
         self.guard.reset()
         self._t = 0
 

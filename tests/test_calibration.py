@@ -1,0 +1,94 @@
+"""Vision-noise calibration: the measure recovers known synthetic noise; the real video reproduces the JSON."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from dexshare.errors import CalibrationError, InvalidFieldError
+from dexshare.hand.estimator import HandFrame
+from dexshare.hand.synthetic import SyntheticHand, VisionNoise, pose_q, wrist_pose
+from dexshare.learn.calibration import CALIBRATION_PATH, calibrate_video, load_calibration, measure_frames
+
+
+def synthetic_frames(noise: VisionNoise, n: int = 600, fps: float = 30.0, seed: int = 1) -> list[HandFrame]:
+    """A hand that opens and closes and moves slowly, seen by a tracker with known noise."""
+    hand = SyntheticHand(noise=noise, seed=seed, fps=fps)
+    frames = []
+    for i in range(n):
+        t = i / fps
+        c = 0.5 - 0.5 * np.cos(2 * np.pi * 0.3 * t)
+        q = (1 - c) * pose_q("open") + c * pose_q("power")
+        T = wrist_pose([0.05 * np.sin(0.5 * t), 0.03 * np.cos(0.4 * t), 0.5], [0.2 * np.sin(0.3 * t), 0.0, 0.1])
+        frames.append(HandFrame(i, t, hand.observe(q, T, t)))
+    return frames
+
+
+@pytest.mark.parametrize("jitter", [0.001, 0.004])
+def test_measure_recovers_known_jitter_and_dropouts(jitter):
+    cal = measure_frames(synthetic_frames(VisionNoise(jitter_m=jitter, dropout_prob=0.1)), 30.0)
+    assert cal.noise.jitter_m == pytest.approx(jitter, rel=0.05)
+    assert cal.noise.dropout_prob == pytest.approx(0.1, abs=0.03)
+    assert cal.measured["frames"] == 600
+    assert cal.noise.lag_frames == 0 and "lag_note" in cal.measured
+
+
+def test_measure_no_noise_is_near_zero_and_lag_converts():
+    cal = measure_frames(synthetic_frames(VisionNoise()), 30.0, detect_s_per_frame=0.05, control_hz=20.0)
+    assert cal.noise.jitter_m < 1e-4  # only the smooth motion's residual
+    assert cal.noise.dropout_prob == 0.0
+    assert cal.lag_s == pytest.approx(0.05 + 0.5 / 30.0, abs=1e-5)
+    assert cal.noise.lag_frames == round((0.05 + 0.5 / 30.0) * 20.0)
+
+
+def test_measure_bad_input():
+    with pytest.raises(CalibrationError, match="hand is visible"):
+        measure_frames([HandFrame(i, i / 30, None) for i in range(20)], 30.0)
+    with pytest.raises(InvalidFieldError, match="odd"):
+        measure_frames([], 30.0, window=6)
+    with pytest.raises(InvalidFieldError, match="rate"):
+        measure_frames([], -1.0)
+
+
+def test_load_calibration_errors(tmp_path):
+    with pytest.raises(CalibrationError, match="dexshare calibrate"):
+        load_calibration(tmp_path / "missing.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"hello": 1}))
+    with pytest.raises(CalibrationError, match="vision_noise"):
+        load_calibration(bad)
+
+
+def test_real_video_reproduces_the_committed_calibration(hand_video_file, hand_model_file):
+    """Re-running the calibration on the real video gives the committed figures (all but the machine's lag)."""
+    cal = calibrate_video(hand_video_file, model_path=str(hand_model_file))
+    committed = load_calibration()
+    for key in ("jitter_m", "dropout_prob", "depth_bias_m"):
+        assert getattr(cal.noise, key) == pytest.approx(committed["vision_noise"][key], abs=2e-6)
+    assert cal.measured["frames"] == committed["measured"]["frames"] == 621
+    assert cal.source["sha256"] == committed["source"]["sha256"]
+    # plausibility of what MediaPipe does on this video
+    assert 2e-4 < cal.noise.jitter_m < 5e-3
+    assert cal.measured["wrist_translation_jitter_m"][2] > cal.measured["wrist_translation_jitter_m"][0]  # depth
+
+
+def test_cli_json_line(hand_video_file, hand_model_file, tmp_path):
+    from dexshare.cli import main
+
+    out = tmp_path / "cal.json"
+    args = ["calibrate", "--video", str(hand_video_file), "--model", str(hand_model_file), "--max-frames", "60"]
+    res = CliRunner().invoke(main, [*args, "--json", "--write", str(out)])
+    assert res.exit_code == 0, res.output
+    line = [s for s in res.output.splitlines() if s.startswith("{")][-1]
+    data = json.loads(line)
+    assert data["measured"]["frames"] == 60 and set(data["vision_noise"]) == {
+        "jitter_m",
+        "dropout_prob",
+        "depth_bias_m",
+        "lag_frames",
+    }
+    assert json.loads(out.read_text())["command"].startswith("dexshare calibrate --video")
+    assert CALIBRATION_PATH.is_file()
