@@ -203,6 +203,8 @@ class GaussNewtonSolver(Solver):
         self._last: tuple[bytes, np.ndarray] | None = None  # (q of the last kernel solve, its frame positions)
         self._make_groups()
         self._mu = np.full(self._n_groups, config.mu0)  # Marquardt damping per group, carried between frames
+        #: why ``auto`` fell back to numpy, if it did (empty otherwise).
+        self.backend_note = ""
         self.backend = self._pick_backend(config.backend)
         if self.backend == "numba":
             self._pack_kernel()
@@ -218,10 +220,13 @@ class GaussNewtonSolver(Solver):
         if wanted == "numba" and self._collide:
             raise UnknownChoiceError("gn backend with collision penalties", wanted, ("auto", "numpy"))
         try:
-            import numba  # noqa: F401
-        except ImportError:
+            from dexshare.retarget import _lm_kernel  # noqa: F401 - imports numba, sets up its on-disk cache
+        except (ImportError, RuntimeError) as exc:  # numba missing, or no writable cache location
             if wanted == "numba":
-                raise MissingDependencyError("numba", "pip install numba==0.68.1 (a dexshare dependency)") from None
+                raise MissingDependencyError(
+                    "numba", f"pip install numba==0.68.1 (a dexshare dependency); importing it failed: {exc}"
+                ) from None
+            self.backend_note = f"numba unavailable ({type(exc).__name__}: {exc}); using the numpy backend"
             return "numpy"
         return "numba"
 
