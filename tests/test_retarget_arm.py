@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
+from dexshare.hand import HandKeypoints
 from dexshare.hand.synthetic import SyntheticHand, pose_q, wrist_pose
 from dexshare.retarget import load_retargeter
 from dexshare.retarget.wrist import apply_delta, rotvec
@@ -55,7 +59,7 @@ def test_unreachable_targets_are_flagged_and_limits_hold(arm):
             rng.normal(0.0, 0.4, 3) + np.array([0.0, 0.0, 0.5]) if k % 2 else [0.03 * k, 0.0, 0.5],
             rng.normal(0.0, 1.0, 3),
         )
-        res = arm.retarget(kp.__class__(kp.positions, frame="wrist", T_ref_wrist=T))
+        res = arm.retarget(HandKeypoints(kp.positions, frame="wrist", T_ref_wrist=T))
         assert arm.robot.within_limits(res.q, tol=0.0) and np.all(np.isfinite(res.action))
         unreachable += res.info["ik_unreachable"]
         if res.info["ik_unreachable"]:
@@ -64,3 +68,28 @@ def test_unreachable_targets_are_flagged_and_limits_hold(arm):
     assert unreachable > 0
     arm.reset()
     np.testing.assert_allclose(arm.q, arm.home)
+
+
+_ARM = {}
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    kind=st.sampled_from(["zeros", "collinear", "far", "noise"]),
+    noise=arrays(np.float64, (21, 3), elements=st.floats(-1.0, 1.0)),
+    motion=arrays(np.float64, (6,), elements=st.floats(-2.0, 2.0)),
+)
+def test_every_finite_input_gives_arm_joints_within_limits(kind, noise, motion):
+    arm = _ARM.setdefault("arm", load_retargeter("panda_arm"))
+    if kind == "zeros":
+        pts = np.zeros((21, 3))
+    elif kind == "collinear":
+        pts = np.outer(np.linspace(0, 1, 21), noise[0])
+    elif kind == "far":
+        pts = SyntheticHand().clean_keypoints(pose_q("open")).positions + np.array([10.0, 0.0, 0.0])
+    else:
+        pts = noise
+    T = wrist_pose(motion[:3], motion[3:])
+    res = arm.retarget(HandKeypoints(pts @ T[:3, :3].T + T[:3, 3], frame="camera"))
+    assert np.all(np.isfinite(res.q)) and arm.robot.within_limits(res.q, tol=0.0)
+    assert np.all(np.isfinite(res.error)) and np.all(np.isfinite(res.action))
