@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -24,8 +25,11 @@ def as_generator(rng: RngLike, default: np.random.Generator) -> np.random.Genera
 
 def check_finite(name: str, x: np.ndarray) -> None:
     """Raise :class:`NonFiniteError` if ``x`` holds NaN or inf."""
-    if not np.all(np.isfinite(x)):
-        raise NonFiniteError(name, int(np.size(x) - np.count_nonzero(np.isfinite(x))))
+    if math.isfinite(float(np.sum(x))):  # one reduction; a NaN or inf anywhere makes the sum non-finite
+        return
+    bad = int(np.size(x) - np.count_nonzero(np.isfinite(x)))
+    if bad:  # (a finite but huge array can overflow the sum: then there is nothing to report)
+        raise NonFiniteError(name, bad)
 
 
 def as_batch(name: str, x: Any, dim: int, *, error: type[ShapeMismatchError] = ShapeMismatchError) -> np.ndarray:

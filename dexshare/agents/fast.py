@@ -9,6 +9,8 @@ tests (``tests/test_agents_fast.py``).
 
 from __future__ import annotations
 
+import math
+import threading
 from typing import Any
 
 import numpy as np
@@ -78,6 +80,7 @@ class FastDenoiser:
             self.last_aug[det] = tab.astype(self.dtype)
         self.tables = {det: tuple(t.astype(self.dtype) for t in schedule.coefficients(det)) for det in (False, True)}
         self.x_dim, self.cond_dim, self.hidden = x_dim, cond_dim, H
+        self._local = threading.local()
 
     def run(
         self,
@@ -104,9 +107,30 @@ class FastDenoiser:
         """
         with np.errstate(over="ignore", invalid="ignore"):
             out = self._run(x, k, cond, z, deterministic, _softplus_fast)
-        if not np.all(np.isfinite(out)):  # exp overflowed in a softplus: redo this call with the safe form
+        if not math.isfinite(float(out.sum())) and not np.all(np.isfinite(out)):
+            # exp overflowed in a softplus: redo this call with the safe form
             out = self._run(x, k, cond, z, deterministic, _softplus_safe)
         return out
+
+    def _buffers(self, B: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[Any], np.ndarray]:
+        """Work buffers for a batch of B, cached per thread (so concurrent callers never share them)."""
+        cache = getattr(self._local, "buffers", None)
+        if cache is None:
+            cache = self._local.buffers = {}
+        if B not in cache:
+            H, X, dt = self.hidden, self.x_dim, self.dtype
+            # u = [h_last (H), 1, x (X)]: the input of the fused last layer; x lives inside it
+            u = np.ones((B, H + 1 + X), dt)
+            bufs = [np.ones((B, H + 1), dt), np.ones((B, H + 1), dt)]  # column H stays 1 (the bias input)
+            n_mid = len(self.mid_aug)
+            # layer i (0 = first) writes into outs[i][:, :H]; the last hidden layer writes into u
+            outs = [bufs[i % 2] for i in range(n_mid)] + [u]
+            views = [o[:, :H] for o in outs]
+            mids = [(outs[i], self.mid_aug[i], views[i + 1]) for i in range(n_mid)]
+            cache[B] = (u, u[:, H + 1 :], views[0], mids, np.empty((B, X), dt))
+            if len(cache) > 8:
+                cache.pop(next(iter(cache)))
+        return cache[B]
 
     def _run(self, x_in: Any, k: Any, cond: Any, z: Any, deterministic: bool, softplus: Any) -> np.ndarray:
         dt = self.dtype
@@ -114,24 +138,14 @@ class FastDenoiser:
         k_max = int(np.max(k)) if per_row else int(k)
         if k_max == 0:
             return np.array(x_in, dtype=np.float64)
-        B, H, X = x_in.shape[0], self.hidden, self.x_dim
+        B = x_in.shape[0]
         c0, ck, sigma = self.tables[deterministic]
         last = self.last_aug[deterministic]
         # state block of the first layer once, plus the per-step table: (k_max, B, H)
         pre = (cond.astype(dt) @ self.w_c)[None, :, :] + self.step_table[1 : k_max + 1, None, :]
         noise = None if deterministic or z is None else (sigma[1 : k_max + 1, None, None] * z.astype(dt))
-        # u = [h_last (H), 1, x (X)]: the input of the fused last layer; x lives inside it
-        u = np.ones((B, H + 1 + X), dt)
-        x = u[:, H + 1 :]
+        u, x, first_out, mids, x0 = self._buffers(B)
         x[...] = x_in
-        bufs = [np.ones((B, H + 1), dt), np.ones((B, H + 1), dt)]
-        n_mid = len(self.mid_aug)
-        # layer i (0 = first) writes into outs[i][:, :H]; the last hidden layer writes into u
-        outs = [bufs[i % 2] for i in range(n_mid)] + [u]
-        views = [o[:, :H] for o in outs]
-        first_out = views[0]
-        mids = [(outs[i], self.mid_aug[i], views[i + 1]) for i in range(n_mid)]
-        x0 = np.empty((B, X), dt)
         k_rows = np.asarray(k)[:, None] if per_row else None
         for j in range(k_max, 0, -1):
             np.matmul(x, self.w_x, out=first_out)

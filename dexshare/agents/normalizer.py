@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from dexshare.errors import CheckpointMismatchError, ShapeMismatchError
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MinMaxNormalizer:
     """Maps each dimension of x linearly from [lo, hi] (the fitted data range) to [-1, 1].
 
@@ -25,6 +25,8 @@ class MinMaxNormalizer:
 
     lo: np.ndarray
     hi: np.ndarray
+    _scale: np.ndarray = field(init=False, repr=False)
+    _centre: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         lo = np.asarray(self.lo, dtype=np.float64)
@@ -33,6 +35,8 @@ class MinMaxNormalizer:
             raise ShapeMismatchError("normaliser lo/hi", lo.shape, ["two (F,) arrays with hi >= lo"])
         object.__setattr__(self, "lo", lo)
         object.__setattr__(self, "hi", hi)
+        object.__setattr__(self, "_scale", (hi - lo) / 2.0)
+        object.__setattr__(self, "_centre", (hi + lo) / 2.0)
 
     @classmethod
     def fit(cls, x: np.ndarray, eps: float = 1e-8) -> MinMaxNormalizer:
@@ -50,20 +54,20 @@ class MinMaxNormalizer:
     @property
     def scale(self) -> np.ndarray:
         """(F,) half the fitted range: normalised = (x - centre) / scale."""
-        return (self.hi - self.lo) / 2.0
+        return self._scale.copy()
 
     @property
     def centre(self) -> np.ndarray:
         """(F,) the middle of the fitted range."""
-        return (self.hi + self.lo) / 2.0
+        return self._centre.copy()
 
     def normalize(self, x: np.ndarray) -> np.ndarray:
         """Normalised x (..., F): the fitted range maps to [-1, 1]."""
-        return (np.asarray(x, dtype=np.float64) - self.centre) / self.scale
+        return (np.asarray(x, dtype=np.float64) - self._centre) / self._scale
 
     def unnormalize(self, y: np.ndarray) -> np.ndarray:
         """The inverse of :meth:`normalize`."""
-        return np.asarray(y, dtype=np.float64) * self.scale + self.centre
+        return np.asarray(y, dtype=np.float64) * self._scale + self._centre
 
     def tensors(self, prefix: str) -> dict[str, np.ndarray]:
         """The arrays to store in a checkpoint under ``prefix``."""

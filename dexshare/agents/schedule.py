@@ -17,6 +17,7 @@ x0_hat, which is again linear in (x0_hat, x_k), with sigma = 0.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -102,6 +103,8 @@ class NoiseSchedule:
 
     def diffuse(self, x0: np.ndarray, k: np.ndarray | int, noise: np.ndarray) -> np.ndarray:
         """Closed-form forward diffusion to step k: sqrt(alpha_bar[k]) x0 + sqrt(1 - alpha_bar[k]) noise."""
-        ab = self.alpha_bar[np.asarray(k)]
-        ab = ab[..., None] if np.ndim(ab) else ab
-        return np.sqrt(ab) * x0 + np.sqrt(1.0 - ab) * noise
+        if isinstance(k, (int, np.integer)):
+            ab = float(self.alpha_bar[k])
+            return math.sqrt(ab) * x0 + math.sqrt(1.0 - ab) * noise
+        abk = self.alpha_bar[np.asarray(k)][..., None]
+        return np.sqrt(abk) * x0 + np.sqrt(1.0 - abk) * noise

@@ -147,39 +147,36 @@ class DiffusionBlender(Blender):
         B = a_h.shape[0]
         if cond.shape[0] != B:
             raise ShapeMismatchError("state", np.shape(state), [f"a batch of {B} matching a_h"])
-        k = self.k_of(gamma)
         K = self.steps
+        if isinstance(gamma, float):
+            k: int | np.ndarray = int(np.floor(gamma * K + 0.5))
+            per_row = False
+        else:
+            k = self.k_of(gamma)
+            per_row = True
         info: dict[str, Any] = {"k": k, "K": K, "gamma_requested": gamma}
-        k_arr = np.broadcast_to(np.asarray(k), (B,))
-        if not np.any(k_arr > 0):
+        k_max = int(np.max(k))
+        if k_max == 0:
             info["human_out_of_range"] = 0
-            return BlendResult(self._shape_out(a_h.copy(), single), 0.0, info)
+            return BlendResult(self._shape_out(a_h.copy(), single), 0.0 if not per_row else np.zeros(B), info)
         gen = as_generator(rng, agent._rng)
         x0 = agent.normalize_x(a_h)
-        info["human_out_of_range"] = int(np.count_nonzero(np.any(np.abs(x0) > 1.0, axis=1)))
-        k_max = int(k_arr.max())
+        info["human_out_of_range"] = int(np.count_nonzero((np.abs(x0) > 1.0).any(axis=1)))
         # one draw for everything: noise[0] the forward-diffusion noise, noise[1:] the DDPM steps' z
         noise = gen.standard_normal((k_max if self.deterministic else k_max + 1, B, x0.shape[1]))
         eps = noise[0]
-        if np.ndim(k) == 0:
+        if not per_row:
             x_k = eps.copy() if k == K else agent.diffuse(x0, k, eps)  # k = K: pure noise, independent of a_h
         else:
-            x_k = agent.diffuse(x0, k_arr, eps)
-            full = k_arr == K
+            x_k = agent.diffuse(x0, k, eps)
+            full = k == K
             x_k[full] = eps[full]
         c = agent.normalize_cond(cond)
-        x0_hat = agent.denoise(
-            x_k,
-            k,
-            c,
-            gen,
-            deterministic=self.deterministic,
-            backend=self.backend,
-            z=None if self.deterministic else noise[1:],
-        )
+        z = None if self.deterministic else noise[1:]
+        x0_hat = agent.denoise(x_k, k, c, gen, deterministic=self.deterministic, backend=self.backend, z=z)
         out = agent.unnormalize_x(x0_hat)
-        if np.ndim(k) > 0:
-            zero = k_arr == 0
+        if per_row:
+            zero = k == 0
             out[zero] = a_h[zero]
         g_eff: float | np.ndarray = float(k) / K if np.ndim(k) == 0 else np.asarray(k) / K
         return BlendResult(self._shape_out(out, single), g_eff, info)

@@ -12,7 +12,7 @@ from dexshare.cli._util import dexshare_errors, one_core, print_json
 @click.command("blend")
 @click.option("--state-dim", default=38, show_default=True, help="State dimension S of the agent.")
 @click.option("--action-dim", default=22, show_default=True, help="Action dimension D (22 = dexterous hand).")
-@click.option("--repeats", default=300, show_default=True, help="Timed blend calls per row (after warm-up).")
+@click.option("--repeats", default=200, show_default=True, help="Timed blend calls per run (5 runs per row).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
 @dexshare_errors
 def bench_blend(state_dim: int, action_dim: int, repeats: int, as_json: bool) -> None:
@@ -20,7 +20,8 @@ def bench_blend(state_dim: int, action_dim: int, repeats: int, as_json: bool) ->
 
     The agent is the default DiffusionAgent (K = 50, 4 x 128 softplus MLP) after a short fit (200 steps) on
     synthetic smooth demos; the time does not depend on how well it is trained. One torch / BLAS thread.
-    ``ms_per_action`` is the time of one blend call divided by the batch size.
+    ``ms_per_action`` is the time of one blend call divided by the batch size, best of 5 runs of
+    ``--repeats`` calls (a quarter as many at batch 64).
     """
     import numpy as np
     import torch
@@ -44,10 +45,13 @@ def bench_blend(state_dim: int, action_dim: int, repeats: int, as_json: bool) ->
                 for _ in range(20):
                     blender.blend(a_h, state, gamma, rng=rng)
                 n = max(1, repeats if batch == 1 else repeats // 4)
-                t0 = time.perf_counter()
-                for _ in range(n):
-                    blender.blend(a_h, state, gamma, rng=rng)
-                ms = (time.perf_counter() - t0) / n * 1e3 / batch
+                best = float("inf")
+                for _ in range(5):  # best of 5 runs of n calls (as timeit advises: other load only adds time)
+                    t0 = time.perf_counter()
+                    for _ in range(n):
+                        blender.blend(a_h, state, gamma, rng=rng)
+                    best = min(best, (time.perf_counter() - t0) / n)
+                ms = best * 1e3 / batch
                 rows.append({"blender": name, "gamma": gamma, "K": agent.steps, "batch": batch, "ms_per_action": ms})
     if as_json:
         print_json({"results": rows})
