@@ -56,6 +56,11 @@ def check_keypoints(positions: Any, *, what: str = "keypoints") -> np.ndarray:
     return arr
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` for two 3-vectors (``np.cross`` costs ~20x more on this size: it is called every frame)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def fit_wrist_frame(positions: np.ndarray, side: str = "right") -> tuple[np.ndarray, bool]:
     """The canonical wrist frame ``T_frame_wrist`` (4x4) of keypoints given in some frame, and a degenerate flag.
 
@@ -79,7 +84,7 @@ def fit_wrist_frame(positions: np.ndarray, side: str = "right") -> tuple[np.ndar
         z, degenerate = np.array([0.0, 0.0, 1.0]), True
     else:
         z = z / nz
-    n = np.cross(index - wrist, middle - wrist)
+    n = _cross(index - wrist, middle - wrist)
     if side == "left":
         n = -n
     x = n - z * float(n @ z)
@@ -91,7 +96,7 @@ def fit_wrist_frame(positions: np.ndarray, side: str = "right") -> tuple[np.ndar
         x = axis - z * float(axis @ z)
         nx = float(np.linalg.norm(x))
     x = x / nx
-    y = np.cross(z, x)
+    y = _cross(z, x)
     T = np.eye(4)
     T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, y, z, wrist
     return T, degenerate
