@@ -442,3 +442,20 @@ class CalibrationError(DexshareError, ValueError):
 
 class ReplayError(DexshareError, ValueError):
     """A recorded keypoint stream cannot be replayed (wrong shape, too short, asked past its end)."""
+
+
+# ---------------------------------------------------------------------- learn: joint-learning loop, study
+class LoopError(DexshareError):
+    """The collection loop, Algorithm 1, the study or the downstream comparison cannot run as asked."""
+
+
+class NoValidEpisodesError(LoopError, ValueError):
+    """A dataset holds no valid (successful) episode to train an agent on."""
+
+    def __init__(self, root: str, episodes: int) -> None:
+        self.root = root
+        self.episodes = episodes
+        super().__init__(
+            f"dataset {root} has no successful episode among its {episodes}; valid training data: episodes with "
+            "success = true (collect more episodes, or with a more skilled operator)"
+        )

@@ -37,11 +37,15 @@ class LazyGroup(click.Group):
 COMMANDS: dict[str, str] = {
     "bench": "dexshare.cli.bench:bench",
     "calibrate": "dexshare.cli.calibrate:calibrate",
+    "collect": "dexshare.cli.learn:collect",
     "demo": "dexshare.cli.demo:demo",
+    "downstream": "dexshare.cli.learn:downstream",
     "models": "dexshare.cli.retarget:models",
     "robots": "dexshare.cli.robots:robots",
     "retarget": "dexshare.cli.retarget:retarget",
+    "study": "dexshare.cli.learn:study",
     "tasks": "dexshare.cli.tasks:tasks",
+    "train": "dexshare.cli.learn:train",
     "teleop": "dexshare.cli.teleop:teleop",
     "viz": "dexshare.cli.viz:viz",
 }

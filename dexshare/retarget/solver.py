@@ -438,7 +438,9 @@ class GaussNewtonSolver(Solver):
                 q = np.where(accept[jg], q_new, q)
                 dprev = q - q_prev
                 if r_new.shape == r.shape and not self._collide:
-                    rows = np.append(accept, False)[self._row_group]  # group G: rows that no joint moves
+                    padded = np.zeros(G + 1, dtype=bool)  # group G: rows that no joint moves
+                    padded[:G] = accept
+                    rows = padded[self._row_group]
                     r = np.where(rows, r_new, r)
                     Jr = np.where(rows[None, :], Jr_new, Jr)
                 else:  # collision rows come and go: evaluate the mixed configuration
