@@ -27,7 +27,7 @@ def test_every_subcommand_has_help():
 
 
 def test_demo_runs_end_to_end():
-    result = CliRunner().invoke(main, ["demo", "--json", "--frames", "5"])
+    result = CliRunner().invoke(main, ["demo", "--retarget-only", "--json", "--frames", "5"])
     assert result.exit_code == 0, result.output
     data = json.loads(result.output.strip().splitlines()[-1])
     assert {r["name"] for r in data["robots"]} >= {"allegro_right", "panda_gripper", "human_hand"}

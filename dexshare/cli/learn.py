@@ -1,0 +1,332 @@
+"""``dexshare collect / train / study / downstream``: collection runs, agent training, the study, downstream."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import click
+
+from dexshare.cli._util import dexshare_errors, one_core, print_json
+
+OPERATOR_CHOICES = ("expert", "noisy_expert", "simulated_human")
+
+
+def parse_gamma(value: str, *, allow_zero: bool = True) -> float | str:
+    """A γ option: a number in [0, 1] (or (0, 1] without ``allow_zero``), or ``auto``."""
+    from dexshare.errors import InvalidGammaError
+
+    if value == "auto":
+        return "auto"
+    try:
+        g = float(value)
+    except ValueError:
+        raise InvalidGammaError(value, expected="a number in [0, 1] or 'auto'") from None
+    lo_ok = g >= 0.0 if allow_zero else g > 0.0
+    if not (lo_ok and g <= 1.0):
+        raise InvalidGammaError(value, expected=("[0, 1]" if allow_zero else "(0, 1]") + " or 'auto'")
+    return g
+
+
+def single_core() -> None:
+    """One thread for numpy and torch (torch imported first, so that its intra-op pool is limited too)."""
+    import torch  # noqa: F401  (one_core limits the threads of an already imported torch)
+
+    one_core()
+
+
+def _stderr_log(line: str) -> None:
+    click.echo(line, err=True)
+
+
+def _default_out(kind: str) -> Path:
+    return Path("runs") / f"{kind}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+# ---------------------------------------------------------------------------------------------- collect
+@click.command()
+@click.option("--task", default="gripper_drawer", show_default=True, help="Simulated task (dexshare tasks).")
+@click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="noisy_expert", show_default=True)
+@click.option("--skill", default=None, help="Operator skill level (expert, novice).")
+@click.option("--gamma", default="0", show_default=True, help="Agent's share: a number in [0, 1] or 'auto'.")
+@click.option("--agent", "agent_dir", type=click.Path(file_okay=False), default=None, help="Agent checkpoint.")
+@click.option("--episodes", default=10, show_default=True, help="Attempts.")
+@click.option("--round", "rnd", default=0, show_default=True, help="Round number stored with the episodes.")
+@click.option("--seed", default=0, show_default=True, help="Attempt i uses seed SEED + i.")
+@click.option("--out", type=click.Path(file_okay=False), required=True, help="Dataset folder (appended to).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
+@dexshare_errors
+def collect(
+    task: str,
+    operator: str,
+    skill: str | None,
+    gamma: str,
+    agent_dir: str | None,
+    episodes: int,
+    rnd: int,
+    seed: int,
+    out: str,
+    as_json: bool,
+) -> None:
+    """Collect episodes with an operator, optionally sharing control with an agent, into a LeRobot dataset.
+
+    gamma 0 without --agent: the operator alone (identity blender). Otherwise the agent checkpoint
+    (a DiffusionAgent: diffusion blending; another agent: linear blending) shares control at gamma.
+    """
+    from dexshare.agents import DiffusionAgent, load_agent
+    from dexshare.blend import DiffusionBlender, IdentityBlender, LinearBlender
+    from dexshare.errors import InvalidFieldError
+    from dexshare.learn.dataset import DatasetWriter
+    from dexshare.learn.lerobot_format import dexshare_features
+    from dexshare.learn.loop import build_operator, collect_episodes, make_ratio, summarize
+    from dexshare.sim import make
+
+    g = parse_gamma(gamma)
+    t = make(task)
+    op = build_operator(operator, t, skill=skill, seed=seed)
+    agent = None
+    if agent_dir is not None:
+        agent = load_agent(agent_dir)
+    if g != 0.0 and agent is None:
+        raise InvalidFieldError("--agent", None, f"an agent checkpoint folder when --gamma is {gamma} (not 0)")
+    blender: Any
+    if agent is None or g == 0.0:
+        blender = IdentityBlender(t.action_size)
+    elif isinstance(agent, DiffusionAgent):
+        blender = DiffusionBlender(agent)
+    else:
+        blender = LinearBlender(agent)
+    ratio = make_ratio(g, agent if isinstance(agent, DiffusionAgent) else None)
+    spec = t.spec
+    features = dexshare_features(t.obs_size, t.action_size)
+    name = operator + (f":{skill}" if skill else "")
+    with DatasetWriter(out, fps=round(spec.control_hz), features=features, robot_type=spec.robot) as writer:
+        records = collect_episodes(
+            t, op, blender, ratio, episodes, writer=writer, round=rnd, seed=seed, operator_name=name
+        )
+    stats = summarize(records, spec.control_hz)
+    result = {"task": task, "operator": name, "gamma": g, "dataset": out, **stats.to_dict()}
+    if as_json:
+        print_json(result)
+        return
+    click.echo(
+        f"{stats.episodes} episodes into {out}: success {stats.success_rate:.0%}, horizon {stats.horizon}, "
+        f"collection speed {stats.collection_speed:.1f} episodes/h"
+    )
+
+
+# ---------------------------------------------------------------------------------------------- train
+@click.command()
+@click.option("--dataset", type=click.Path(exists=True, file_okay=False), required=True)
+@click.option("--out", type=click.Path(file_okay=False), required=True, help="Checkpoint folder to write.")
+@click.option("--kind", type=click.Choice(["diffusion", "bc", "bc_rnn"]), default="diffusion", show_default=True)
+@click.option(
+    "--finetune",
+    "base",
+    type=click.Path(exists=True, file_okay=False),
+    default=None,
+    help="Fine-tune this checkpoint instead of fitting from scratch.",
+)
+@click.option("--steps", default=0, show_default=True, help="Optimisation steps (0: the agent's default).")
+@click.option("--seed", default=0, show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
+@dexshare_errors
+def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, as_json: bool) -> None:
+    """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint."""
+    from dexshare.agents import AGENTS, load_agent
+    from dexshare.learn.dataset import DexshareDataset
+    from dexshare.learn.loop import valid_training_data
+
+    single_core()
+    ds = DexshareDataset(dataset)
+    s, a, ends, valid = valid_training_data(ds)
+    if base is not None:
+        agent = load_agent(base)
+        res = agent.finetune(s, a, ends, steps=steps or None)
+        mode = "finetune"
+    else:
+        cls = AGENTS.get(kind)
+        agent = cls(cls.config_cls(seed=seed))
+        res = agent.fit(s, a, ends, steps=steps or None)
+        mode = "fit"
+    agent.save(out)
+    result = {
+        "dataset": dataset,
+        "checkpoint": out,
+        "kind": agent.kind,
+        "mode": mode,
+        "valid_episodes": len(valid),
+        "episodes": ds.num_episodes,
+        "samples": res.samples,
+        "steps": res.steps,
+        "loss_first": res.loss_first,
+        "loss_last": res.loss_last,
+        "wall_s": res.wall_s,
+    }
+    if as_json:
+        print_json(result)
+        return
+    click.echo(
+        f"{mode} {agent.kind} on {len(valid)}/{ds.num_episodes} valid episodes ({res.samples} frames), "
+        f"{res.steps} steps, loss {res.loss_first:.3f} -> {res.loss_last:.3f}; saved {out}"
+    )
+
+
+# ---------------------------------------------------------------------------------------------- study
+@click.command()
+@click.option("--task", default="gripper_drawer", show_default=True)
+@click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
+@click.option("--skills", default="novice,expert", show_default=True, help="Comma-separated skill levels.")
+@click.option("--rounds", default=3, show_default=True, help="Rounds, round 0 (gamma 0) included.")
+@click.option("--episodes", default=10, show_default=True, help="Attempts per round.")
+@click.option("--gamma", default="0.5", show_default=True, help="Assisted gamma in (0, 1] or 'auto'.")
+@click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per gamma and round.")
+@click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: 10000).")
+@click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: 2000).")
+@click.option("--seed", default=0, show_default=True)
+@click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder (default runs/study-...).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
+@click.option("--quiet", is_flag=True, help="No progress bars.")
+@dexshare_errors
+def study(
+    task: str,
+    operator: str,
+    skills: str,
+    rounds: int,
+    episodes: int,
+    gamma: str,
+    eval_episodes: int,
+    train_steps: int,
+    finetune_steps: int,
+    seed: int,
+    out: str | None,
+    as_json: bool,
+    quiet: bool,
+) -> None:
+    """The simulated user study of one task: assisted vs unassisted at two skill levels, success vs gamma per round.
+
+    Each skill level runs Algorithm 1 (round 0 at gamma 0, then assisted rounds, fine-tuning on all valid data);
+    after every round the operator is evaluated on the same held-out seeds at gamma 0, 0.25, 0.5, 0.75, 1.
+    Writes OUT/<skill>/{dataset,agent}, OUT/report.html and OUT/study.json.
+    """
+    from dexshare.learn.report import COMPARISON_HEADER, ROUND_HEADER, comparison_rows, round_rows, write_report
+    from dexshare.learn.report import joint_learning_figures as figures
+    from dexshare.learn.study import StudyConfig, run_study
+
+    single_core()
+    cfg = StudyConfig(
+        task=task,
+        operator=operator,
+        skills=tuple(s for s in skills.split(",") if s),
+        rounds=rounds,
+        episodes=episodes,
+        gamma=parse_gamma(gamma, allow_zero=False),
+        eval_episodes=eval_episodes,
+        train_steps=train_steps,
+        finetune_steps=finetune_steps,
+        seed=seed,
+    )
+    folder = Path(out) if out else _default_out(f"study-{task}")
+    res = run_study(cfg, folder, progress=not quiet, log=None if quiet else _stderr_log)
+    data = res.to_dict()
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "study.json").write_text(json.dumps(data, indent=1, default=float) + "\n")
+    tables: list[Any] = []
+    figs: list[Any] = []
+    for s in res.skills:
+        tables.append(
+            (
+                f"{s.skill}: assisted (γ = {cfg.gamma}) vs unassisted",
+                COMPARISON_HEADER,
+                comparison_rows(s.assisted, s.unassisted),
+            )
+        )
+        tables.append((f"{s.skill}: rounds", ROUND_HEADER, round_rows(s.run.rounds)))
+        figs += figures(s.run.rounds, s.skill)
+    write_report(
+        folder / "report.html",
+        f"dexshare study: {task}",
+        tables=tables,
+        figures=figs,
+        details=json.dumps(data["config"], indent=1),
+    )
+    if as_json:
+        print_json(data | {"out": str(folder)})
+        return
+    for s in res.skills:
+        click.echo(
+            f"{task} {operator}:{s.skill}: success {s.unassisted.success_rate:.0%} -> {s.assisted.success_rate:.0%} "
+            f"(gain {s.success_gain:+.0%}), horizon ratio {s.horizon_ratio}, speed ratio {s.speed_ratio}, "
+            f"autonomy {s.autonomy.success_rate:.0%}, success per round {list(s.success_per_round)}"
+        )
+    click.echo(f"report: {folder / 'report.html'}")
+
+
+# ---------------------------------------------------------------------------------------------- downstream
+@click.command()
+@click.option("--task", default="gripper_drawer", show_default=True)
+@click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
+@click.option("--skill", default="novice", show_default=True)
+@click.option("--human-episodes", default=40, show_default=True, help="Valid episodes of the human-only set.")
+@click.option("--mixed-human", default=10, show_default=True, help="Valid human episodes of the mixed set.")
+@click.option("--mixed-shared", default=30, show_default=True, help="Valid shared-control episodes of the mixed set.")
+@click.option("--gamma", default="0.5", show_default=True, help="Gamma of the shared-control collection.")
+@click.option("--eval-episodes", default=50, show_default=True, help="Held-out attempts per policy.")
+@click.option("--train-steps", default=0, show_default=True, help="Fit steps per policy (0: 10000).")
+@click.option("--agents", default="bc,bc_rnn,diffusion", show_default=True)
+@click.option("--horizon", default=0, show_default=True, help="Episode limit (0: the task's default).")
+@click.option("--seed", default=0, show_default=True)
+@click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
+@click.option("--quiet", is_flag=True, help="No progress bars.")
+@dexshare_errors
+def downstream(
+    task: str,
+    operator: str,
+    skill: str,
+    human_episodes: int,
+    mixed_human: int,
+    mixed_shared: int,
+    gamma: str,
+    eval_episodes: int,
+    train_steps: int,
+    agents: str,
+    horizon: int,
+    seed: int,
+    out: str | None,
+    as_json: bool,
+    quiet: bool,
+) -> None:
+    """Policies (BC, BC-RNN, diffusion) trained on 40 human-only vs 10 human + 30 shared-control episodes.
+
+    Episode counts are valid (successful) episodes; each policy acts alone on held-out seeds.
+    """
+    from dexshare.learn.study import DownstreamConfig, run_downstream
+
+    single_core()
+    cfg = DownstreamConfig(
+        task=task,
+        operator=operator,
+        skill=skill,
+        human_episodes=human_episodes,
+        mixed_human=mixed_human,
+        mixed_shared=mixed_shared,
+        gamma=parse_gamma(gamma, allow_zero=False),
+        agents=tuple(a for a in agents.split(",") if a),
+        eval_episodes=eval_episodes,
+        train_steps=train_steps,
+        horizon=horizon,
+        seed=seed,
+    )
+    folder = Path(out) if out else _default_out(f"downstream-{task}")
+    res = run_downstream(cfg, folder, progress=not quiet, log=None if quiet else _stderr_log)
+    data = res.to_dict() | {"out": str(folder)}
+    (folder / "downstream.json").write_text(json.dumps(data, indent=1, default=float) + "\n")
+    if as_json:
+        print_json(data)
+        return
+    for kind, by_ds in res.policies.items():
+        line = ", ".join(f"{name} {s.success_rate:.0%}" for name, s in by_ds.items())
+        click.echo(f"{task} {kind}: {line} (gap {res.gap[kind]:+.2f})")

@@ -1,0 +1,479 @@
+"""The simulated user study of the method, and the downstream comparison of the data it produces.
+
+**Study** (:func:`run_study`, ``dexshare study``): for each operator skill level, Algorithm 1
+(:class:`~dexshare.learn.loop.JointLearning`) runs for ``rounds`` rounds; after every round's training the
+operator is evaluated on the same held-out seeds at every γ of ``gammas`` (γ = 0 is the operator alone through
+the identity blender, γ = 1 the agent alone). The final round gives the headline figures: assisted (the chosen
+γ) vs unassisted (γ = 0) success, horizon ratio and collection-speed ratio, and full autonomy (γ = 1).
+
+**Downstream** (:func:`run_downstream`, ``dexshare downstream``): two datasets of the same size in valid
+(successful) episodes: ``40H``, 40 episodes of the operator alone; ``10H+30S``, the first 10 of those plus 30
+collected with shared control by a diffusion assistant trained on the 10. Each agent kind (BC, BC-RNN,
+diffusion) is trained on each dataset and evaluated *as a policy* (γ = 1, the operator ignored) on held-out
+seeded episodes.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dexshare.errors import InvalidFieldError, UnknownChoiceError
+from dexshare.learn.loop import (
+    EVAL_SEED_OFFSET,
+    OPERATORS,
+    RESET_TIME_S,
+    ROUND_SEED_STRIDE,
+    CollectionStats,
+    JointLearning,
+    JointLearningConfig,
+    JointLearningResult,
+    build_operator,
+    collect_episodes,
+    summarize,
+    valid_training_data,
+)
+
+__all__ = [
+    "DOWNSTREAM_AGENTS",
+    "GOALS",
+    "HAND_TASKS",
+    "DownstreamConfig",
+    "DownstreamResult",
+    "SkillResult",
+    "StudyConfig",
+    "StudyResult",
+    "run_downstream",
+    "run_study",
+]
+
+GOALS: Mapping[str, float] = {
+    "success_gain": 0.30,
+    "horizon_ratio": 0.7,
+    "speed_ratio": 2.0,
+    "autonomy_hand": 0.8,
+    "downstream_gap": 0.05,
+}
+"""The issue's goals: assisted success >= unassisted + 0.30, horizon <= 0.7x, speed >= 2x, γ = 1 autonomy >= 0.8
+on the hand tasks, downstream 10H+30S within 0.05 of 40H."""
+
+HAND_TASKS = ("hand_door", "hand_hammer", "hand_pick_place")
+DOWNSTREAM_AGENTS = ("bc", "bc_rnn", "diffusion")
+
+
+def _check_int(name: str, value: Any, lo: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+        raise InvalidFieldError(name, value, f"an integer >= {lo}")
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """Settings of :func:`run_study` (defaults: the issue's protocol).
+
+    Attributes:
+        task: the task's name.
+        operator: the simulated operator (:data:`~dexshare.learn.loop.OPERATORS`).
+        skills: the operator's skill levels (two in the issue).
+        rounds: rounds of Algorithm 1, round 0 included (>= 3 for "success non-decreasing over 3 rounds").
+        episodes: attempts per round.
+        gamma: γ of the assisted rounds and of the "assisted" figure (a number in (0, 1] or ``"auto"``).
+        gammas: the γ sweep evaluated after every round (must include 0 and 1).
+        eval_episodes: held-out attempts per γ.
+        train_steps, finetune_steps: agent optimisation steps (0: the agent's defaults, 10000 / 2000).
+        reset_time_s: operator time per attempt for the reset [s].
+        seed: base seed.
+
+    """
+
+    task: str = "gripper_drawer"
+    operator: str = "noisy_expert"
+    skills: tuple[str, ...] = ("novice", "expert")
+    rounds: int = 3
+    episodes: int = 10
+    gamma: float | str = 0.5
+    gammas: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
+    eval_episodes: int = 20
+    train_steps: int = 0
+    finetune_steps: int = 0
+    reset_time_s: float = RESET_TIME_S
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.operator not in OPERATORS:
+            raise UnknownChoiceError("operator", self.operator, OPERATORS)
+        if not self.skills:
+            raise InvalidFieldError("skills", self.skills, "at least one skill level")
+        for name, lo in (("rounds", 1), ("episodes", 1), ("eval_episodes", 1), ("train_steps", 0)):
+            _check_int(name, getattr(self, name), lo)
+        _check_int("finetune_steps", self.finetune_steps, 0)
+        _check_int("seed", self.seed, 0)
+        gammas = tuple(float(g) for g in self.gammas)
+        if 0.0 not in gammas or 1.0 not in gammas:
+            raise InvalidFieldError("gammas", self.gammas, "a sweep that includes 0 (unassisted) and 1 (autonomy)")
+        object.__setattr__(self, "gammas", gammas)
+        object.__setattr__(self, "skills", tuple(self.skills))
+        # the loop config validates gamma, reset_time_s and the skill names
+        for skill in self.skills:
+            self.loop_config(skill)
+
+    def loop_config(self, skill: str) -> JointLearningConfig:
+        """The :class:`JointLearningConfig` of one skill level (the assisted γ is evaluated too)."""
+        evals = self.gammas if isinstance(self.gamma, str) or self.gamma in self.gammas else (*self.gammas, self.gamma)
+        if self.operator == "noisy_expert":
+            from dexshare.learn.loop import NOISY_EXPERT_SKILLS
+
+            if skill not in NOISY_EXPERT_SKILLS:
+                raise UnknownChoiceError("noisy_expert skill", skill, NOISY_EXPERT_SKILLS)
+        return JointLearningConfig(
+            task=self.task,
+            operator=self.operator,
+            skill=skill,
+            rounds=self.rounds,
+            episodes=self.episodes,
+            gamma=self.gamma,
+            reset_time_s=self.reset_time_s,
+            train_steps=self.train_steps,
+            finetune_steps=self.finetune_steps,
+            eval_gammas=tuple(float(g) for g in evals),
+            eval_episodes=self.eval_episodes,
+            seed=self.seed,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict."""
+        d = asdict(self)
+        d["skills"], d["gammas"] = list(self.skills), list(self.gammas)
+        return d
+
+
+def _ratio(a: float | None, b: float | None) -> float | None:
+    if a is None or b is None or b == 0:
+        return None
+    return a / b
+
+
+@dataclass(frozen=True)
+class SkillResult:
+    """The study's figures for one skill level (from the final round's evaluation, same seeds throughout).
+
+    Attributes:
+        skill: the operator's skill level.
+        assisted, unassisted: evaluation at the chosen γ and at γ = 0.
+        autonomy: evaluation at γ = 1 (the agent alone).
+        success_gain: assisted − unassisted success rate.
+        horizon_ratio: assisted / unassisted mean horizon of the successes (None if either has none).
+        speed_ratio: assisted / unassisted collection speed (None if unassisted is 0).
+        success_per_round: collection success rate of every round (round 0 is γ = 0).
+        success_vs_gamma: per round, ``{γ: success rate}`` of the evaluation sweep.
+        run: the whole :class:`JointLearningResult`.
+
+    """
+
+    skill: str
+    assisted: CollectionStats
+    unassisted: CollectionStats
+    autonomy: CollectionStats
+    success_gain: float
+    horizon_ratio: float | None
+    speed_ratio: float | None
+    success_per_round: tuple[float, ...]
+    success_vs_gamma: tuple[Mapping[float | str, float], ...]
+    run: JointLearningResult
+
+    @classmethod
+    def from_run(cls, skill: str, gamma: float | str, run: JointLearningResult) -> SkillResult:
+        """Figures of one finished run; ``gamma`` the assisted ratio."""
+        last = run.rounds[-1].eval
+        key: float | str = gamma if isinstance(gamma, str) else float(gamma)
+        assisted = last.get(key)
+        if assisted is None or 0.0 not in last or 1.0 not in last:
+            raise InvalidFieldError(
+                "gamma", key, f"γ evaluated in the final round (evaluated: {sorted(map(str, last))})"
+            )
+        un, auto = last[0.0], last[1.0]
+        return cls(
+            skill=skill,
+            assisted=assisted,
+            unassisted=un,
+            autonomy=auto,
+            success_gain=assisted.success_rate - un.success_rate,
+            horizon_ratio=_ratio(assisted.horizon, un.horizon),
+            speed_ratio=_ratio(assisted.collection_speed, un.collection_speed),
+            success_per_round=tuple(r.collection.success_rate for r in run.rounds),
+            success_vs_gamma=tuple({g: s.success_rate for g, s in r.eval.items()} for r in run.rounds),
+            run=run,
+        )
+
+    def goals(self, task: str) -> dict[str, bool | None]:
+        """Which of the issue's goals this skill level meets (None: not applicable / not measurable)."""
+        rounds = self.success_per_round
+        return {
+            "success_gain": self.success_gain >= GOALS["success_gain"],
+            "horizon_ratio": None if self.horizon_ratio is None else self.horizon_ratio <= GOALS["horizon_ratio"],
+            "speed_ratio": None if self.speed_ratio is None else self.speed_ratio >= GOALS["speed_ratio"],
+            "success_non_decreasing": (None if len(rounds) < 3 else all(b >= a for a, b in itertools.pairwise(rounds))),
+            "autonomy": None if task not in HAND_TASKS else self.autonomy.success_rate >= GOALS["autonomy_hand"],
+        }
+
+    def to_dict(self, task: str) -> dict[str, Any]:
+        """A JSON-ready dict (the run's rounds included)."""
+        return {
+            "skill": self.skill,
+            "assisted": self.assisted.to_dict(),
+            "unassisted": self.unassisted.to_dict(),
+            "autonomy": self.autonomy.to_dict(),
+            "success_gain": self.success_gain,
+            "horizon_ratio": self.horizon_ratio,
+            "speed_ratio": self.speed_ratio,
+            "success_per_round": list(self.success_per_round),
+            "success_vs_gamma": [{str(g): v for g, v in r.items()} for r in self.success_vs_gamma],
+            "goals": self.goals(task),
+            "rounds": [r.to_dict() for r in self.run.rounds],
+            "dataset": self.run.dataset,
+            "checkpoint": self.run.checkpoint,
+        }
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """The study of one task: one :class:`SkillResult` per skill level."""
+
+    config: StudyConfig
+    skills: tuple[SkillResult, ...]
+    wall_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict."""
+        return {
+            "task": self.config.task,
+            "operator": self.config.operator,
+            "config": self.config.to_dict(),
+            "skills": [s.to_dict(self.config.task) for s in self.skills],
+            "wall_s": self.wall_s,
+        }
+
+
+def run_study(
+    config: StudyConfig, out: str | Path, *, progress: bool = True, log: Callable[[str], None] | None = None
+) -> StudyResult:
+    """Run the study of ``config.task``; each skill level's run folder is ``out/<skill>``."""
+    t0 = time.perf_counter()
+    results = []
+    for skill in config.skills:
+        run = JointLearning(config.loop_config(skill), Path(out) / skill, progress=progress, log=log).run()
+        results.append(SkillResult.from_run(skill, config.gamma, run))
+    return StudyResult(config=config, skills=tuple(results), wall_s=time.perf_counter() - t0)
+
+
+# ---------------------------------------------------------------------------------------------- downstream
+@dataclass(frozen=True)
+class DownstreamConfig:
+    """Settings of :func:`run_downstream` (defaults: the issue's protocol).
+
+    Attributes:
+        task, operator, skill: the task and the simulated operator.
+        human_episodes: valid episodes of the human-only dataset (40).
+        mixed_human: valid human-only episodes of the mixed dataset (10), the first of the human-only ones.
+        mixed_shared: valid shared-control episodes of the mixed dataset (30).
+        gamma: γ of the shared-control collection (a number in (0, 1] or ``"auto"``).
+        agents: agent kinds trained as policies.
+        eval_episodes: held-out attempts per trained policy (>= 50 in the issue).
+        train_steps: optimisation steps of every fit (0: each agent's default, 10000).
+        max_attempts_factor: at most this many attempts per valid episode asked for.
+        horizon: the task's episode limit (0: the task's default).
+        seed: base seed.
+
+    """
+
+    task: str = "gripper_drawer"
+    operator: str = "noisy_expert"
+    skill: str | None = "novice"
+    human_episodes: int = 40
+    mixed_human: int = 10
+    mixed_shared: int = 30
+    gamma: float | str = 0.5
+    agents: tuple[str, ...] = DOWNSTREAM_AGENTS
+    eval_episodes: int = 50
+    train_steps: int = 0
+    max_attempts_factor: int = 5
+    horizon: int = 0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.operator not in OPERATORS:
+            raise UnknownChoiceError("operator", self.operator, OPERATORS)
+        for name in ("human_episodes", "mixed_human", "eval_episodes", "max_attempts_factor"):
+            _check_int(name, getattr(self, name), 1)
+        for name in ("mixed_shared", "train_steps", "horizon", "seed"):
+            _check_int(name, getattr(self, name), 0)
+        if self.mixed_human > self.human_episodes:
+            raise InvalidFieldError("mixed_human", self.mixed_human, f"<= human_episodes ({self.human_episodes})")
+        for kind in self.agents:
+            if kind not in DOWNSTREAM_AGENTS:
+                raise UnknownChoiceError("agent", kind, DOWNSTREAM_AGENTS)
+        object.__setattr__(self, "agents", tuple(self.agents))
+        JointLearningConfig(task=self.task, operator=self.operator, skill=self.skill, gamma=self.gamma)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict."""
+        d = asdict(self)
+        d["agents"] = list(self.agents)
+        return d
+
+
+@dataclass(frozen=True)
+class DownstreamResult:
+    """Policies trained on ``40H`` vs ``10H+30S``.
+
+    Attributes:
+        config: the settings.
+        datasets: per dataset name, ``{"valid": n, "attempts": n, "frames": n, "path": ...}``.
+        policies: ``{agent kind: {dataset name: stats of the policy alone on the held-out seeds}}``.
+        gap: ``{agent kind: success(10H+30S) − success(40H)}``.
+        notes: what did not go to plan (e.g. fewer valid episodes than asked within the attempt budget).
+
+    """
+
+    config: DownstreamConfig
+    datasets: Mapping[str, Mapping[str, Any]]
+    policies: Mapping[str, Mapping[str, CollectionStats]]
+    gap: Mapping[str, float]
+    wall_s: float
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict."""
+        return {
+            "task": self.config.task,
+            "config": self.config.to_dict(),
+            "datasets": {k: dict(v) for k, v in self.datasets.items()},
+            "policies": {k: {d: s.to_dict() for d, s in v.items()} for k, v in self.policies.items()},
+            "gap": dict(self.gap),
+            "goal_within": GOALS["downstream_gap"],
+            "goals": {k: g >= -GOALS["downstream_gap"] for k, g in self.gap.items()},
+            "notes": list(self.notes),
+            "wall_s": self.wall_s,
+        }
+
+
+def _make_agent(kind: str, seed: int) -> Any:
+    from dexshare.agents import BCAgent, BCConfig, BCRNNAgent, BCRNNConfig, DiffusionAgent, DiffusionConfig
+
+    if kind == "bc":
+        return BCAgent(BCConfig(seed=seed))
+    if kind == "bc_rnn":
+        return BCRNNAgent(BCRNNConfig(seed=seed))
+    return DiffusionAgent(DiffusionConfig(seed=seed))
+
+
+def run_downstream(
+    config: DownstreamConfig, out: str | Path, *, progress: bool = True, log: Callable[[str], None] | None = None
+) -> DownstreamResult:
+    """Collect the two datasets into ``out/40H`` and ``out/10H+30S``, train every agent kind on each, evaluate."""
+    from dexshare.agents import DiffusionAgent, DiffusionConfig
+    from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender, LinearBlender
+    from dexshare.learn.dataset import DatasetWriter, DexshareDataset
+    from dexshare.learn.lerobot_format import dexshare_features
+    from dexshare.learn.loop import ExpertOperator, make_ratio
+    from dexshare.sim import make
+
+    say = log or (lambda line: None)
+    t0 = time.perf_counter()
+    cfg = config
+    task = make(cfg.task, horizon=cfg.horizon)
+    spec = task.spec
+    op = build_operator(cfg.operator, task, skill=cfg.skill, seed=cfg.seed)
+    op_name = cfg.operator + (f":{cfg.skill}" if cfg.skill else "")
+    features = dexshare_features(task.obs_size, task.action_size)
+    out = Path(out)
+    notes: list[str] = []
+    human = IdentityBlender(task.action_size)
+
+    def writer(name: str) -> DatasetWriter:
+        return DatasetWriter(out / name, fps=round(spec.control_hz), features=features, robot_type=spec.robot)
+
+    def collect(w: DatasetWriter, blender: Any, ratio: Any, want: int, seed: int, rnd: int, label: str) -> int:
+        recs = collect_episodes(
+            task,
+            op,
+            blender,
+            ratio,
+            want * cfg.max_attempts_factor,
+            writer=w,
+            round=rnd,
+            seed=seed,
+            operator_name=op_name,
+            until_successes=want,
+            progress=progress,
+            desc=label,
+        )
+        wins = sum(r.success for r in recs)
+        if wins < want:
+            notes.append(f"{label}: {wins} valid of {want} asked within {len(recs)} attempts")
+        say(f"{label}: {wins} valid in {len(recs)} attempts")
+        return len(recs)
+
+    # 40H: the operator alone until `human_episodes` valid episodes.
+    with writer("40H") as w:
+        attempts_h = collect(w, human, FixedRatio(0.0), cfg.human_episodes, cfg.seed, 0, "40H human")
+    ds_h = DexshareDataset(out / "40H")
+    valid_h = ds_h.select(success=True)
+    # 10H+30S: the same first `mixed_human` valid human episodes (same seeds: identical), an assistant trained
+    # on them, then `mixed_shared` valid shared-control episodes on fresh seeds.
+    with writer("10H+30S") as w:
+        attempts_m = collect(w, human, FixedRatio(0.0), cfg.mixed_human, cfg.seed, 0, "10H human")
+    ds_m = DexshareDataset(out / "10H+30S")
+    seeds_h = [ds_h.episodes[i].extra.get("seed") for i in valid_h[: cfg.mixed_human]]
+    seeds_m = [ds_m.episodes[i].extra.get("seed") for i in ds_m.select(success=True)]
+    if seeds_m != seeds_h:
+        notes.append("10H: the human episodes differ from the first ones of 40H (a non-deterministic operator)")
+    s, a, ends, _ = valid_training_data(ds_m)
+    assistant = DiffusionAgent(DiffusionConfig(seed=cfg.seed))
+    assistant.fit(s, a, ends, steps=cfg.train_steps or None)
+    with writer("10H+30S") as w:
+        attempts_m += collect(
+            w,
+            DiffusionBlender(assistant),
+            make_ratio(cfg.gamma, assistant),
+            cfg.mixed_shared,
+            cfg.seed + ROUND_SEED_STRIDE,
+            1,
+            "30S shared",
+        )
+    ds_m = DexshareDataset(out / "10H+30S")
+    datasets = {
+        "40H": {"valid": len(valid_h), "attempts": attempts_h, "frames": ds_h.num_frames, "path": str(out / "40H")},
+        "10H+30S": {
+            "valid": len(ds_m.select(success=True)),
+            "attempts": attempts_m,
+            "frames": ds_m.num_frames,
+            "path": str(out / "10H+30S"),
+        },
+    }
+    dummy = ExpertOperator(task)  # stepped but ignored at γ = 1: the policy acts alone
+    policies: dict[str, dict[str, CollectionStats]] = {}
+    for kind in cfg.agents:
+        policies[kind] = {}
+        for name, ds in (("40H", ds_h), ("10H+30S", ds_m)):
+            s, a, ends, _ = valid_training_data(ds)
+            agent = _make_agent(kind, cfg.seed)
+            res = agent.fit(s, a, ends, steps=cfg.train_steps or None)
+            recs = collect_episodes(
+                task,
+                dummy,
+                LinearBlender(agent),
+                FixedRatio(1.0),
+                cfg.eval_episodes,
+                seeds=[EVAL_SEED_OFFSET + i for i in range(cfg.eval_episodes)],
+                progress=progress,
+                desc=f"eval {kind} on {name}",
+            )
+            stats = summarize(recs, spec.control_hz)
+            policies[kind][name] = stats
+            say(f"{kind} on {name}: loss {res.loss_last:.3f}, policy success {stats.success_rate:.2f}")
+    gap = {k: v["10H+30S"].success_rate - v["40H"].success_rate for k, v in policies.items()}
+    return DownstreamResult(cfg, datasets, policies, gap, time.perf_counter() - t0, tuple(notes))

@@ -1,0 +1,147 @@
+"""``dexshare demo`` / ``collect`` / ``train`` / ``study`` / ``downstream`` end to end at tiny sizes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from click.testing import CliRunner
+
+from dexshare.cli import main
+
+FIGURES = {"success_rate", "horizon", "collection_speed"}
+
+
+def _json(result):
+    assert result.exit_code == 0, result.output
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def test_demo_quick_json(tmp_path):
+    from dexshare.agents import load_agent
+    from dexshare.learn.dataset import DexshareDataset
+
+    out = tmp_path / "demo"
+    args = ["demo", "--quick", "--json", "--quiet", "--operator", "noisy_expert", "--task", "gripper_drawer"]
+    data = _json(CliRunner().invoke(main, [*args, "--out", str(out)]))
+    assert set(data["assisted"]) == FIGURES and set(data["unassisted"]) == FIGURES
+    assert 0.0 <= data["assisted"]["success_rate"] <= 1.0 and data["gamma"] == 0.5
+    assert [r["round"] for r in data["rounds"]] == [0, 1] and data["rounds"][0]["gamma"] == 0.0
+    assert set(data["success_vs_gamma"]) == {"0.0", "0.25", "0.5", "0.75", "1.0"}
+    # the run folder: dataset, checkpoint, self-contained report
+    ds = DexshareDataset(out / "dataset")
+    assert ds.num_episodes == 6 and {e.mode for e in ds.episodes} == {"human", "shared"}
+    if data["checkpoint"]:
+        agent = load_agent(data["checkpoint"])
+        assert agent.act(np.zeros(ds.features["observation.state"].shape), 0).shape == (7,)
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == 2 and "<script src" not in page and "unassisted" in page
+    assert json.loads((out / "result.json").read_text())["assisted"] == data["assisted"]
+
+
+def test_demo_retarget_only_keeps_the_kinematic_demo():
+    data = _json(CliRunner().invoke(main, ["demo", "--retarget-only", "--json", "--frames", "5"]))
+    assert data["human_hand_motion"]["max_fk_disagreement_m"] < 1e-9
+
+
+def test_collect_then_train_then_collect_with_the_agent(tmp_path):
+    from dexshare.learn.dataset import DexshareDataset
+
+    ds_dir, ckpt = str(tmp_path / "ds"), str(tmp_path / "agent")
+    base = ["--task", "gripper_drawer", "--operator", "noisy_expert", "--skill", "expert", "--out", ds_dir, "--json"]
+    r = _json(CliRunner().invoke(main, ["collect", *base, "--episodes", "2"]))
+    assert r["episodes"] == 2 and r["gamma"] == 0.0
+    t = _json(CliRunner().invoke(main, ["train", "--dataset", ds_dir, "--out", ckpt, "--steps", "20", "--json"]))
+    assert t["mode"] == "fit" and t["kind"] == "diffusion" and t["steps"] == 20 and t["valid_episodes"] >= 1
+    args = ["collect", *base, "--episodes", "1", "--gamma", "0.5", "--agent", ckpt, "--round", "1", "--seed", "9"]
+    r = _json(CliRunner().invoke(main, args))
+    assert r["episodes"] == 1 and r["gamma_mean"] == 0.5
+    ds = DexshareDataset(ds_dir)
+    assert [e.mode for e in ds.episodes] == ["human", "human", "shared"] and ds.episodes[2].round == 1
+    ft = ["train", "--dataset", ds_dir, "--out", ckpt, "--finetune", ckpt, "--steps", "5", "--json"]
+    assert _json(CliRunner().invoke(main, ft))["mode"] == "finetune"
+    # gamma > 0 without an agent is a named error listing what is valid
+    bad = CliRunner().invoke(main, ["collect", *base, "--episodes", "1", "--gamma", "0.5"])
+    assert bad.exit_code != 0 and "InvalidFieldError" in bad.output and "--agent" in bad.output
+    bad = CliRunner().invoke(main, ["collect", *base, "--episodes", "1", "--gamma", "2"])
+    assert bad.exit_code != 0 and "InvalidGammaError" in bad.output
+
+
+def test_study_tiny(tmp_path):
+    args = [
+        "study",
+        "--task",
+        "gripper_drawer",
+        "--operator",
+        "noisy_expert",
+        "--skills",
+        "novice,expert",
+        "--rounds",
+        "2",
+        "--episodes",
+        "2",
+        "--eval-episodes",
+        "2",
+        "--train-steps",
+        "30",
+        "--finetune-steps",
+        "10",
+        "--quiet",
+        "--json",
+        "--out",
+        str(tmp_path / "study"),
+    ]
+    data = _json(CliRunner().invoke(main, args))
+    assert [s["skill"] for s in data["skills"]] == ["novice", "expert"]
+    for s in data["skills"]:
+        assert len(s["success_per_round"]) == 2 and len(s["success_vs_gamma"]) == 2
+        assert set(s["success_vs_gamma"][0]) == {"0.0", "0.25", "0.5", "0.75", "1.0"}
+        assert s["success_gain"] == s["assisted"]["success_rate"] - s["unassisted"]["success_rate"]
+        assert set(s["goals"]) == {"success_gain", "horizon_ratio", "speed_ratio", "success_non_decreasing", "autonomy"}
+        assert s["goals"]["autonomy"] is None  # a gripper task: the autonomy goal is for the hand tasks
+    assert (tmp_path / "study" / "report.html").read_text().count("data:image/png;base64,") == 4
+
+
+def test_downstream_tiny(tmp_path):
+    from dexshare.learn.dataset import DexshareDataset
+
+    args = [
+        "downstream",
+        "--task",
+        "gripper_drawer",
+        "--operator",
+        "noisy_expert",
+        "--skill",
+        "expert",
+        "--human-episodes",
+        "2",
+        "--mixed-human",
+        "1",
+        "--mixed-shared",
+        "1",
+        "--eval-episodes",
+        "2",
+        "--train-steps",
+        "60",
+        "--gamma",
+        "0.25",
+        "--horizon",
+        "60",
+        "--quiet",
+        "--json",
+        "--out",
+        str(tmp_path / "ds"),
+    ]
+    data = _json(CliRunner().invoke(main, args))
+    assert set(data["policies"]) == {"bc", "bc_rnn", "diffusion"}
+    for kind, by_ds in data["policies"].items():
+        assert set(by_ds) == {"40H", "10H+30S"} and by_ds["40H"]["episodes"] == 2
+        assert data["gap"][kind] == by_ds["10H+30S"]["success_rate"] - by_ds["40H"]["success_rate"]
+    mixed = DexshareDataset(tmp_path / "ds" / "10H+30S")
+    valid = [mixed.episodes[i] for i in mixed.select(success=True)]
+    assert [e.mode for e in valid][:1] == ["human"] and data["datasets"]["10H+30S"]["valid"] == len(valid)
+    if len(valid) < 2:  # the barely trained assistant may fail every attempt: then the result says so
+        assert any("30S shared" in n for n in data["notes"])
+    else:
+        assert [e.mode for e in valid] == ["human", "shared"]
+    assert DexshareDataset(tmp_path / "ds" / "40H").select(success=True).__len__() == 2

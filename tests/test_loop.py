@@ -1,0 +1,196 @@
+"""The collection loop and Algorithm 1 on a real MuJoCo gripper task, with real datasets and agents."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dexshare.blend import FixedRatio, IdentityBlender
+from dexshare.errors import InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
+from dexshare.learn.dataset import DatasetWriter, DexshareDataset
+from dexshare.learn.lerobot_format import dexshare_features
+from dexshare.learn.loop import (
+    EVAL_SEED_OFFSET,
+    EpisodeRecord,
+    JointLearning,
+    JointLearningConfig,
+    build_operator,
+    collect_episodes,
+    collection_speed,
+    summarize,
+    valid_training_data,
+)
+from dexshare.sim import make
+
+TASK = "gripper_drawer"
+
+
+def _writer(task, root):
+    return DatasetWriter(root, fps=20, features=dexshare_features(task.obs_size, task.action_size), robot_type="panda")
+
+
+def test_collection_speed_arithmetic():
+    # 3 successes in 5 attempts, 200 steps at 20 Hz = 10 s of teleoperation + 5 x 10 s resets = 60 s
+    assert collection_speed(3, 200, 5, 20.0, 10.0) == pytest.approx(3 / 60 * 3600)
+    assert collection_speed(0, 0, 0, 20.0, 10.0) == 0.0
+    recs = [
+        EpisodeRecord(
+            seed=0, success=True, steps=40, gamma_mean=0.0, wall_s=0.1, operator_time_s=12.0, mode="human", round=0
+        ),
+        EpisodeRecord(
+            seed=1,
+            success=False,
+            steps=100,
+            gamma_mean=0.5,
+            wall_s=0.1,
+            operator_time_s=15.0,
+            mode="shared",
+            round=0,
+            clipped_steps=3,
+        ),
+        EpisodeRecord(
+            seed=2, success=True, steps=60, gamma_mean=1.0, wall_s=0.1, operator_time_s=13.0, mode="shared", round=0
+        ),
+    ]
+    s = summarize(recs, 20.0, 10.0)
+    assert (s.episodes, s.successes, s.clipped_steps) == (3, 2, 3)
+    assert s.success_rate == pytest.approx(2 / 3)
+    assert s.horizon == pytest.approx(50.0)  # mean of the successful attempts only
+    assert s.operator_time_s == pytest.approx(200 / 20 + 30)
+    assert s.collection_speed == pytest.approx(2 / 40 * 3600)
+    assert s.gamma_mean == pytest.approx((0 * 40 + 0.5 * 100 + 1.0 * 60) / 200)  # step-weighted
+    assert summarize([], 20.0).horizon is None
+    with pytest.raises(InvalidFieldError):
+        collection_speed(1, 10, 1, 0.0, 10.0)
+
+
+def test_gamma0_collection_records_the_operator_actions_exactly(tmp_path):
+    task = make(TASK)
+    op = build_operator("noisy_expert", task, skill="novice", seed=3)
+    with _writer(task, tmp_path / "ds") as w:
+        recs = collect_episodes(
+            task,
+            op,
+            IdentityBlender(7),
+            FixedRatio(0.0),
+            2,
+            writer=w,
+            seed=5,
+            round=4,
+            operator_name="noisy",
+            progress=False,
+        )
+    ds = DexshareDataset(tmp_path / "ds")
+    assert ds.num_episodes == 2 and [r.dataset_index for r in recs] == [0, 1]
+    # the same operator replayed on a fresh task with the same seeds gives the recorded a_h, and a_s == a_h
+    task2 = make(TASK)
+    op2 = build_operator("noisy_expert", task2, skill="novice", seed=3)
+    for i, rec in enumerate(recs):
+        e = ds.episodes[i]
+        assert (e.mode, e.operator, e.round, e.success, e.length) == ("human", "noisy", 4, rec.success, rec.steps)
+        assert e.extra["seed"] == 5 + i
+        data = ds.episode(i)
+        np.testing.assert_array_equal(data["action"], data["action.human"])
+        assert np.all(data["gamma"] == 0.0)
+        obs, info = task2.reset(seed=5 + i)
+        op2.reset(5 + i)
+        for t in range(rec.steps):
+            np.testing.assert_allclose(data["observation.state"][t], obs, atol=1e-6)
+            a = op2.act(obs, info).action
+            assert np.array_equal(data["action.human"][t], a.astype(np.float32))
+            obs, _, _, _, info = task2.step(a)
+        assert bool(info["success"]) == rec.success
+
+
+def test_joint_learning_two_rounds(tmp_path):
+    import torch
+
+    from dexshare.agents import load_agent
+
+    cfg = JointLearningConfig(
+        task=TASK,
+        operator="noisy_expert",
+        skill="expert",
+        rounds=2,
+        episodes=3,
+        gamma=0.5,
+        train_steps=60,
+        finetune_steps=30,
+        eval_gammas=(0.0, 1.0),
+        eval_episodes=2,
+    )
+    snapshots = []
+    jl = JointLearning(
+        cfg,
+        tmp_path / "run",
+        progress=False,
+        log=lambda line: (
+            snapshots.append({k: v.clone() for k, v in jl.agent._net.state_dict().items()})
+            if "fit on" in line or "finetune on" in line
+            else None
+        ),
+    )
+    res = jl.run()
+    # per-round metrics
+    assert [r.round for r in res.rounds] == [0, 1]
+    r0, r1 = res.rounds
+    assert r0.gamma == 0.0 and not r0.assisted and r1.gamma == 0.5 and r1.assisted
+    assert r0.train["kind"] == "fit" and r0.train["steps"] == 60
+    assert r1.train["kind"] == "finetune" and r1.train["steps"] == 30
+    for r in res.rounds:
+        assert r.collection.episodes == 3 and set(r.eval) == {0.0, 1.0} and r.eval[0.0].episodes == 2
+    assert r0.collection.gamma_mean == 0.0 and r1.collection.gamma_mean == pytest.approx(0.5)
+    # the dataset: 6 episodes with the right per-episode metadata
+    ds = DexshareDataset(res.dataset)
+    assert ds.num_episodes == 6
+    assert [e.round for e in ds.episodes] == [0, 0, 0, 1, 1, 1]
+    assert [e.mode for e in ds.episodes] == ["human"] * 3 + ["shared"] * 3
+    assert {e.operator for e in ds.episodes} == {"noisy_expert:expert"}
+    assert sum(bool(e.success) for e in ds.episodes[:3]) == r0.collection.successes
+    assert sum(bool(e.success) for e in ds.episodes[3:]) == r1.collection.successes
+    assert r1.valid_episodes == len(ds.select(success=True))
+    shared = ds.episode(3)
+    assert not np.array_equal(shared["action"], shared["action.human"]) and np.all(shared["gamma"] == 0.5)
+    # the agent was trained, then fine-tuned (its weights changed), and the checkpoint loads to the same outputs
+    assert len(snapshots) == 2
+    assert any(not torch.equal(snapshots[0][k], snapshots[1][k]) for k in snapshots[0])
+    agent = load_agent(res.checkpoint)
+    assert agent.steps_trained == 90 and agent.rounds == 1
+    s = ds.episode(0)["observation.state"][:4]
+    np.testing.assert_allclose(agent.act(s, 0, deterministic=True), jl.agent.act(s, 0, deterministic=True), atol=1e-6)
+    # JSON-ready results
+    d = res.to_dict()
+    assert d["rounds"][1]["eval"]["1"]["episodes"] == 2 and d["config"]["eval_gammas"] == [0.0, 1.0]
+
+
+def test_evaluation_uses_held_out_seeds():
+    task = make(TASK)
+    op = build_operator("expert", task)
+    recs = collect_episodes(task, op, IdentityBlender(), FixedRatio(0.0), 1, seeds=[EVAL_SEED_OFFSET], progress=False)
+    assert recs[0].seed == EVAL_SEED_OFFSET and recs[0].success  # the scripted expert alone succeeds
+
+
+def test_bad_input_is_named():
+    with pytest.raises(UnknownChoiceError, match="auto"):
+        JointLearningConfig(gamma="sometimes")
+    with pytest.raises(InvalidFieldError):
+        JointLearningConfig(gamma=0.0)  # assisted rounds need gamma > 0
+    with pytest.raises(UnknownChoiceError, match="noisy_expert"):
+        JointLearningConfig(operator="nobody")
+    with pytest.raises(InvalidFieldError):
+        JointLearningConfig(eval_gammas=(0.0, 1.5), eval_episodes=2)
+    task = make(TASK)
+    with pytest.raises(UnknownChoiceError, match="novice"):
+        build_operator("noisy_expert", task, skill="wizard")
+    with pytest.raises(InvalidFieldError):
+        collect_episodes(task, build_operator("expert", task), IdentityBlender(22), FixedRatio(0.0), 1, progress=False)
+
+
+def test_no_valid_episode_is_a_named_error(tmp_path):
+    task = make(TASK, horizon=3)  # too short to open the drawer
+    with _writer(task, tmp_path / "ds") as w:
+        collect_episodes(
+            task, build_operator("expert", task), IdentityBlender(), FixedRatio(0.0), 2, writer=w, progress=False
+        )
+    with pytest.raises(NoValidEpisodesError, match="success = true"):
+        valid_training_data(DexshareDataset(tmp_path / "ds"))
