@@ -50,7 +50,7 @@ def test_live_ratio_commands_change_gamma_and_never_clip():
     assert r.gamma == 1.0
     with pytest.raises(InvalidGammaError):
         r.command("1.5")
-    with pytest.raises(GammaCommandError, match="valid commands: .*auto"):
+    with pytest.raises(GammaCommandError, match=r"valid commands: .*auto"):
         r.command("faster")
     assert r.command("auto").mode == "auto" and r.gamma == pytest.approx(0.5)  # the adaptive policy's initial γ
     assert r.command("h").gamma == 0.0 and r.mode == "manual"

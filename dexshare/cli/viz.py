@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import click
+import numpy as np
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json
 
@@ -98,12 +99,12 @@ def demo(
             recording = view.record(episode.frames)
         else:
             from dexshare.viz.config import ViewConfig
-            from dexshare.viz.demo import episode_framing
+            from dexshare.viz.demo import episode_framing, recentre
 
-            spacing, target = episode_framing(robot, episode.frames)
+            spacing, centre = episode_framing(robot, episode.frames)
             view = HandView(robot, ViewConfig(spacing=spacing))
-            recording = view.record(episode.frames)
-            view.set_camera(target=target)
+            recording = view.record(recentre(episode.frames, centre))
+            view.set_camera(target=np.zeros(3))
         page = view.to_html(html_path, caption=episode.description)
         view.close()
         out.update(html=str(page), html_bytes=page.stat().st_size, duration_s=round(recording.duration_s, 3))

@@ -1,9 +1,10 @@
 """The episodes behind ``dexshare viz demo`` (both work on a fresh install, no recorded data).
 
 :func:`shared_control_episode` (the default of ``viz demo``) is a *real* shared-control episode of a MuJoCo task:
-the task's scripted expert is the human, a diffusion agent trained on the spot on a few expert demonstrations
-shares control through the diffusion blender, and the frames show the human's action (white) beside the executed
-one (cyan) with the task's objects.
+a :class:`~dexshare.learn.human.SimulatedHuman` (the task's scripted expert performed by a simulated hand seen
+through the camera noise measured on the real video) is the human, a diffusion agent trained on the spot on a few
+expert demonstrations shares control through the diffusion blender, and the frames show the human's action (white,
+with its keypoints) beside the executed one (cyan) with the task's objects.
 
 :func:`synthetic_grasp_episode` (``viz demo --synthetic``) is *synthetic* and says so: the human hand model
 (``human_hand`` URDF) closes from open to a power grasp while its wrist reaches for a cylinder with a small
@@ -119,27 +120,32 @@ def shared_control_episode(
     gamma: float = 0.5,
     *,
     seed: int = 0,
+    human: str = "simulated",
     demos: int = 3,
     train_steps: int = 400,
 ) -> SharedControlEpisode:
     """A real shared-control episode of ``task_name`` in MuJoCo, for the view.
 
-    The human is the task's scripted expert (its actions a_h; it has no hand, so no keypoint skeleton); the agent
+    The human is a :class:`~dexshare.learn.human.SimulatedHuman` (``human="simulated"``: the task's scripted
+    expert's intent performed by a simulated hand, seen through the calibrated camera noise and retargeted by the
+    SDK; its keypoints are drawn) or the scripted expert itself (``human="expert"``: no hand, no skeleton); the agent
     is a :class:`~dexshare.agents.DiffusionAgent` trained on the spot on ``demos`` expert demonstrations for
     ``train_steps`` steps (:func:`dexshare.teleop.quick_agent.train_quick_agent`); the executed action is the
     diffusion blend of a_h at ``gamma``. White: a_h's fingers at the wrist command a_h alone would give from the
-    current one (the expert closes its loop on the shared command); cyan: the simulated hand (commanded fingers,
+    current one (the human closes its loop on the shared command); cyan: the simulated hand (commanded fingers,
     actual wrist) with the task's objects.
     If no agent can be trained (torch missing), the episode is the human alone and the caption says why.
 
     Raises:
-        InvalidViewInputError: ``n_frames`` < 2 or ``gamma`` outside [0, 1].
+        InvalidViewInputError: ``n_frames`` < 2, ``gamma`` outside [0, 1], or ``human`` not a valid choice.
 
     """
     if isinstance(n_frames, bool) or not isinstance(n_frames, int) or n_frames < 2:
         raise InvalidViewInputError("n_frames", n_frames, "an integer >= 2")
     if not 0.0 <= gamma <= 1.0:
         raise InvalidViewInputError("gamma", gamma, "a control ratio in [0, 1] (0 = human alone)")
+    if human not in ("simulated", "expert"):
+        raise InvalidViewInputError("human", human, "one of: expert, simulated")
     from dexshare.blend import IdentityBlender
     from dexshare.retarget.wrist import apply_delta
     from dexshare.sim import make
@@ -160,30 +166,48 @@ def shared_control_episode(
     except ImportError as exc:  # torch (or the agents layer) missing: say so, show the human alone
         blender = IdentityBlender(task.action_size)
         info["agent_error"] = f"no agent could be trained ({exc}); the human alone (γ = 0) is shown"
-    expert = task.make_expert()
     obs, tinfo = task.reset(1000 + seed)  # a seed none of the demonstrations used
+    expert = task.make_expert()
     expert.reset()
-    frames, ks = [], []
+    operator = None
+    if human == "simulated":
+        from dexshare.learn.human import SimulatedHuman
+
+        operator = SimulatedHuman(task, skill="expert", noise="calibrated", seed=seed)
+        operator.reset(1000 + seed)
+    frames, ks, lost = [], [], 0
     for t in range(n_frames):
-        a_h = np.asarray(expert.act(obs, tinfo), dtype=float)
-        # The expert closes the loop on the shared command, so the human-only wrist is where a_h takes the wrist
+        keypoints = None
+        if operator is not None:
+            out = operator.act(obs, tinfo)
+            a_h, keypoints = np.asarray(out.action, dtype=float), out.hand_keypoints
+            lost += int(keypoints is None)
+        else:
+            a_h = np.asarray(expert.act(obs, tinfo), dtype=float)
+        # The human closes its loop on the shared command, so the human-only wrist is where a_h takes the wrist
         # command from where it is (integrating a_h from the start would add up its corrections of the agent).
         T_human = apply_delta(np.asarray(tinfo["T_world_wrist_cmd"], dtype=float), a_h[:6])
         res = blender.blend(a_h, obs, gamma if "agent" in info else 0.0, rng=seed * 100_003 + t)
         ks.append(float(np.asarray(res.gamma).reshape(-1)[0]))
         obs, _r, terminated, truncated, tinfo = task.step(res.action)
         objects = task_objects(task).objects
-        frames.append(ViewFrame(a_h[6:], np.asarray(tinfo["fingers_cmd"]), None, T_human, tinfo["T_world_wrist"],
-                                objects))  # fmt: skip
+        frames.append(ViewFrame(a_h[6:], np.asarray(tinfo["fingers_cmd"]), keypoints, T_human,
+                                tinfo["T_world_wrist"], objects))  # fmt: skip
         if terminated or truncated:
             break
+    who_human = (
+        "a SimulatedHuman (the scripted expert's intent performed by a simulated hand through calibrated camera "
+        f"noise; orange: its keypoints; {lost} frames without a hand)"
+        if operator is not None
+        else "the task's scripted expert (no camera hand)"
+    )
     info.update(success=bool(tinfo["success"]), gamma_effective=round(float(np.mean(ks)), 4), frames=len(frames),
-                expert_phase=getattr(expert, "phase", None))  # fmt: skip
+                human=human, frames_without_hand=lost)  # fmt: skip
     who = info.get("agent") or info["agent_error"]
     description = (
         f"{task.name}, a real MuJoCo episode ({len(frames)} steps at {task.spec.control_hz:g} Hz, γ = {gamma:g}): "
-        f"white = the human's action (the task's scripted expert, no camera hand), cyan = the executed "
-        f"diffusion-blended action with the objects; agent: {who}; success: {info['success']}"
+        f"white = the human's action, from {who_human}; cyan = the executed diffusion-blended action with the "
+        f"objects; agent: {who}; success: {info['success']}"
     )
     task.close()
     return SharedControlEpisode(tuple(frames), gamma, description, info)
@@ -215,3 +239,24 @@ def episode_framing(robot: RobotModel, frames: tuple[ViewFrame, ...] | list[View
     half_hand = 0.5 * float(np.linalg.norm(extent[1] - extent[0]))
     spacing = 2.0 * (float(np.max(np.abs(P[:, 1] - target[1]))) + half_hand)
     return spacing, target
+
+
+def recentre(frames: tuple[ViewFrame, ...] | list[ViewFrame], origin: np.ndarray) -> list[ViewFrame]:
+    """The frames with every world pose (wrists, objects) moved by ``-origin`` [m].
+
+    meshcat's default camera turns to look at the world origin, so a page of an episode that happens away from it
+    (a task's hands 0.2 m above a table, off its centre) is drawn in coordinates centred on ``origin`` (the hands'
+    mean position from :func:`episode_framing`); only positions change, nothing else.
+    """
+    shift = np.eye(4)
+    shift[:3, 3] = -np.asarray(origin, dtype=float)
+
+    def moved(T: object) -> object:
+        return None if T is None else shift @ np.asarray(T, dtype=float)
+
+    out = []
+    for f in frames:
+        objects = tuple(o.at(shift @ o.T_world_object) for o in f.objects)
+        out.append(ViewFrame(f.q_human, f.q_shared, f.keypoints, moved(f.T_world_wrist), moved(f.T_world_wrist_shared),
+                             objects))  # fmt: skip
+    return out
