@@ -7,7 +7,8 @@
 - ``detected_ratio``: frames with a hand in the pipeline pass.
 
 ``--repeats`` alternates the two passes and reports the best of each (other processes on the machine slow
-either pass at random). BLAS is held to one thread (``one_core``); MediaPipe's own inference threads and the
+either pass at random), ``ratio`` = best pipeline / best raw, and ``ratio_per_repeat`` (each pipeline pass over
+the raw pass just before it). BLAS is held to one thread (``one_core``); MediaPipe's own inference threads and the
 decoder thread are not restricted (the pipeline's point is to overlap decoding with inference).
 """
 
@@ -95,10 +96,13 @@ def bench_video(
     best_raw = 0.0
     best: dict[str, float | int] = {}
     frames = 0
+    ratios = []
     for _ in range(max(1, repeats)):
         frames, raw_s = raw_pass(video, model, max_frames)
-        best_raw = max(best_raw, frames / raw_s if raw_s > 0 else 0.0)
+        raw_fps = frames / raw_s if raw_s > 0 else 0.0
+        best_raw = max(best_raw, raw_fps)
         run = pipeline_pass(video, robot, method, model, max_frames, overlap)
+        ratios.append(round(float(run["fps"]) / raw_fps, 3) if raw_fps else 0.0)
         if not best or run["fps"] > best["fps"]:
             best = run
     row = {
@@ -109,6 +113,7 @@ def bench_video(
         "fps_raw_mediapipe": round(best_raw, 2),
         "fps_pipeline": round(float(best["fps"]), 2),
         "ratio": round(float(best["fps"]) / best_raw, 3) if best_raw else 0.0,
+        "ratio_per_repeat": ratios,
         "detected_ratio": round(int(best["detected"]) / int(best["frames"]), 4) if best["frames"] else 0.0,
         "detect_fps_in_pipeline": round(float(best["detect_fps_in_pipeline"]), 2),
         "overlap": overlap,
