@@ -55,5 +55,6 @@ def test_diffusion_assistance_rescues_pilot(agent, pilot_kind):
     assisted = T.rollout(pilot(7), starts, assist=lambda a_h, p: blender.blend(a_h, p, 0.5, rng=blend_rng).action)
     gap, lower = _rate_gap(base.success, assisted.success)
     msg = f"{pilot_kind}: alone {base.success.mean():.3f}, assisted {assisted.success.mean():.3f}, gap {gap:.3f}"
+    print(msg + f", 95% CI lower end {lower:.3f}")
     assert gap >= 0.30, msg
     assert lower >= 0.30, msg + f", 95% CI lower end {lower:.3f}"

@@ -147,20 +147,22 @@ class FastDenoiser:
         u, x, first_out, mids, x0 = self._buffers(B)
         x[...] = x_in
         k_rows = np.asarray(k)[:, None] if per_row else None
+        w_x, clip = self.w_x, self.clip_sample
+        c0l, ckl = c0.tolist(), ck.tolist()  # python floats: cheaper to index, and keep float32 arrays float32
         for j in range(k_max, 0, -1):
-            np.matmul(x, self.w_x, out=first_out)
+            np.matmul(x, w_x, out=first_out)
             first_out += pre[j - 1]
             softplus(first_out)
             for src, w, dst in mids:
                 np.matmul(src, w, out=dst)
                 softplus(dst)
             np.matmul(u, last[j], out=x0)  # = c0[j] * x0_hat before clipping
-            if self.clip_sample:
-                np.minimum(x0, c0[j], out=x0)
-                np.maximum(x0, -c0[j], out=x0)
+            if clip:
+                np.minimum(x0, c0l[j], out=x0)
+                np.maximum(x0, -c0l[j], out=x0)
             if k_rows is not None:
                 x_prev = x.copy()
-            x *= ck[j]
+            x *= ckl[j]
             x += x0
             if noise is not None:
                 x += noise[j - 1]
