@@ -99,7 +99,7 @@ def test_bc_proxy_trained_on_a_few_demonstrations(drawer):
     assert np.mean((pred - A) ** 2) < np.mean((A - A.mean(axis=0)) ** 2)
     out = proxy.act(states[0])
     assert out.hand_keypoints is None and out.info["proxy"] == "bc"
-    assert isinstance(make_operator("bc_proxy", agent=proxy.agent), BCProxyOperator)
+    assert isinstance(make_operator("proxy", agent=proxy.agent), BCProxyOperator)
 
 
 def test_bc_proxy_wraps_any_act_and_rejects_bad_agents():

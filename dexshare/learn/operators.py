@@ -308,7 +308,7 @@ def _lazy(path: str) -> Callable[..., Operator]:
 
 
 _REGISTRY.register("simulated_human", _lazy("dexshare.learn.human:SimulatedHuman"))
-_REGISTRY.register("bc_proxy", _lazy("dexshare.learn.proxy:BCProxyOperator"))
+_REGISTRY.register("proxy", _lazy("dexshare.learn.proxy:BCProxyOperator"))
 _REGISTRY.register("replay", _lazy("dexshare.learn.proxy:ReplayOperator"))
 
 

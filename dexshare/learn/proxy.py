@@ -47,7 +47,7 @@ class BCProxyOperator(Operator):
 
     """
 
-    name = "bc_proxy"
+    name = "proxy"
 
     def __init__(self, agent: Any, action_dim: int | None = None, *, deterministic: bool = True, seed: int = 0) -> None:
         if not callable(getattr(agent, "act", None)):
