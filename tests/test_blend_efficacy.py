@@ -28,7 +28,7 @@ LAG = 0.95  # laggy pilot: repeat probability
 @pytest.fixture(scope="module")
 def agent() -> DiffusionAgent:
     states, actions, ends = T.expert_demos(np.random.default_rng(0), 40)
-    agent = DiffusionAgent(DiffusionConfig(lr=3e-3))
+    agent = DiffusionAgent(DiffusionConfig(lr=3e-3))  # the default 10,000 steps (4,000 are not enough)
     agent.fit(states, actions, ends)
     return agent
 
