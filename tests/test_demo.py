@@ -39,9 +39,10 @@ def test_demo_quick_json(tmp_path):
     assert json.loads((out / "result.json").read_text())["assisted"] == data["assisted"]
 
 
-def test_demo_retarget_only_keeps_the_kinematic_demo():
+def test_demo_retarget_only_keeps_the_retargeting_demo():
     data = _json(CliRunner().invoke(main, ["demo", "--retarget-only", "--json", "--frames", "5"]))
-    assert data["human_hand_motion"]["max_fk_disagreement_m"] < 1e-9
+    assert {r["robot"] for r in data["retargeting"]} >= {"allegro_right", "panda_gripper"}
+    assert all(r["joint_limit_violations"] == 0 for r in data["retargeting"])
 
 
 def test_collect_then_train_then_collect_with_the_agent(tmp_path):

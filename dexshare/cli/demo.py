@@ -1,13 +1,28 @@
-"""``dexshare demo``: the README's main job, end to end with what the SDK has (for now: hand -> robot retargeting)."""
+"""``dexshare demo``: the README's main job, the joint-learning loop end to end on one task.
+
+operator (a simulated human: the expert's intent -> synthetic hand -> vision noise -> the SDK's retargeter) ->
+blend (the diffusion assistant) -> MuJoCo task -> LeRobot dataset -> fine-tune -> evaluation, with progress bars;
+it prints a table assisted vs unassisted and writes a run folder with the dataset, the agent checkpoint and
+``report.html``. ``dexshare demo --retarget-only`` runs the retargeting demo (the synthetic hand open -> pinch ->
+power retargeted onto every hand and gripper, with its checks), :func:`retarget_motion`.
+"""
 
 from __future__ import annotations
 
+import json
+import time
+from pathlib import Path
 from typing import Any
 
 import click
 import numpy as np
 
 from dexshare.cli._util import dexshare_errors, print_json
+
+# The default demo: chosen so that the whole run takes <= 5 minutes on 2 cores (README "Quick start").
+DEMO_TASK = "gripper_pick_place"
+DEMO_OPERATOR = "simulated_human"
+DEMO_SKILL = "novice"
 
 
 def retarget_motion(robot_name: str, frames: int, method: str | None = None) -> dict[str, Any]:
@@ -52,11 +67,7 @@ def retarget_motion(robot_name: str, frames: int, method: str | None = None) -> 
     }
 
 
-@click.command()
-@click.option("--frames", default=30, show_default=True, help="Frames of the synthetic open -> pinch -> power motion.")
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
-@dexshare_errors
-def demo(frames: int, as_json: bool) -> None:
+def retarget_demo(frames: int, as_json: bool) -> None:
     """List the robots, then retarget a synthetic hand (open -> pinch -> power) onto every hand and gripper.
 
     Hands with the vector and the DexPilot method (whose pinch projection closes the thumb on the index).
@@ -90,3 +101,182 @@ def demo(frames: int, as_json: bool) -> None:
             f"(max {r['tip_error_max_mm']}), joint-limit violations {r['joint_limit_violations']}; "
             f"{key.replace('_mm', '')}: {closing}"
         )
+
+
+def _figures(stats: Any) -> dict[str, Any]:
+    return {"success_rate": stats.success_rate, "horizon": stats.horizon, "collection_speed": stats.collection_speed}
+
+
+def _ratio(a: float | None, b: float | None) -> float | None:
+    return None if a is None or b is None or b == 0 else a / b
+
+
+@click.command()
+@click.option("--task", default=DEMO_TASK, show_default=True, help="Simulated task (dexshare tasks).")
+@click.option(
+    "--operator",
+    type=click.Choice(["expert", "noisy_expert", "simulated_human"]),
+    default=DEMO_OPERATOR,
+    show_default=True,
+)
+@click.option("--skill", default=DEMO_SKILL, show_default=True, help="Operator skill level (expert, novice).")
+@click.option("--rounds", default=3, show_default=True, help="Rounds, round 0 (gamma 0) included.")
+@click.option("--episodes", default=10, show_default=True, help="Attempts per round.")
+@click.option("--gamma", default="0.5", show_default=True, help="Assisted gamma in (0, 1] or 'auto'.")
+@click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per evaluated gamma.")
+@click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000).")
+@click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: the agent's 2000).")
+@click.option("--seed", default=0, show_default=True)
+@click.option("--quick", is_flag=True, help="Tiny sizes (a smoke run in well under a minute; figures meaningless).")
+@click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder (default runs/demo-<time>).")
+@click.option("--json", "as_json", is_flag=True, help="Print the figures as one JSON line.")
+@click.option("--quiet", is_flag=True, help="No progress bars or log lines on stderr.")
+@click.option("--retarget-only", is_flag=True, help="Only the retargeting demo (synthetic hand onto every robot).")
+@click.option("--frames", default=30, show_default=True, help="Frames of the --retarget-only hand motion.")
+@dexshare_errors
+def demo(
+    task: str,
+    operator: str,
+    skill: str,
+    rounds: int,
+    episodes: int,
+    gamma: str,
+    eval_episodes: int,
+    train_steps: int,
+    finetune_steps: int,
+    seed: int,
+    quick: bool,
+    out: str | None,
+    as_json: bool,
+    quiet: bool,
+    retarget_only: bool,
+    frames: int,
+) -> None:
+    """Joint learning end to end: a simulated operator collects with a diffusion assistant that learns round by round.
+
+    Round 0: the operator alone (gamma 0); the agent is trained on the valid episodes. Next rounds: the agent
+    shares control at GAMMA and is fine-tuned on all valid episodes. Then the operator is evaluated on the same
+    held-out seeds alone (unassisted, gamma 0) and with the final agent (assisted, and at every gamma of
+    0, 0.25, 0.5, 0.75, 1). Prints the comparison, writes OUT/dataset (LeRobot v3.0), OUT/agent (checkpoint),
+    OUT/report.html and OUT/result.json.
+    """
+    if retarget_only:
+        retarget_demo(frames, as_json)
+        return
+    from dexshare.cli.learn import parse_gamma, single_core
+    from dexshare.learn.loop import JointLearning, JointLearningConfig
+    from dexshare.learn.report import (
+        COMPARISON_HEADER,
+        ROUND_HEADER,
+        comparison_rows,
+        joint_learning_figures,
+        round_rows,
+        write_report,
+    )
+
+    single_core()
+    t0 = time.perf_counter()
+    g = parse_gamma(gamma, allow_zero=False)
+    if quick:
+        rounds, episodes, eval_episodes = min(rounds, 2), min(episodes, 3), min(eval_episodes, 3)
+        train_steps, finetune_steps = train_steps or 200, finetune_steps or 50
+    sweep: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
+    if not isinstance(g, str) and g not in sweep:
+        sweep = (*sweep, g)
+    cfg = JointLearningConfig(
+        task=task,
+        operator=operator,
+        skill=skill,
+        rounds=rounds,
+        episodes=episodes,
+        gamma=g,
+        train_steps=train_steps,
+        finetune_steps=finetune_steps,
+        eval_gammas=sweep,
+        eval_episodes=eval_episodes,
+        eval_every_round=False,
+        seed=seed,
+    )
+    folder = Path(out) if out else Path("runs") / f"demo-{time.strftime('%Y%m%d-%H%M%S')}"
+    log = None if quiet else (lambda line: click.echo(line, err=True))
+    jl = JointLearning(cfg, folder, progress=not quiet, log=log)
+    res = jl.run()
+    last = res.rounds[-1].eval
+    un = last[0.0]
+    assisted = last.get(g)
+    notes = [n for r in res.rounds for n in r.notes]
+    if assisted is None:
+        notes.append("no agent was trained (no successful episode): the assisted figures are the unassisted ones")
+        assisted = un
+    data: dict[str, Any] = {
+        "task": task,
+        "operator": f"{operator}:{skill}",
+        "gamma": g,
+        "assisted": _figures(assisted),
+        "unassisted": _figures(un),
+        "ratios": {
+            "success_gain": assisted.success_rate - un.success_rate,
+            "horizon": _ratio(assisted.horizon, un.horizon),
+            "collection_speed": _ratio(assisted.collection_speed, un.collection_speed),
+        },
+        "autonomy": _figures(last[1.0]) if 1.0 in last else None,
+        "success_vs_gamma": {str(k): v.success_rate for k, v in last.items()},
+        "rounds": [
+            {
+                "round": r.round,
+                "gamma": r.gamma,
+                "assisted": r.assisted,
+                **_figures(r.collection),
+                "valid_episodes": r.valid_episodes,
+            }
+            for r in res.rounds
+        ],
+        "eval_episodes": eval_episodes,
+        "reset_time_s": cfg.reset_time_s,
+        "notes": notes,
+        "out": str(folder),
+        "dataset": res.dataset,
+        "checkpoint": res.checkpoint,
+        "report": str(folder / "report.html"),
+    }
+    title = f"dexshare demo: {task}, {operator}:{skill}, γ = {g}"
+    write_report(
+        folder / "report.html",
+        title,
+        intro=(
+            f"{rounds} rounds of {episodes} attempts (round 0 at γ = 0), then {eval_episodes} held-out attempts "
+            f"per γ with the final agent. Collection speed: successful episodes per hour of operator time "
+            f"(steps at {jl.task.spec.control_hz:g} Hz + {cfg.reset_time_s:g} s reset per attempt)."
+        ),
+        tables=[
+            (
+                f"Assisted (γ = {g}) vs unassisted, same operator, same held-out seeds",
+                COMPARISON_HEADER,
+                comparison_rows(assisted, un),
+            ),
+            ("Rounds of collection", ROUND_HEADER, round_rows(res.rounds)),
+        ],
+        figures=joint_learning_figures(res.rounds),
+        details=json.dumps(res.to_dict(), indent=1, default=float),
+    )
+    data["wall_s"] = time.perf_counter() - t0
+    (folder / "result.json").write_text(json.dumps(data, indent=1, default=float) + "\n")
+    if as_json:
+        print_json(data)
+        return
+    click.echo(f"\n{title}  (held-out seeds: {eval_episodes} attempts each)")
+    click.echo(f"{'':26s}{'unassisted':>12s}{'assisted':>12s}")
+    for label, key, fmt in (
+        ("success rate", "success_rate", "{:.0%}"),
+        ("horizon [steps]", "horizon", "{:.1f}"),
+        ("collection speed [ep/h]", "collection_speed", "{:.1f}"),
+    ):
+        u, a = data["unassisted"][key], data["assisted"][key]
+        click.echo(f"{label:26s}{'-' if u is None else fmt.format(u):>12s}{'-' if a is None else fmt.format(a):>12s}")
+    click.echo("success vs gamma: " + ", ".join(f"{k}: {v:.0%}" for k, v in data["success_vs_gamma"].items()))
+    click.echo(
+        "rounds: " + ", ".join(f"{r['round']}: {r['success_rate']:.0%} (γ={r['gamma']})" for r in data["rounds"])
+    )
+    for n in notes:
+        click.echo(f"note: {n}")
+    click.echo(f"run folder: {folder} (dataset/, agent/, report.html)  [{data['wall_s']:.0f} s]")
