@@ -252,3 +252,54 @@ def test_cli_teleop_with_the_viewer_on_loopback(hand_video_file, hand_model_file
     assert "http://127.0.0.1:" in result.stderr
     row = json.loads(result.stdout.strip().splitlines()[-1])
     assert row["viewer"] is True and row["frames"] == 15
+
+
+# ---------------------------------------------------------------------------------------------- the view thread
+def test_async_view_draws_the_newest_frame_and_counts_the_rest():
+    import dexshare
+    from dexshare.teleop import AsyncView
+    from dexshare.viz import HandView, ViewFrame
+
+    robot = dexshare.load_robot("allegro_right")
+    frames = [ViewFrame(robot.lower + (robot.upper - robot.lower) * s, robot.neutral()) for s in np.linspace(0, 1, 40)]
+    view = HandView(robot)
+    drawer = AsyncView(view)
+    for f in frames:
+        drawer.submit(f)
+    drawer.close()
+    assert drawer.drawn + drawer.replaced == len(frames) and drawer.drawn >= 1
+    reference = HandView(robot)
+    reference.update(frames[-1].q_human, frames[-1].q_shared)
+    assert view._last.keys() == reference._last.keys()
+    for key, T in reference._last.items():  # what is on screen is the last frame
+        np.testing.assert_allclose(view._last[key], T)
+
+
+def test_async_view_raises_a_drawing_error_in_the_loop():
+    import os
+    import signal
+
+    import dexshare
+    from dexshare.errors import ViewerServerError
+    from dexshare.teleop import AsyncView
+    from dexshare.viz import HandView, MeshcatServer, ViewFrame
+    from dexshare.viz.scene import MeshcatScene
+
+    robot = dexshare.load_robot("allegro_right")
+    server = MeshcatServer()
+    view = HandView(robot, sink=MeshcatScene(server.zmq_url, timeout=0.5))
+    os.kill(server.pid, signal.SIGKILL)
+    server.process.wait()
+    drawer = AsyncView(view)
+    drawer.submit(ViewFrame(robot.upper, robot.lower))
+    with pytest.raises(ViewerServerError, match="stopped drawing"):
+        drawer.close()
+
+
+def test_public_names_exist():
+    import dexshare
+    import dexshare.teleop as teleop
+
+    for name in teleop.__all__:
+        assert getattr(teleop, name) is not None, name
+    assert dexshare.TeleopSession is TeleopSession and dexshare.LiveRatio is LiveRatio

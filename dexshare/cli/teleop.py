@@ -176,6 +176,7 @@ def teleop(
         "stage_ms": {k: round(v, 3) for k, v in result.stage_ms.items()},
         "clipped": result.info["clipped"],
         "viewer": view is not None,
+        **{k: v for k, v in result.info.items() if k.startswith("view_")},
     }
     if as_json:
         print_json(row)
@@ -238,8 +239,13 @@ def _timed_run(video: Path, model: str | None, frames: int, viewer: bool) -> dic
     hz, p95 = _steady_rate(per_frame)
     skip = WARMUP_FRAMES if len(per_frame) > 2 * WARMUP_FRAMES else 0
     ms = {k: round(1000.0 * sum(v[skip:]) / max(len(v) - skip, 1), 3) for k, v in stages.items()}
-    return {"frames": result.frames, "fps": round(hz, 2), "ms_p95": round(p95, 2), "stage_ms": ms,
-            "mediapipe_ms": round(1000.0 * est.detect_seconds / max(result.frames, 1), 3)}  # fmt: skip
+    row = {"frames": result.frames, "fps": round(hz, 2), "ms_p95": round(p95, 2), "stage_ms": ms,
+           "mediapipe_ms": round(1000.0 * est.detect_seconds / max(result.frames, 1), 3)}  # fmt: skip
+    if viewer:
+        drawn = int(result.info.get("view_frames_drawn", 0))
+        row.update(view_frames_drawn=drawn, view_frames_replaced=int(result.info.get("view_frames_replaced", 0)),
+                   view_hz=round(drawn / result.wall_s, 2) if result.wall_s > 0 else 0.0)  # fmt: skip
+    return row
 
 
 @click.command("teleop")

@@ -19,6 +19,7 @@ _LAZY: dict[str, str] = {
     "TeleopResult": "dexshare.teleop.session",
     "TeleopSession": "dexshare.teleop.session",
     "TeleopStep": "dexshare.teleop.session",
+    "AsyncView": "dexshare.teleop.viewer",
     "make_teleop_task": "dexshare.teleop.session",
     "physics_dt_for": "dexshare.teleop.session",
     "task_objects": "dexshare.teleop.objects",

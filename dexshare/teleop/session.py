@@ -48,6 +48,7 @@ if TYPE_CHECKING:
     from dexshare.retarget.pipeline import PipelineStep, RetargetPipeline
     from dexshare.robot.model import RobotModel
     from dexshare.sim.base import Task
+    from dexshare.teleop.viewer import AsyncView
     from dexshare.viz.view import HandView
 
 #: R_world_camera of a webcam facing the operator (camera x right, y down, z forward): image right -> world +x,
@@ -71,7 +72,9 @@ class TeleopConfig:
         seed: the task's reset seed.
         end_on_success: end the episode as soon as the task succeeds.
         max_frames: stop after this many frames (``None``: until the source ends or ``stop()``).
-        view_every: draw every n-th frame on the view (1 = every frame).
+        view_every: hand every n-th frame to the view (1 = every frame).
+        async_view: draw in a thread, newest frame first (:class:`~dexshare.teleop.viewer.AsyncView`), so that
+            the viewer does not slow the loop down; frames it could not draw in time are counted, not queued.
         operator: the operator name stored with the episode.
 
     """
@@ -83,6 +86,7 @@ class TeleopConfig:
     end_on_success: bool = True
     max_frames: int | None = None
     view_every: int = 1
+    async_view: bool = True
     operator: str = "teleop"
 
     def __post_init__(self) -> None:
@@ -159,7 +163,8 @@ class TeleopResult:
         loop_hz: frames per second of wall time.
         stage_ms: mean milliseconds per frame of each stage (``source`` = waiting for the estimator).
         gamma_range: (min, max) effective γ over the episode.
-        info: clipped-part counts, the source's description.
+        info: clipped-part counts, the source's description; with an asynchronous view ``view_frames_drawn`` and
+            ``view_frames_replaced`` (frames the viewer skipped because a newer one came before it could draw).
 
     """
 
@@ -293,6 +298,7 @@ class TeleopSession:
         self._info: dict[str, Any] = {}
         self._T_human = np.eye(4)
         self._n = 0
+        self._drawer: AsyncView | None = None
 
     # ------------------------------------------------------------------------------------------ control
     def stop(self) -> None:
@@ -309,6 +315,10 @@ class TeleopSession:
         self._T_human = np.array(info["T_world_wrist_cmd"], dtype=float)
         self._n = 0
         self._stop = False
+        if self.view is not None and self.config.async_view and self._drawer is None:
+            from dexshare.teleop.viewer import AsyncView
+
+            self._drawer = AsyncView(self.view)
         return obs
 
     # ------------------------------------------------------------------------------------------ one frame
@@ -352,16 +362,17 @@ class TeleopSession:
         keypoints = None if st.keypoints is None else np.asarray(st.keypoints, dtype=float)
         if self.view is not None and self._n % self.config.view_every == 0:
             from dexshare.teleop.objects import task_objects
+            from dexshare.viz.view import ViewFrame
 
-            objs = task_objects(self.task)
-            self.view.update(
-                q_human=q_human,
-                q_shared=np.asarray(tinfo["fingers_cmd"], dtype=float),
-                keypoints=keypoints,
-                T_world_wrist=self._T_human,
-                T_world_wrist_shared=tinfo["T_world_wrist"],
-                objects=objs.objects,
-            )
+            q_shared = np.asarray(tinfo["fingers_cmd"], dtype=float)
+            T_shared = np.asarray(tinfo["T_world_wrist"], dtype=float)
+            objects = task_objects(self.task).objects
+            vf = ViewFrame(q_human, q_shared, keypoints, self._T_human.copy(), T_shared, objects)
+            if self._drawer is not None:
+                self._drawer.submit(vf)
+            else:
+                self.view.update(vf.q_human, vf.q_shared, vf.keypoints, vf.T_world_wrist, vf.T_world_wrist_shared,
+                                 vf.objects)  # fmt: skip
         t4 = time.perf_counter()
         sec["view"] = t4 - t3
         clipped = tuple(tinfo["clipped"])
@@ -460,6 +471,7 @@ class TeleopSession:
             if close is not None:
                 close()
         wall = time.perf_counter() - t_start
+        view_info = self._close_drawer()
         extra = {
             "source": _describe(self.source),
             "frames": n,
@@ -472,6 +484,7 @@ class TeleopSession:
             "blender": type(self.blender).__name__,
             "agent": None if self.agent is None else type(self.agent).__name__,
             "gamma_commands": [r.command for r in getattr(self.ratio, "history", [])],
+            **view_info,
         }
         episode = None
         if self.recorder is not None and n > 0:
@@ -491,11 +504,20 @@ class TeleopSession:
             loop_hz=n / wall if wall > 0 else 0.0,
             stage_ms={k: 1000.0 * v / max(n, 1) for k, v in totals.items()},
             gamma_range=(g_lo, g_hi) if n else (0.0, 0.0),
-            info={"clipped": clipped, "source": extra["source"]},
+            info={"clipped": clipped, "source": extra["source"], **view_info},
         )
 
+    def _close_drawer(self) -> dict[str, int]:
+        """Stop the view thread (drawing its last frame); how many frames it drew and how many were replaced."""
+        drawer, self._drawer = self._drawer, None
+        if drawer is None:
+            return {}
+        drawer.close()
+        return {"view_frames_drawn": drawer.drawn, "view_frames_replaced": drawer.replaced}
+
     def close(self) -> None:
-        """Release the source (estimator) and the view."""
+        """Release the source (estimator), the view thread and the view."""
+        self._close_drawer()
         close = getattr(self.source, "close", None)
         if close is not None:
             close()

@@ -1,0 +1,74 @@
+"""``AsyncView``: draws the loop's frames on a :class:`~dexshare.viz.HandView` in a thread, newest frame first.
+
+Each ``HandView.update`` on a live server is a few dozen ZeroMQ round trips to the meshcat process (about 20 ms
+for two Allegro hands on this machine), longer than MediaPipe's share of a 30 Hz frame. The loop therefore hands
+each frame to this drawer and goes on; the drawer always draws the *newest* frame it was given. A frame replaced
+before it was drawn is counted in :attr:`AsyncView.replaced` (the viewer shows the latest state, at the rate it can
+draw; the dataset records every frame regardless). A drawing error (the server died) is raised in the loop's
+thread at the next :meth:`submit` or at :meth:`close`, never swallowed.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from dexshare.viz.view import HandView, ViewFrame
+
+
+class AsyncView:
+    """Draws submitted frames on ``view`` in a daemon thread (see the module docstring)."""
+
+    def __init__(self, view: HandView) -> None:
+        self.view = view
+        self.drawn = 0
+        self.replaced = 0
+        self._pending: ViewFrame | None = None
+        self._error: BaseException | None = None
+        self._closed = False
+        self._cond = threading.Condition()
+        self._thread = threading.Thread(target=self._run, name="dexshare-teleop-view", daemon=True)
+        self._thread.start()
+
+    def submit(self, frame: ViewFrame) -> None:
+        """Hand over the newest frame (replacing one not drawn yet); re-raises a drawing error of the thread."""
+        with self._cond:
+            self._raise()
+            if self._pending is not None:
+                self.replaced += 1
+            self._pending = frame
+            self._cond.notify()
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            from dexshare.errors import ViewerServerError
+
+            raise ViewerServerError(f"the teleop viewer stopped drawing: {self._error}") from self._error
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while self._pending is None and not self._closed:
+                    self._cond.wait()
+                frame, self._pending = self._pending, None
+                if frame is None:  # closed with nothing left to draw
+                    return
+            try:
+                f = frame
+                self.view.update(f.q_human, f.q_shared, f.keypoints, f.T_world_wrist, f.T_world_wrist_shared, f.objects)
+            except BaseException as exc:  # handed to the loop's thread
+                with self._cond:
+                    self._error = exc
+                return
+            with self._cond:
+                self.drawn += 1
+
+    def close(self, timeout: float = 10.0) -> None:
+        """Draw the last pending frame, stop the thread; raise a drawing error if there was one."""
+        with self._cond:
+            self._closed = True
+            self._cond.notify()
+        self._thread.join(timeout)
+        with self._cond:
+            self._raise()
