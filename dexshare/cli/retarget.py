@@ -189,7 +189,7 @@ def retarget(
     try:
         with tqdm(total=total, unit="frame", disable=not progress, desc=f"retarget -> {rt.robot.name}") as bar:
             try:
-                for step in pipe.run(frames):
+                for step in pipe.run(frames, overlap=estimator is not None):
                     cols["frame"].append(step.frame)
                     cols["timestamp"].append(float(step.timestamp))
                     cols["detected"].append(step.detected)
