@@ -109,7 +109,8 @@ class DiffusionBlender(Blender):
     The returned ``gamma`` is the effective k / K. ``deterministic=True`` uses DDIM (η = 0) reverse steps, so
     the only randomness left is ε, drawn from ``rng``: with a fixed seed runs are reproducible either way.
     ``info["human_out_of_range"]`` counts rows whose normalised human action lies outside [-1, 1] (the data
-    range), which the sampler's x0 clipping pulls into the range.
+    range), which the sampler's x0 clipping pulls into the range. ``rng=None`` draws from the agent's own
+    generator, which is not thread-safe: give each thread its own ``rng``.
     """
 
     name = "diffusion"
