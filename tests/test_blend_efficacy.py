@@ -7,8 +7,8 @@ that diffusion blending at γ = 0.5 raises the success rate by at least 30 perce
 end of the 95 % confidence interval of the difference (two independent proportions, normal approximation)
 at or above 30 pp, so the difference is not luck.
 
-The agent uses lr = 3e-3 (not the default 1e-3): at 1e-3 the default 10,000 steps leave the noise-prediction
-loss at ~0.07-0.2 on this task and the agent alone crashes often; at 3e-3 it reaches ~0.016 (README).
+The agent is the default DiffusionAgent (K = 50, lr 1e-3 constant after warm-up, 10,000 steps); with 4,000
+steps it is not good enough (assisted success ~54 %).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ LAG = 0.95  # laggy pilot: repeat probability
 @pytest.fixture(scope="module")
 def agent() -> DiffusionAgent:
     states, actions, ends = T.expert_demos(np.random.default_rng(0), 40)
-    agent = DiffusionAgent(DiffusionConfig(lr=3e-3))  # the default 10,000 steps (4,000 are not enough)
+    agent = DiffusionAgent(DiffusionConfig())
     agent.fit(states, actions, ends)
     return agent
 

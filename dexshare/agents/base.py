@@ -61,7 +61,9 @@ class TrainConfig:
         steps: optimisation steps of :meth:`Agent.fit`.
         finetune_steps: optimisation steps of :meth:`Agent.finetune`.
         warmup_steps: linear learning-rate warm-up at the start of every fit / finetune call.
-        lr_schedule: ``cosine`` (decays to 10 % of lr over the call) or ``constant``.
+        lr_schedule: ``constant`` (after the warm-up; the EMA smooths the weights) or ``cosine`` (decays to 10 %
+            of lr over the call). On the 2-D test task, 10,000 steps at lr 1e-3 reached a noise-prediction
+            loss of 0.07 with ``constant`` and 0.2 with ``cosine`` (which decays while the fit is still fast).
         ema_decay: decay of the exponential moving average of the weights used for inference (0 = off);
             the effective decay warms up as min(ema_decay, (1 + t) / (10 + t)) over the steps t trained.
         seed: seeds the weights' initialisation, the batches and the agent's own sampling stream.
@@ -79,7 +81,7 @@ class TrainConfig:
     steps: int = 10000
     finetune_steps: int = 2000
     warmup_steps: int = 50
-    lr_schedule: Literal["cosine", "constant"] = "cosine"
+    lr_schedule: Literal["cosine", "constant"] = "constant"
     ema_decay: float = 0.995
     seed: int = 0
     num_threads: int = 1
