@@ -65,8 +65,8 @@ if args.html:
     from dexshare.viz.demo import episode_framing, recentre
 
     robot = load_robot(task.spec.robot)
-    spacing, centre = episode_framing(robot, view_frames)  # keep white left, cyan right while the hands move
-    view = HandView(robot, ViewConfig(spacing=spacing, fps=task.spec.control_hz))
+    spacing, centre, distance = episode_framing(robot, view_frames)  # white left, cyan right while they move
+    view = HandView(robot, ViewConfig(spacing=spacing, camera_distance=distance, fps=task.spec.control_hz))
     view.record(recentre(view_frames, centre))  # drawn around the hands' mean position
     view.set_camera(target=np.zeros(3))
     page = view.to_html(args.html, caption=f"{task.name}: SimulatedHuman's action (white) vs diffusion-blended (cyan)")

@@ -101,8 +101,8 @@ def demo(
             from dexshare.viz.config import ViewConfig
             from dexshare.viz.demo import episode_framing, recentre
 
-            spacing, centre = episode_framing(robot, episode.frames)
-            view = HandView(robot, ViewConfig(spacing=spacing))
+            spacing, centre, distance = episode_framing(robot, episode.frames)
+            view = HandView(robot, ViewConfig(spacing=spacing, camera_distance=distance))
             recording = view.record(recentre(episode.frames, centre))
             view.set_camera(target=np.zeros(3))
         page = view.to_html(html_path, caption=episode.description)

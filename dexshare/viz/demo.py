@@ -213,13 +213,17 @@ def shared_control_episode(
     return SharedControlEpisode(tuple(frames), gamma, description, info)
 
 
-def episode_framing(robot: RobotModel, frames: tuple[ViewFrame, ...] | list[ViewFrame]) -> tuple[float, np.ndarray]:
-    """(column spacing [m], camera target [m, world]) that keep a moving episode's white hand left and cyan right.
+def episode_framing(
+    robot: RobotModel, frames: tuple[ViewFrame, ...] | list[ViewFrame]
+) -> tuple[float, np.ndarray, float]:
+    """(column spacing [m], centre [m, world], camera distance [m]) for a page of a moving episode.
 
     The view's automatic framing looks at the first frame and spaces the columns by the hand's size; a task
     episode moves the hands across the scene (sideways too), so a page of it is framed on the hands' mean
-    position, with the columns spaced so that, wherever the hands are in the episode, the human-only hand stays
-    in the left half of the default camera's image and the shared one in the right half.
+    position (the centre: pass the frames through :func:`recentre`), with the columns spaced so that, wherever
+    the hands are in the episode, the human-only hand stays in the left half of the default camera's image and
+    the shared one in the right half, and the camera as close as keeps both columns and the motion in view
+    (meshcat's 75 deg vertical field of view, a 16:9 page, 20 % margin).
     """
     from dexshare.viz.meshes import hand_extent, link_meshes
 
@@ -237,8 +241,13 @@ def episode_framing(robot: RobotModel, frames: tuple[ViewFrame, ...] | list[View
     P = np.asarray(pts)
     target = P.mean(axis=0)
     half_hand = 0.5 * float(np.linalg.norm(extent[1] - extent[0]))
-    spacing = 2.0 * (float(np.max(np.abs(P[:, 1] - target[1]))) + half_hand)
-    return spacing, target
+    dev_y = float(np.max(np.abs(P[:, 1] - target[1])))
+    dev_z = float(np.max(np.abs(P[:, 2] - target[2])))
+    spacing = 2.0 * (dev_y + half_hand)
+    tan_v = np.tan(np.radians(37.5))  # half of the vertical field of view
+    half_width, half_height = 0.5 * spacing + dev_y + half_hand, dev_z + half_hand
+    distance = 1.2 * max(half_width / (tan_v * 16.0 / 9.0), half_height / tan_v) + float(np.ptp(P[:, 0])) / 2.0
+    return spacing, target, distance
 
 
 def recentre(frames: tuple[ViewFrame, ...] | list[ViewFrame], origin: np.ndarray) -> list[ViewFrame]:
