@@ -200,3 +200,20 @@ def test_registry(agent):
         make_blender("mean", agent)
     with pytest.raises(IncompatibleAgentError):
         make_blender("linear")
+
+
+def test_linear_blender_keeps_a_history_agent_current():
+    agents = small_agents()
+    rnn = agents["bc_rnn"]
+    s, a, _ = small_data()
+    b = LinearBlender(rnn)
+    b.reset()
+    for t in range(3):
+        assert np.array_equal(b.blend(a[t], s[t], 0.0).action, a[t])  # γ = 0: the human, but the agent saw s[t]
+    with_history = b.blend(a[3], s[3], 1.0).action
+    rnn.reset()
+    for t in range(4):
+        expected = rnn.act(s[t])
+    assert np.array_equal(with_history, expected)
+    with pytest.raises(ShapeMismatchError):
+        LinearBlender(agents["bc"]).blend(a[:2], s[:3], 0.0)

@@ -166,6 +166,7 @@ class Agent(ABC):
 
     kind: ClassVar[str] = ""
     config_cls: ClassVar[type[TrainConfig]] = TrainConfig
+    stateful: ClassVar[bool] = False  # keeps a per-episode memory that must see every state (see reset)
 
     def __init__(self, config: TrainConfig | None = None) -> None:
         cfg = config if config is not None else self.config_cls()
@@ -317,7 +318,7 @@ class Agent(ABC):
 
             train_net = DistributedDataParallel(net)
         net.train()
-        opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+        opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)
         warm = cfg.warmup_steps
 
         def lr_factor(t: int) -> float:

@@ -86,6 +86,7 @@ class BCRNNAgent(Agent):
 
     kind = "bc_rnn"
     config_cls = BCRNNConfig
+    stateful = True
     config: BCRNNConfig
 
     def __init__(self, config: BCRNNConfig | None = None) -> None:

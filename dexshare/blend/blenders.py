@@ -55,7 +55,8 @@ class LinearBlender(Blender):
     """a_s = (1 − γ) a_h + γ a_r, with a_r = ``agent.act(state)`` (one sample for a stochastic agent).
 
     γ = 0 returns a_h bit for bit and γ = 1 returns a_r, without evaluating the other term; rows of a
-    per-row γ that are 0 get a_h exactly.
+    per-row γ that are 0 get a_h exactly. The agent is not called at γ = 0 unless it keeps a history
+    (``agent.stateful``, e.g. BC-RNN), which must see every state.
     """
 
     name = "linear"
@@ -75,15 +76,19 @@ class LinearBlender(Blender):
 
     def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:
         g = np.asarray(gamma)
-        if g.ndim == 0 and float(g) == 0.0:
-            self.agent.check_state(state)
+        if g.ndim == 0 and float(g) == 0.0 and not self.agent.stateful:
+            x, _ = self.agent.check_state(state)
+            if x.shape[0] != a_h.shape[0]:
+                raise ShapeMismatchError("state", np.shape(state), [f"a batch of {a_h.shape[0]} matching a_h"])
             return BlendResult(self._shape_out(a_h.copy(), single), float(g), {"agent_used": False})
+        # (an agent with a history acts at every step, γ = 0 included, so that its history stays current)
         a_r = np.asarray(self.agent.act(state, rng, deterministic=self.deterministic), dtype=np.float64)
         a_r = a_r.reshape(-1, a_h.shape[1])
         if a_r.shape[0] != a_h.shape[0]:
             raise ShapeMismatchError("state", np.shape(state), [f"a batch of {a_h.shape[0]} matching a_h"])
         if g.ndim == 0:
-            out = a_r.copy() if float(g) == 1.0 else (1.0 - g) * a_h + g * a_r
+            gf = float(g)
+            out = a_r.copy() if gf == 1.0 else a_h.copy() if gf == 0.0 else (1.0 - gf) * a_h + gf * a_r
         else:
             gc = g[:, None]
             out = np.where(gc == 0.0, a_h, np.where(gc == 1.0, a_r, (1.0 - gc) * a_h + gc * a_r))
