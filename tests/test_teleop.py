@@ -303,3 +303,29 @@ def test_public_names_exist():
     for name in teleop.__all__:
         assert getattr(teleop, name) is not None, name
     assert dexshare.TeleopSession is TeleopSession and dexshare.LiveRatio is LiveRatio
+
+
+def test_auto_gamma_follows_the_adaptive_ratio(human_keypoints_file, quick_agent):
+    from dexshare.blend import AdaptiveRatio
+
+    task = make_teleop_task("hand_pick_place", 30)
+    scale = np.maximum(quick_agent.agent.action_norm.scale, 1e-6)
+    ratio = LiveRatio("auto", adaptive=AdaptiveRatio(0.5, scale=scale), agent_available=True)
+    kp = np.load(human_keypoints_file, mmap_mode="r")[:25]
+    session = TeleopSession(keypoint_frames(kp, fps=30.0), "allegro_right", task, DiffusionBlender(quick_agent.agent),
+                            ratio, quick_agent.agent)  # fmt: skip
+    steps: list = []
+    session.run(steps.append)
+    requested = [s.gamma_requested for s in steps]
+    assert requested[0] == 0.5 and len(set(np.round(requested, 6))) > 3  # updated from the angle every step
+    assert all(0.0 <= g <= 1.0 for g in requested)
+    for s in steps:  # the effective ratio is the diffusion blender's k / K for the requested γ
+        assert s.gamma == pytest.approx(np.floor(s.gamma_requested * 50 + 0.5) / 50)
+
+
+def test_cli_camera_that_does_not_open_writes_nothing(hand_model_file, tmp_path):
+    out = tmp_path / "never"
+    result = CliRunner().invoke(main, ["teleop", "--source", "9", "--model", str(hand_model_file), "--no-viewer",
+                                       "--no-stdin", "--out", str(out)])  # fmt: skip
+    assert result.exit_code != 0 and "VideoSourceError" in result.output and "camera 9" in result.output
+    assert not out.exists()

@@ -32,6 +32,27 @@ def _source_fps(source: str) -> float:
     return fps if math.isfinite(fps) and fps > 0 else 30.0
 
 
+class _Primed:
+    """An estimator whose first frame was already read; iterates that frame, then the rest.
+
+    A source that cannot be opened (no such camera, an unreadable video) fails before the dataset folder exists.
+    """
+
+    def __init__(self, estimator: Any) -> None:
+        self.estimator = estimator
+        self.source = estimator.source
+        self._frames = estimator.frames()
+        self._first = next(self._frames)
+
+    def __iter__(self) -> Any:
+        yield self._first
+        yield from self._frames
+
+    def close(self) -> None:
+        self._frames.close()
+        self.estimator.close()
+
+
 def build_blender(agent_dir: Path | None, gamma: str, task: Any) -> tuple[Any, Any, Any]:
     """(agent or None, blender, LiveRatio) for ``--agent`` / ``--gamma`` (refuses γ > 0 or auto without an agent)."""
     from dexshare.blend import AdaptiveRatio, IdentityBlender
@@ -129,6 +150,11 @@ def teleop(
     task = make_teleop_task(task_name, fps)
     agent, blender, ratio = build_blender(agent_dir, gamma, task)
     estimator = MediaPipeHandEstimator(source, model_path=model_path, mirrored_input=mirrored)
+    try:
+        primed = _Primed(estimator)  # opens the camera / decodes frame 0 now: nothing is written if that fails
+    except BaseException:
+        estimator.close()
+        raise
     view = None
     if not no_viewer:
         from dexshare.viz.view import HandView
@@ -151,10 +177,10 @@ def teleop(
 
     try:
         with writer:
-            session = TeleopSession(estimator, robot, task, blender, ratio, agent, view, writer, config=config)
+            session = TeleopSession(primed, robot, task, blender, ratio, agent, view, writer, config=config)
             result = session.run(status)
     finally:
-        estimator.close()
+        primed.close()
         if view is not None:
             view.close()
     row = {

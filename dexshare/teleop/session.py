@@ -532,8 +532,9 @@ class TeleopSession:
 
 
 def _describe(source: Any) -> str:
-    loc = getattr(source, "source", None)
-    return f"{type(source).__name__}({loc})" if loc is not None else type(source).__name__
+    inner = getattr(source, "estimator", source)  # a wrapper around an estimator names the estimator
+    loc = getattr(inner, "source", None)
+    return f"{type(inner).__name__}({loc})" if loc is not None else type(inner).__name__
 
 
 def _ranges(indices: list[int]) -> list[list[int]]:
