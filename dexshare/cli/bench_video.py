@@ -5,6 +5,9 @@
 - ``fps_pipeline``: frames / wall time of decode (a background thread) + estimate (a second one) + filter +
   retarget + guard (this thread), from the first frame asked for to the last step (model loading not counted).
 - ``detected_ratio``: frames with a hand in the pipeline pass.
+- ``detect_fps_in_pipeline``: frames / time inside ``detect_for_video`` during the pipeline pass (below
+  ``fps_raw_mediapipe`` when decoding competes with inference for the cores); ``fps_decode``: frames / time of
+  decoding + colour conversion alone (raw pass).
 
 ``--repeats`` alternates the two passes and reports the best of each (other processes on the machine slow
 either pass at random), ``ratio`` = best pipeline / best raw, and ``ratio_per_repeat`` (each pipeline pass over
@@ -22,21 +25,28 @@ import click
 from dexshare.cli._util import dexshare_errors, one_core, print_json
 
 
-def raw_pass(video: str, model: str | None, max_frames: int | None) -> tuple[int, float]:
-    """``(frames, seconds inside detect_for_video)`` for MediaPipe alone on the video's frames."""
+def raw_pass(video: str, model: str | None, max_frames: int | None) -> tuple[int, float, float]:
+    """``(frames, seconds inside detect_for_video, seconds decoding)`` for MediaPipe alone on the video's frames."""
     from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator, read_video
 
     est = MediaPipeHandEstimator(None, model_path=model, mode="video")
     n = 0
+    decode_s = 0.0
+    frames = read_video(video)
     try:
-        for i, t, rgb in read_video(video):
-            if max_frames is not None and n >= max_frames:
+        while max_frames is None or n < max_frames:
+            t0 = time.perf_counter()
+            item = next(frames, None)
+            decode_s += time.perf_counter() - t0
+            if item is None:
                 break
+            i, t, rgb = item
             est.estimate(rgb, t, i)
             n += 1
     finally:
+        frames.close()
         est.close()
-    return n, est.detect_seconds
+    return n, est.detect_seconds, decode_s
 
 
 def pipeline_pass(
@@ -97,8 +107,10 @@ def bench_video(
     best: dict[str, float | int] = {}
     frames = 0
     ratios = []
+    best_decode = 0.0
     for _ in range(max(1, repeats)):
-        frames, raw_s = raw_pass(video, model, max_frames)
+        frames, raw_s, decode_s = raw_pass(video, model, max_frames)
+        best_decode = max(best_decode, frames / decode_s if decode_s > 0 else 0.0)
         raw_fps = frames / raw_s if raw_s > 0 else 0.0
         best_raw = max(best_raw, raw_fps)
         run = pipeline_pass(video, robot, method, model, max_frames, overlap)
@@ -116,6 +128,7 @@ def bench_video(
         "ratio_per_repeat": ratios,
         "detected_ratio": round(int(best["detected"]) / int(best["frames"]), 4) if best["frames"] else 0.0,
         "detect_fps_in_pipeline": round(float(best["detect_fps_in_pipeline"]), 2),
+        "fps_decode": round(best_decode, 2),
         "overlap": overlap,
         "repeats": max(1, repeats),
         "cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count(),

@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -136,7 +136,9 @@ def classify_source(source: str | os.PathLike[str] | int) -> tuple[str, Any]:
     )
 
 
-def read_video(path: str | os.PathLike[str], default_fps: float = 30.0) -> Iterator[tuple[int, float, np.ndarray]]:
+def read_video(
+    path: str | os.PathLike[str], default_fps: float = 30.0
+) -> Generator[tuple[int, float, np.ndarray], None, None]:
     """Decode a video file: ``(index, timestamp [s], rgb (H, W, 3) uint8)`` per frame.
 
     Raises:
