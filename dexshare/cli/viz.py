@@ -93,17 +93,19 @@ def demo(
         extra = dict(episode.info)
     out: dict[str, object] = {"robot": robot.name, "frames": len(episode.frames), "gamma": gamma,
                               "synthetic": synthetic, "description": episode.description, **extra}  # fmt: skip
-    if html_path is not None:
-        if synthetic:
-            view = HandView(robot)
-            recording = view.record(episode.frames)
-        else:
-            from dexshare.viz.config import ViewConfig
-            from dexshare.viz.demo import episode_framing, recentre
+    from dexshare.viz.config import ViewConfig
 
-            spacing, centre, distance = episode_framing(robot, episode.frames)
-            view = HandView(robot, ViewConfig(spacing=spacing, camera_distance=distance))
-            recording = view.record(recentre(episode.frames, centre))
+    config, frames_to_draw = ViewConfig(), list(episode.frames)
+    if not synthetic:  # a task episode moves across the scene: frame it around the hands' mean position
+        from dexshare.viz.demo import episode_framing, recentre
+
+        spacing, centre, distance = episode_framing(robot, episode.frames)
+        config = ViewConfig(spacing=spacing, camera_distance=distance)
+        frames_to_draw = recentre(episode.frames, centre)
+    if html_path is not None:
+        view = HandView(robot, config)
+        recording = view.record(frames_to_draw)
+        if not synthetic:
             view.set_camera(target=np.zeros(3))
         page = view.to_html(html_path, caption=episode.description)
         view.close()
@@ -118,13 +120,15 @@ def demo(
     if live:
         from dexshare.viz.live import play
 
-        with HandView(robot, live=True) as view:
+        with HandView(robot, config, live=True) as view:
             click.echo(f"meshcat viewer (127.0.0.1 only): {view.web_url}", err=as_json)
+            if not synthetic:
+                view.set_camera(target=np.zeros(3))
             rates = []
             n = 0
             try:
                 while loops == 0 or n < loops:
-                    rates.append(play(view, episode.frames))
+                    rates.append(play(view, frames_to_draw))
                     n += 1
                     time.sleep(0.5)
             except KeyboardInterrupt:
