@@ -344,9 +344,9 @@ def test_synthetic_episode_validates_and_closes_the_hand(allegro):
 
 
 # ---------------------------------------------------------------------------------------------- CLI
-def test_cli_viz_demo_writes_a_page(tmp_path):
+def test_cli_viz_demo_synthetic_writes_a_page(tmp_path):
     page = tmp_path / "page.html"
-    result = CliRunner().invoke(main, ["viz", "demo", "--html", str(page), "--frames", "8", "--json"])
+    result = CliRunner().invoke(main, ["viz", "demo", "--synthetic", "--html", str(page), "--frames", "8", "--json"])
     assert result.exit_code == 0, result.output
     row = json.loads(result.output.strip().splitlines()[-1])
     assert row["synthetic"] is True and row["html_bytes"] == page.stat().st_size > 500_000
