@@ -20,7 +20,7 @@ import numpy as np
 from dexshare.cli._util import dexshare_errors, print_json
 
 # The default demo: chosen so that the whole run takes <= 5 minutes on 2 cores (README "Quick start").
-DEMO_TASK = "gripper_pick_place"
+DEMO_TASK = "gripper_drawer"
 DEMO_OPERATOR = "simulated_human"
 DEMO_SKILL = "novice"
 
