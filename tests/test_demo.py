@@ -146,3 +146,23 @@ def test_downstream_tiny(tmp_path):
     else:
         assert [e.mode for e in valid] == ["human", "shared"]
     assert DexshareDataset(tmp_path / "ds" / "40H").select(success=True).__len__() == 2
+
+
+def test_bench_loop_json():
+    args = [
+        "bench",
+        "loop",
+        "--operator",
+        "noisy_expert",
+        "--skill",
+        "expert",
+        "--episodes",
+        "2",
+        "--train-steps",
+        "20",
+        "--json",
+    ]
+    data = _json(CliRunner().invoke(main, args))
+    assert [r["setting"] for r in data["results"]] == ["human", "shared"]
+    for r in data["results"]:
+        assert r["steps"] > 0 and r["steps_per_s"] > 0 and r["ms_per_step_sim"] > 0

@@ -56,6 +56,7 @@ BENCHMARKS: dict[str, str] = {
     "dataset": "dexshare.learn.cli:bench_dataset",
     "blend": "dexshare.cli.bench_blend:bench_blend",
     "fk": "dexshare.cli.bench:bench_fk",
+    "loop": "dexshare.cli.learn:bench_loop",
     "operators": "dexshare.cli.calibrate:bench_operators",
     "train": "dexshare.cli.bench_blend:bench_train",
     "retarget": "dexshare.cli.bench_retarget:bench_retarget",

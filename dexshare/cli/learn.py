@@ -330,3 +330,105 @@ def downstream(
     for kind, by_ds in res.policies.items():
         line = ", ".join(f"{name} {s.success_rate:.0%}" for name, s in by_ds.items())
         click.echo(f"{task} {kind}: {line} (gap {res.gap[kind]:+.2f})")
+
+
+# ---------------------------------------------------------------------------------------------- bench
+@click.command("loop")
+@click.option("--task", "task_name", default="gripper_drawer", show_default=True)
+@click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
+@click.option("--skill", default="novice", show_default=True)
+@click.option("--episodes", default=5, show_default=True, help="Attempts per setting.")
+@click.option("--gamma", default=0.5, show_default=True, help="Gamma of the shared-control setting.")
+@click.option("--train-steps", default=2000, show_default=True, help="Fit steps of the agent used to blend.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
+@dexshare_errors
+def bench_loop(
+    task_name: str, operator: str, skill: str, episodes: int, gamma: float, train_steps: int, as_json: bool
+) -> None:
+    """Cost of one control step of the collection loop: operator, blend, simulation, recording (one core).
+
+    Collects EPISODES attempts at gamma 0 (identity blender) into a temporary dataset, fits a DiffusionAgent on
+    the valid ones, then EPISODES attempts at GAMMA (diffusion blender); reports ms per step of each part.
+    """
+    import tempfile
+
+    import numpy as np
+
+    from dexshare.agents import DiffusionAgent, DiffusionConfig
+    from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender
+    from dexshare.learn.dataset import DatasetWriter, DexshareDataset
+    from dexshare.learn.lerobot_format import dexshare_features
+    from dexshare.learn.loop import build_operator, valid_training_data
+    from dexshare.sim import make
+
+    single_core()
+    task = make(task_name)
+    op = build_operator(operator, task, skill=skill)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = task.spec
+        feats = dexshare_features(task.obs_size, task.action_size)
+        settings: list[tuple[str, Any, float]] = [("human", IdentityBlender(task.action_size), 0.0)]
+        for i in range(2):
+            label, blender, g = settings[i] if i < len(settings) else settings[-1]
+            parts = {"operator": 0.0, "blend": 0.0, "sim": 0.0, "record": 0.0}
+            steps = 0
+            with DatasetWriter(f"{tmp}/{label}", fps=round(spec.control_hz), features=feats) as w:
+                for e in range(episodes):
+                    obs, info = task.reset(seed=e)
+                    op.reset(e)
+                    blender.reset()
+                    rng = np.random.default_rng(e)
+                    while True:
+                        t0 = time.perf_counter()
+                        out = op.act(obs, info)
+                        t1 = time.perf_counter()
+                        a_s = blender.blend(out.action, obs, FixedRatio(g).gamma, rng=rng).action
+                        t2 = time.perf_counter()
+                        w.add_frame(
+                            {
+                                "observation.state": obs,
+                                "action": a_s,
+                                "action.human": out.action,
+                                "gamma": g,
+                                "observation.hand_keypoints": out.hand_keypoints,
+                            }
+                        )
+                        t3 = time.perf_counter()
+                        obs, _, term, trunc, info = task.step(a_s)
+                        t4 = time.perf_counter()
+                        parts["operator"] += t1 - t0
+                        parts["blend"] += t2 - t1
+                        parts["record"] += t3 - t2
+                        parts["sim"] += t4 - t3
+                        steps += 1
+                        if term or trunc:
+                            break
+                    t5 = time.perf_counter()
+                    w.end_episode(task=spec.description, success=bool(info["success"]), mode=label, operator=operator)
+                    parts["record"] += time.perf_counter() - t5
+            total = sum(parts.values())
+            rows.append(
+                {
+                    "setting": label,
+                    "gamma": g,
+                    "steps": steps,
+                    "steps_per_s": round(steps / total, 1),
+                    **{f"ms_per_step_{k}": round(v / steps * 1e3, 3) for k, v in parts.items()},
+                }
+            )
+            if i == 0:
+                s, a, ends, _ = valid_training_data(DexshareDataset(f"{tmp}/human"))
+                agent = DiffusionAgent(DiffusionConfig())
+                agent.fit(s, a, ends, steps=train_steps)
+                settings.append(("shared", DiffusionBlender(agent), float(gamma)))
+    result = {"task": task_name, "operator": f"{operator}:{skill}", "episodes": episodes, "results": rows}
+    if as_json:
+        print_json(result)
+        return
+    for r in rows:
+        click.echo(
+            f"{task_name} {r['setting']:6s} gamma={r['gamma']}: {r['steps_per_s']} steps/s; ms per step: operator "
+            f"{r['ms_per_step_operator']}, blend {r['ms_per_step_blend']}, sim {r['ms_per_step_sim']}, "
+            f"record {r['ms_per_step_record']}"
+        )
