@@ -435,15 +435,6 @@ class OperatorActionError(DexshareError, ValueError):
         super().__init__(f"{what}: got {value}; expected {expected}")
 
 
-# ----------------------------------------------------------------- learn: simulated operators, calibration
-class CalibrationError(DexshareError, ValueError):
-    """A vision-noise calibration cannot be measured or read (the message says how to make one)."""
-
-
-class ReplayError(DexshareError, ValueError):
-    """A recorded keypoint stream cannot be replayed (wrong shape, too short, asked past its end)."""
-
-
 # ---------------------------------------------------------------------- learn: joint-learning loop, study
 class LoopError(DexshareError):
     """The collection loop, Algorithm 1, the study or the downstream comparison cannot run as asked."""
@@ -459,3 +450,12 @@ class NoValidEpisodesError(LoopError, ValueError):
             f"dataset {root} has no successful episode among its {episodes}; valid training data: episodes with "
             "success = true (collect more episodes, or with a more skilled operator)"
         )
+
+
+# ----------------------------------------------------------------- learn: simulated operators, calibration
+class CalibrationError(DexshareError, ValueError):
+    """A vision-noise calibration cannot be measured or read (the message says how to make one)."""
+
+
+class ReplayError(DexshareError, ValueError):
+    """A recorded keypoint stream cannot be replayed (wrong shape, too short, asked past its end)."""

@@ -45,8 +45,8 @@ COMMANDS: dict[str, str] = {
     "retarget": "dexshare.cli.retarget:retarget",
     "study": "dexshare.cli.learn:study",
     "tasks": "dexshare.cli.tasks:tasks",
-    "train": "dexshare.cli.learn:train",
     "teleop": "dexshare.cli.teleop:teleop",
+    "train": "dexshare.cli.learn:train",
     "viz": "dexshare.cli.viz:viz",
 }
 
