@@ -32,6 +32,11 @@ def test_measure_recovers_known_jitter_and_dropouts(jitter):
     cal = measure_frames(synthetic_frames(VisionNoise(jitter_m=jitter, dropout_prob=0.1)), 30.0)
     assert cal.noise.jitter_m == pytest.approx(jitter, rel=0.05)
     assert cal.noise.dropout_prob == pytest.approx(0.1, abs=0.03)
+    # independent noise moves the wrist keypoint by `jitter` per axis; it turns the fitted wrist frame most
+    # about its z (the roll, from the ~2.6 cm index-middle MCP line)
+    assert cal.measured["wrist_pos_jitter_m"] == pytest.approx([jitter] * 3, rel=0.1)
+    rot = cal.measured["wrist_rot_jitter_rad"]
+    assert rot[2] > 2 * max(rot[0], rot[1]) > 0
     assert cal.measured["frames"] == 600
     assert cal.noise.lag_frames == 0 and "lag_note" in cal.measured
 
@@ -39,6 +44,7 @@ def test_measure_recovers_known_jitter_and_dropouts(jitter):
 def test_measure_no_noise_is_near_zero_and_lag_converts():
     cal = measure_frames(synthetic_frames(VisionNoise()), 30.0, detect_s_per_frame=0.05, control_hz=20.0)
     assert cal.noise.jitter_m < 1e-4  # only the smooth motion's residual
+    assert max(cal.measured["wrist_rot_jitter_rad"]) < 1e-4 and max(cal.measured["wrist_pos_jitter_m"]) < 1e-5
     assert cal.noise.dropout_prob == 0.0
     assert cal.lag_s == pytest.approx(0.05 + 0.5 / 30.0, abs=1e-5)
     assert cal.noise.lag_frames == round((0.05 + 0.5 / 30.0) * 20.0)
@@ -69,10 +75,13 @@ def test_real_video_reproduces_the_committed_calibration(hand_video_file, hand_m
     for key in ("jitter_m", "dropout_prob", "depth_bias_m"):
         assert getattr(cal.noise, key) == pytest.approx(committed["vision_noise"][key], abs=2e-6)
     assert cal.measured["frames"] == committed["measured"]["frames"] == 621
+    for key in ("wrist_rot_jitter_rad", "wrist_rot_jitter_camera_rad", "wrist_pos_jitter_m"):
+        assert cal.measured[key] == pytest.approx(committed["measured"][key], abs=2e-6)
     assert cal.source["sha256"] == committed["source"]["sha256"]
     # plausibility of what MediaPipe does on this video
     assert 2e-4 < cal.noise.jitter_m < 5e-3
     assert cal.measured["wrist_translation_jitter_m"][2] > cal.measured["wrist_translation_jitter_m"][0]  # depth
+    assert 1e-3 < max(cal.measured["wrist_rot_jitter_rad"]) < 0.1
 
 
 def test_cli_json_line(hand_video_file, hand_model_file, tmp_path):
@@ -84,6 +93,7 @@ def test_cli_json_line(hand_video_file, hand_model_file, tmp_path):
     assert res.exit_code == 0, res.output
     line = [s for s in res.output.splitlines() if s.startswith("{")][-1]
     data = json.loads(line)
+    assert len(data["measured"]["wrist_rot_jitter_rad"]) == len(data["measured"]["wrist_pos_jitter_m"]) == 3
     assert data["measured"]["frames"] == 60 and set(data["vision_noise"]) == {
         "jitter_m",
         "dropout_prob",

@@ -90,7 +90,8 @@ def bench_operators(
     ``success`` is over the seeded episodes; ``mean_steps`` the mean control steps until success or the
     horizon; ``success_steps`` the mean steps of the successful episodes; ``clipped_steps`` the fraction of
     steps whose action the task clipped; ``lost_steps`` the fraction flagged ``tracking_lost``;
-    ``retarget_error_m`` the mean per-target retargeting error; ``op_ms`` the operator's time per step.
+    ``retarget_error_m`` the mean per-target retargeting error; ``op_ms`` the operator's time per step;
+    ``dr_std_rad`` the standard deviation of the operator's rotation delta a_h[3:6] per world axis over all steps.
     """
     import time
 
@@ -112,6 +113,7 @@ def bench_operators(
             if skill is not None:
                 op = SimulatedHuman(task, skill, noise=None if label == "ideal" or noise == "none" else "calibrated")
             wins, steps, win_steps, clipped, lost, errors, op_s = 0, 0, 0, 0, 0, [], 0.0
+            drs: list[np.ndarray] = []
             for seed in range(episodes):
                 obs, info = task.reset(seed)
                 expert.reset()
@@ -125,6 +127,7 @@ def bench_operators(
                     else:
                         out = op.act(obs, info)
                         a = out.action
+                        drs.append(np.asarray(a[3:6], dtype=float))
                         lost += bool(out.info["tracking_lost"])
                         if out.info.get("retarget_error_m") is not None:
                             errors.append(float(out.info["retarget_error_m"]))
@@ -151,6 +154,7 @@ def bench_operators(
                     "lost_steps": round(lost / max(steps, 1), 4),
                     "retarget_error_m": round(float(np.mean(errors)), 5) if errors else None,
                     "op_ms": round(op_s / max(steps, 1) * 1e3, 3),
+                    "dr_std_rad": [round(float(v), 5) for v in np.std(drs, axis=0)] if drs else None,
                 }
             )
         task.close()

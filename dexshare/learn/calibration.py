@@ -129,6 +129,51 @@ def _jitter(shapes: np.ndarray, detected: np.ndarray, window: int, order: int = 
     return float(np.std(all_res) / np.sqrt(1.0 - h0)), int(all_res.size)
 
 
+def _frame_jitter(
+    Rs: np.ndarray, ts: np.ndarray, detected: np.ndarray, window: int, order: int = 2
+) -> tuple[list[float], list[float], list[float], int]:
+    """White-noise-equivalent per-axis jitter of a stream of frames (the canonical wrist frame).
+
+    Over each run of detected frames, the rotations relative to the run's middle frame, ``R_t R_ref^T``, are
+    taken as rotation vectors and smoothed by a centred Savitzky-Golay fit; the residual rotation of each
+    frame from its smoothed rotation ``R_s`` is ``log(R_s^T R_t)`` (wrist-frame axes) and ``log(R_t R_s^T)``
+    (reference-frame axes, i.e. the camera's). Translations are smoothed the same way (reference-frame axes).
+    Each residual standard deviation is divided by ``sqrt(1 - h0)`` like :func:`_jitter`.
+
+    Returns:
+        (rotation jitter in wrist axes [rad], rotation jitter in reference axes [rad], translation jitter in
+        reference axes [m], frames used).
+
+    """
+    from scipy.signal import savgol_coeffs, savgol_filter
+    from scipy.spatial.transform import Rotation
+
+    h0 = float(savgol_coeffs(window, order)[window // 2])
+    local, ref, pos = [], [], []
+    for a, b in _runs(detected):
+        if b - a < window:
+            continue
+        R = Rs[a:b]
+        R_ref = R[(b - a) // 2]
+        rv = Rotation.from_matrix(R @ R_ref.T).as_rotvec()
+        R_s = Rotation.from_rotvec(savgol_filter(rv, window, order, axis=0, mode="interp")).as_matrix() @ R_ref
+        keep = slice(window // 2, (b - a) - window // 2)  # centred fits only
+        R_t, R_s = R[keep], R_s[keep]
+        local.append(Rotation.from_matrix(np.transpose(R_s, (0, 2, 1)) @ R_t).as_rotvec())
+        ref.append(Rotation.from_matrix(R_t @ np.transpose(R_s, (0, 2, 1))).as_rotvec())
+        t = ts[a:b]
+        pos.append((t - savgol_filter(t, window, order, axis=0, mode="interp"))[keep])
+    if not local:
+        nan = [float("nan")] * 3
+        return nan, nan, nan, 0
+    scale = 1.0 / np.sqrt(1.0 - h0)
+
+    def std(parts: list[np.ndarray]) -> list[float]:
+        return [float(v * scale) for v in np.std(np.concatenate(parts), axis=0)]
+
+    return std(local), std(ref), std(pos), int(sum(len(x) for x in local))
+
+
 def measure_frames(
     frames: Iterable[HandFrame],
     fps: float,
@@ -158,7 +203,10 @@ def measure_frames(
     for name, value in (("fps", fps), ("control_hz", control_hz)):
         if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
             raise InvalidFieldError(name, value, "a positive rate [Hz]")
+    from dexshare.hand.keypoints import fit_wrist_frame
+
     shapes, wrists, depths, sizes, detected = [], [], [], [], []
+    rots = []
     for frame in frames:
         kp = frame.keypoints
         detected.append(kp is not None)
@@ -166,8 +214,10 @@ def measure_frames(
             shapes.append(np.full((21, 3), np.nan))
             wrists.append(np.full(3, np.nan))
             sizes.append(np.nan)
+            rots.append(np.eye(3))
             continue
         p = np.asarray(kp.positions, dtype=float)
+        rots.append(fit_wrist_frame(p, kp.side)[0][:3, :3])  # the SDK's canonical wrist frame (to_wrist)
         shapes.append(p - p.mean(axis=0))
         wrists.append(p[0].copy())
         sizes.append(float(sum(np.linalg.norm(p[i] - p[j]) for i, j in BONES)))
@@ -188,6 +238,7 @@ def measure_frames(
     jitter /= centroid
     by_window = {str(w): round(_jitter(S.reshape(n, 63), det, w)[0] / centroid, 6) for w in WINDOWS if w <= n_det}
     wrist_jitter = [round(_jitter(W[:, [k]], det, window)[0], 6) for k in range(3)]
+    rot_local, rot_ref, pos_jitter, frame_samples = _frame_jitter(np.array(rots), W, det, window)
     size_rel = L / np.median(L[det])  # NaN where no hand
     # relative size variation as a high-pass residual too (slow changes are the hand turning, not noise)
     size_jitter, _ = _jitter(size_rel[:, None], det, window)
@@ -211,6 +262,10 @@ def measure_frames(
         "jitter_samples": samples,
         "jitter_by_window_m": by_window,
         "wrist_translation_jitter_m": wrist_jitter,
+        "wrist_rot_jitter_rad": [round(v, 6) for v in rot_local],
+        "wrist_rot_jitter_camera_rad": [round(v, 6) for v in rot_ref],
+        "wrist_pos_jitter_m": [round(v, 6) for v in pos_jitter],
+        "wrist_frame_samples": frame_samples,
         "hand_size_m_median": round(float(np.median(L[det])), 5),
         "hand_size_rel_jitter": round(float(size_jitter), 6),
         "hand_size_rel_std_total": round(float(np.std(size_rel[det])), 6),
@@ -225,6 +280,12 @@ def measure_frames(
         "jitter": "std of the Savitzky-Golay residual of the centroid-removed keypoints / sqrt(1 - h0) / sqrt(20/21)",
         "depth_bias": "hand-size relative jitter x median depth",
         "lag": "round((detect_s_per_frame + 0.5 / fps) * control_hz)",
+        "wrist_frame": (
+            "canonical wrist frame (fit_wrist_frame, as HandKeypoints.to_wrist) of the camera-frame keypoints; "
+            "rotation: log(R_s^T R_t) per wrist axis (and log(R_t R_s^T) per camera axis), R_s the Savitzky-Golay "
+            "fit of the rotation vectors of R_t R_ref^T; translation: residual of the wrist position per camera "
+            "axis; each std / sqrt(1 - h0)"
+        ),
     }
     return Calibration(noise, float(control_hz), round(lag_s, 5), measured, {"fps": float(fps)}, method)
 
