@@ -11,7 +11,14 @@ from click.testing import CliRunner
 from dexshare.errors import CalibrationError, InvalidFieldError
 from dexshare.hand.estimator import HandFrame
 from dexshare.hand.synthetic import SyntheticHand, VisionNoise, pose_q, wrist_pose
-from dexshare.learn.calibration import CALIBRATION_PATH, calibrate_video, load_calibration, measure_frames
+from dexshare.learn.calibration import (
+    CALIBRATION_PATH,
+    calibrate_video,
+    calibrated_noise,
+    fit_vision_noise,
+    load_calibration,
+    measure_frames,
+)
 
 
 def synthetic_frames(noise: VisionNoise, n: int = 600, fps: float = 30.0, seed: int = 1) -> list[HandFrame]:
@@ -30,7 +37,9 @@ def synthetic_frames(noise: VisionNoise, n: int = 600, fps: float = 30.0, seed: 
 @pytest.mark.parametrize("jitter", [0.001, 0.004])
 def test_measure_recovers_known_jitter_and_dropouts(jitter):
     cal = measure_frames(synthetic_frames(VisionNoise(jitter_m=jitter, dropout_prob=0.1)), 30.0)
-    assert cal.noise.jitter_m == pytest.approx(jitter, rel=0.05)
+    assert cal.measured["jitter_m"] == pytest.approx(jitter, rel=0.05)
+    # the fit attributes independent noise mostly to the independent part (>= 80 % of the variance)
+    assert cal.noise.jitter_m == pytest.approx(jitter, rel=0.1)
     assert cal.noise.dropout_prob == pytest.approx(0.1, abs=0.03)
     # independent noise moves the wrist keypoint by `jitter` per axis; it turns the fitted wrist frame most
     # about its z (the roll, from the ~2.6 cm index-middle MCP line)
@@ -72,7 +81,7 @@ def test_real_video_reproduces_the_committed_calibration(hand_video_file, hand_m
     """Re-running the calibration on the real video gives the committed figures (all but the machine's lag)."""
     cal = calibrate_video(hand_video_file, model_path=str(hand_model_file))
     committed = load_calibration()
-    for key in ("jitter_m", "dropout_prob", "depth_bias_m"):
+    for key in ("jitter_m", "dropout_prob", "depth_bias_m", "finger_jitter_m", "rigid_rot_rad", "rigid_pos_m"):
         assert getattr(cal.noise, key) == pytest.approx(committed["vision_noise"][key], abs=2e-6)
     assert cal.measured["frames"] == committed["measured"]["frames"] == 621
     for key in ("wrist_rot_jitter_rad", "wrist_rot_jitter_camera_rad", "wrist_pos_jitter_m"):
@@ -99,6 +108,48 @@ def test_cli_json_line(hand_video_file, hand_model_file, tmp_path):
         "dropout_prob",
         "depth_bias_m",
         "lag_frames",
+        "finger_jitter_m",
+        "rigid_rot_rad",
+        "rigid_pos_m",
     }
     assert json.loads(out.read_text())["command"].startswith("dexshare calibrate --video")
     assert CALIBRATION_PATH.is_file()
+
+
+def test_calibrated_noise_reproduces_the_measured_statistics():
+    """A SyntheticHand with the committed noise measures back the real video's keypoint and wrist-frame jitter."""
+    committed = load_calibration()["measured"]
+    noise = calibrated_noise()
+    assert noise.rigid_rot_rad != (0.0, 0.0, 0.0)  # MediaPipe's error is largely common to the hand
+    m = measure_frames(synthetic_frames(noise, n=900, seed=4), 30.0).measured
+    assert m["jitter_m"] == pytest.approx(committed["jitter_m"], rel=0.2)
+    for key in ("wrist_rot_jitter_rad", "wrist_pos_jitter_m"):
+        assert m[key] == pytest.approx(committed[key], rel=0.2), key
+    # the independent (i.i.d.) model with the same keypoint jitter overstates the wrist roll about 3x
+    iid = measure_frames(synthetic_frames(VisionNoise(jitter_m=committed["jitter_m"]), seed=4), 30.0).measured
+    assert iid["wrist_rot_jitter_rad"][2] > 2.5 * committed["wrist_rot_jitter_rad"][2]
+
+
+def test_fit_vision_noise_is_consistent_and_checks_input():
+    rot, pos = [0.011, 0.025, 0.019], [0.0007, 0.0005, 0.0037]
+    s_i, s_f, s_r, s_t, info = fit_vision_noise(0.00106, rot, pos)
+    assert min(s_i, s_f, *s_r, *s_t) >= 0
+    assert info["predicted_jitter_m"] == pytest.approx(0.00106, rel=1e-3)
+    assert info["predicted_wrist_rot_jitter_rad"] == pytest.approx(rot, rel=1e-3)
+    assert info["predicted_wrist_pos_jitter_m"] == pytest.approx(pos, rel=1e-3)
+    with pytest.raises(InvalidFieldError, match="finite measures"):
+        fit_vision_noise(0.001, [0.01, 0.02], pos)
+    with pytest.raises(InvalidFieldError, match="three finite"):
+        VisionNoise(rigid_rot_rad=(0.01, -1.0, 0.0))
+    with pytest.raises(InvalidFieldError, match="finger_jitter_m"):
+        VisionNoise(finger_jitter_m=float("nan"))
+
+
+def test_old_calibration_files_still_load(tmp_path):
+    old = load_calibration()
+    for key in ("finger_jitter_m", "rigid_rot_rad", "rigid_pos_m"):
+        old["vision_noise"].pop(key)
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(old))
+    noise = calibrated_noise(path=path)
+    assert noise.rigid_rot_rad == (0.0, 0.0, 0.0) and noise.jitter_m == old["vision_noise"]["jitter_m"]

@@ -26,6 +26,8 @@ if TYPE_CHECKING:
 
 POSE_NAMES = ("open", "pinch", "power")
 _FINGER_ORDER = ("thumb", "index", "middle", "ring", "pinky")
+#: Keypoints that do not define the canonical wrist frame (all but the wrist 0, index MCP 5, middle MCP 9).
+FINGER_ONLY = tuple(i for i in range(21) if i not in (0, 5, 9))
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,12 @@ class VisionNoise:
         dropout_prob: probability in [0, 1) that a frame reports no hand.
         depth_bias_m: constant offset [m] added along the camera z (monocular depth error).
         lag_frames: frames of delay between the hand's motion and the keypoints delivered.
+        finger_jitter_m: standard deviation [m] of further independent noise on the keypoints that do not define
+            the wrist frame (:data:`FINGER_ONLY`: a tracker's palm base is steadier than its fingers).
+        rigid_rot_rad: standard deviations [rad] about the hand's (true) wrist x, y, z axes of a rotation of the
+            whole hand about its wrist, drawn per frame (the part of a tracker's error common to all keypoints).
+        rigid_pos_m: standard deviations [m] along the camera x, y, z of a translation of the whole hand, drawn
+            per frame (a monocular tracker's depth, z, is the noisiest).
 
     """
 
@@ -44,6 +52,9 @@ class VisionNoise:
     dropout_prob: float = 0.0
     depth_bias_m: float = 0.0
     lag_frames: int = 0
+    finger_jitter_m: float = 0.0
+    rigid_rot_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rigid_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.jitter_m) and self.jitter_m >= 0):
@@ -52,8 +63,19 @@ class VisionNoise:
             raise InvalidFieldError("dropout_prob", self.dropout_prob, "a probability in [0, 1)")
         if not np.isfinite(self.depth_bias_m):
             raise InvalidFieldError("depth_bias_m", self.depth_bias_m, "a finite offset [m]")
+        if not (np.isfinite(self.finger_jitter_m) and self.finger_jitter_m >= 0):
+            raise InvalidFieldError("finger_jitter_m", self.finger_jitter_m, "a finite standard deviation >= 0 [m]")
         if not (isinstance(self.lag_frames, int) and self.lag_frames >= 0):
             raise InvalidFieldError("lag_frames", self.lag_frames, "an integer >= 0")
+        for name in ("rigid_rot_rad", "rigid_pos_m"):
+            value = getattr(self, name)
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                arr = np.full(1, np.nan)
+            if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+                raise InvalidFieldError(name, value, "three finite standard deviations >= 0 (x, y, z)")
+            object.__setattr__(self, name, tuple(float(v) for v in arr))
 
 
 @functools.lru_cache(maxsize=1)
@@ -189,6 +211,17 @@ class SyntheticHand(HandEstimator):
         pts = kp.positions.copy()
         if n.jitter_m > 0:
             pts = pts + self.rng.normal(0.0, n.jitter_m, pts.shape)
+        if n.finger_jitter_m > 0:
+            pts[list(FINGER_ONLY)] += self.rng.normal(0.0, n.finger_jitter_m, (len(FINGER_ONLY), 3))
+        if any(n.rigid_rot_rad):
+            from scipy.spatial.transform import Rotation
+
+            R = np.eye(3) if T_camera_wrist is None else np.asarray(T_camera_wrist, dtype=float)[:3, :3]
+            dR = R @ Rotation.from_rotvec(self.rng.normal(0.0, 1.0, 3) * n.rigid_rot_rad).as_matrix() @ R.T
+            w = kp.positions[0]
+            pts = w + (pts - w) @ dR.T
+        if any(n.rigid_pos_m):
+            pts = pts + self.rng.normal(0.0, 1.0, 3) * n.rigid_pos_m
         if n.depth_bias_m != 0:
             pts[:, 2] += n.depth_bias_m
         noisy = HandKeypoints(pts, frame=kp.frame, side=kp.side, timestamp=timestamp, info={"synthetic": True})

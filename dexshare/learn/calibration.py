@@ -26,9 +26,19 @@
   tick), in control steps (rounded): ``round((detect_s + 0.5 / fps) * control_hz)``. Camera exposure and
   transfer latency are not measurable from a file and are not included.
 
-Also measured and reported, but not representable in ``VisionNoise`` (its jitter is independent per keypoint):
-the jitter of the estimator's camera-frame wrist *position* per axis (``wrist_translation_jitter_m``: the
-translation is fitted by reprojection, so its depth component is much noisier than the shape).
+- **wrist-frame jitter** (``wrist_rot_jitter_rad`` per wrist axis, ``wrist_rot_jitter_camera_rad`` per camera
+  axis, ``wrist_pos_jitter_m`` per camera axis): the canonical wrist frame as the SDK fits it
+  (``fit_wrist_frame``, i.e. ``HandKeypoints.to_wrist``) on the estimator's camera-frame keypoints, its
+  rotation's residual from a Savitzky-Golay fit of the rotation vectors (see :func:`_frame_jitter`).
+- **the noise's structure** (:func:`fit_vision_noise`): independent per-keypoint noise turns the fitted frame
+  about its z by ~53 rad per m of noise (the frame's roll comes from the 2.6 cm index-middle MCP line), so the
+  i.i.d. model that reproduces the keypoint jitter (1.06 mm) gives 0.058 rad of roll where MediaPipe shows
+  0.019 rad. MediaPipe's error is largely common to the hand; ``VisionNoise`` models it as independent noise
+  on every keypoint (``jitter_m``), further independent noise on the keypoints that do not define the wrist
+  frame (``finger_jitter_m``), a rigid rotation of the hand about its wrist (``rigid_rot_rad``) and a rigid
+  translation (``rigid_pos_m``, the camera-frame wrist jitter: the translation is fitted by reprojection, so
+  its depth component is much noisier than the shape), fitted so that the keypoint, wrist-rotation and
+  wrist-position measures are reproduced on the ``human_hand`` model.
 
 The committed result is ``dexshare/learn/calibration.json`` (``dexshare calibrate ... --write``);
 :func:`calibrated_noise` reads it (``SimulatedHuman(noise="calibrated")``). The lag depends on the machine that
@@ -50,7 +60,7 @@ import numpy as np
 
 from dexshare.errors import CalibrationError, InvalidFieldError
 from dexshare.hand.estimator import HandFrame
-from dexshare.hand.synthetic import VisionNoise
+from dexshare.hand.synthetic import FINGER_ONLY, VisionNoise
 
 __all__ = [
     "CALIBRATION_PATH",
@@ -174,6 +184,84 @@ def _frame_jitter(
     return std(local), std(ref), std(pos), int(sum(len(x) for x in local))
 
 
+def _noise_coefficients() -> tuple[np.ndarray, np.ndarray]:
+    """How :class:`VisionNoise`'s jitter shows in the measures, on the ``human_hand`` model (linearised).
+
+    Returns ``(b, c)``: ``b[k]`` the keypoint-jitter measure's variance per unit variance of a rigid rotation about
+    wrist axis k (mean over the open, pinch and power poses), ``c[k]`` the wrist-frame rotation variance about
+    axis k per unit variance of independent keypoint noise (the Jacobian of ``fit_wrist_frame``).
+    """
+    from scipy.spatial.transform import Rotation
+
+    from dexshare.hand.keypoints import fit_wrist_frame
+    from dexshare.hand.synthetic import POSE_NAMES, SyntheticHand, pose_q
+
+    hand = SyntheticHand("right")
+    b = np.zeros(3)
+    for name in POSE_NAMES:
+        P = hand.clean_keypoints(pose_q(name)).positions
+        C = P - P.mean(axis=0)
+        b += np.array([np.sum(np.cross(np.eye(3)[k], C) ** 2) for k in range(3)]) / 63.0 / (20.0 / 21.0)
+    b /= len(POSE_NAMES)
+    P = hand.clean_keypoints(pose_q("open")).positions
+    R0 = fit_wrist_frame(P)[0][:3, :3]
+    eps = 1e-6
+    J = np.zeros((3, 63))
+    for j in range(63):
+        Q = P.copy().reshape(-1)
+        Q[j] += eps
+        R = fit_wrist_frame(Q.reshape(21, 3))[0][:3, :3]
+        J[:, j] = Rotation.from_matrix(R0.T @ R).as_rotvec() / eps
+    return b, np.sum(J**2, axis=1)
+
+
+def fit_vision_noise(
+    jitter_m: float, rot_jitter_rad: Iterable[float], pos_jitter_m: Iterable[float]
+) -> tuple[float, float, tuple[float, float, float], tuple[float, float, float], dict[str, Any]]:
+    """Split measured jitter into :class:`VisionNoise`'s independent and rigid (common) parts.
+
+    Model (variances add, small angles): keypoint measure ``K = s_i^2 + sum_k b_k s_r,k^2``; wrist-frame rotation
+    per axis ``V_k = c_k s_i^2 + s_r,k^2``; wrist position per camera axis ``P_k = s_i^2 + s_t,k^2`` (the rigid
+    rotation is about the wrist), ``b, c`` from the ``human_hand`` model (:func:`_noise_coefficients`). ``s_i``
+    and ``s_r`` solve the four equations K, V (non-negative least squares, each relative to its target);
+    ``s_t,k = sqrt(max(P_k - s_i^2, 0))``.
+
+    Returns:
+        ``(jitter_m, rigid_rot_rad, rigid_pos_m, info)``, info with the coefficients and the predicted measures.
+
+    """
+    from scipy.optimize import nnls
+
+    rot = np.asarray(list(rot_jitter_rad), dtype=float)
+    pos = np.asarray(list(pos_jitter_m), dtype=float)
+    values = np.concatenate([[jitter_m], rot, pos])
+    if rot.shape != (3,) or pos.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values < 0):
+        raise InvalidFieldError("jitter", values.tolist(), "finite measures >= 0: one keypoint, 3 rotation, 3 position")
+    b, c = _noise_coefficients()
+    nf = len(FINGER_ONLY) / 21.0  # the measure's variance per unit variance of noise on those keypoints only
+    A = np.zeros((4, 5))
+    A[0] = [1.0, *b, nf]
+    A[1:, 0] = c
+    A[1:, 1:4] = np.eye(3)
+    target = np.concatenate([[jitter_m**2], rot**2])
+    w = 1.0 / np.maximum(target, 1e-18)
+    x, _ = nnls(A * w[:, None], target * w)
+    s_i, s_f = float(np.sqrt(x[0])), float(np.sqrt(x[4]))
+    s_r = np.sqrt(x[1:4])
+    s_t = np.sqrt(np.maximum(pos**2 - x[0], 0.0))
+    pred = A @ x
+    info = {
+        "b_rot_to_keypoint": [round(float(v), 8) for v in b],
+        "c_keypoint_to_rot": [round(float(v), 2) for v in c],
+        "predicted_jitter_m": round(float(np.sqrt(pred[0])), 6),
+        "predicted_wrist_rot_jitter_rad": [round(float(v), 6) for v in np.sqrt(pred[1:])],
+        "predicted_wrist_pos_jitter_m": [round(float(v), 6) for v in np.sqrt(x[0] + s_t**2)],
+    }
+    rr = (round(float(s_r[0]), 6), round(float(s_r[1]), 6), round(float(s_r[2]), 6))
+    tt = (round(float(s_t[0]), 6), round(float(s_t[1]), 6), round(float(s_t[2]), 6))
+    return round(s_i, 6), round(s_f, 6), rr, tt, info
+
+
 def measure_frames(
     frames: Iterable[HandFrame],
     fps: float,
@@ -247,11 +335,19 @@ def measure_frames(
     lost_runs = [b - a for a, b in _runs(~det)]
     half_frame = 0.5 / float(fps)
     lag_s = half_frame + (detect_s_per_frame or 0.0)
+    if np.all(np.isfinite([jitter, *rot_local, *pos_jitter])):
+        s_i, s_f, s_r, s_t, fit = fit_vision_noise(jitter, rot_local, pos_jitter)
+    else:  # no run of detected frames long enough for the window
+        s_i, s_f, s_r, s_t = round(jitter, 6), 0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        fit = {"note": "no run of consecutive detected frames as long as the window: independent jitter only"}
     noise = VisionNoise(
-        jitter_m=round(jitter, 6),
+        jitter_m=s_i,
         dropout_prob=round(1.0 - n_det / n, 6),
         depth_bias_m=round(float(depth_bias), 6),
         lag_frames=round(lag_s * control_hz) if detect_s_per_frame is not None else 0,
+        finger_jitter_m=s_f,
+        rigid_rot_rad=s_r,
+        rigid_pos_m=s_t,
     )
     measured: dict[str, Any] = {
         "frames": n,
@@ -266,6 +362,7 @@ def measure_frames(
         "wrist_rot_jitter_camera_rad": [round(v, 6) for v in rot_ref],
         "wrist_pos_jitter_m": [round(v, 6) for v in pos_jitter],
         "wrist_frame_samples": frame_samples,
+        "noise_fit": fit,
         "hand_size_m_median": round(float(np.median(L[det])), 5),
         "hand_size_rel_jitter": round(float(size_jitter), 6),
         "hand_size_rel_std_total": round(float(np.std(size_rel[det])), 6),
@@ -277,6 +374,10 @@ def measure_frames(
     method = {
         "window": window,
         "polyorder": 2,
+        "noise_fit": (
+            "fit_vision_noise: jitter_m, finger_jitter_m, rigid_rot_rad by non-negative least squares on the keypoint "
+            "and wrist-rotation measures (human_hand model coefficients); rigid_pos_m from the wrist position"
+        ),
         "jitter": "std of the Savitzky-Golay residual of the centroid-removed keypoints / sqrt(1 - h0) / sqrt(20/21)",
         "depth_bias": "hand-size relative jitter x median depth",
         "lag": "round((detect_s_per_frame + 0.5 / fps) * control_hz)",
@@ -372,8 +473,9 @@ def calibrated_noise(control_hz: float = 20.0, path: str | os.PathLike[str] | No
     data = load_calibration(path)
     v = dict(data["vision_noise"])
     names = {"jitter_m", "dropout_prob", "depth_bias_m", "lag_frames"}
-    if set(v) != names:
-        raise CalibrationError(f"vision_noise fields {sorted(v)}; valid fields: {sorted(names)}")
+    optional = {"finger_jitter_m", "rigid_rot_rad", "rigid_pos_m"}  # absent in calibrations before the rigid part
+    if not names <= set(v) <= names | optional:
+        raise CalibrationError(f"vision_noise fields {sorted(v)}; valid fields: {sorted(names | optional)}")
     if abs(float(data.get("control_hz", 0.0)) - control_hz) > 1e-9:
         v["lag_frames"] = round(float(data["lag_s"]) * control_hz)
     return VisionNoise(
@@ -381,4 +483,7 @@ def calibrated_noise(control_hz: float = 20.0, path: str | os.PathLike[str] | No
         dropout_prob=float(v["dropout_prob"]),
         depth_bias_m=float(v["depth_bias_m"]),
         lag_frames=int(v["lag_frames"]),
+        finger_jitter_m=float(v.get("finger_jitter_m", 0.0)),
+        rigid_rot_rad=tuple(v.get("rigid_rot_rad", (0.0, 0.0, 0.0))),
+        rigid_pos_m=tuple(v.get("rigid_pos_m", (0.0, 0.0, 0.0))),
     )
