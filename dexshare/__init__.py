@@ -17,9 +17,7 @@ Layers, data flowing one way (one sub-package each):
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
+from dexshare._lazy import lazy_exports
 from dexshare.errors import DexshareError
 
 __version__ = "0.1.0"
@@ -82,14 +80,4 @@ _LAZY: dict[str, str] = {
 __all__ = ["DexshareError", "__version__", *sorted(_LAZY)]
 
 
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'dexshare' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())

@@ -6,8 +6,7 @@ the dataset code when it runs).
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from dexshare._lazy import lazy_exports
 
 _LAZY: dict[str, str] = {
     "ActionReplayOperator": "dexshare.learn.operators",
@@ -34,14 +33,4 @@ _LAZY: dict[str, str] = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'dexshare.learn' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
