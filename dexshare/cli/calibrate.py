@@ -56,8 +56,13 @@ def calibrate(
         return
     n, m = cal.noise, cal.measured
     click.echo(f"frames {m['frames']}, with a hand {m['detected']} (dropout {n.dropout_prob:.2%})")
-    click.echo(f"jitter {n.jitter_m * 1e3:.2f} mm (window {window}); by window {m['jitter_by_window_m']}")
+    click.echo(f"keypoint jitter {m['jitter_m'] * 1e3:.2f} mm (window {window}); by window {m['jitter_by_window_m']}")
     click.echo(f"wrist translation jitter (x, y, z) {m['wrist_translation_jitter_m']} m")
+    click.echo(f"wrist-frame rotation jitter (wrist x, y, z) {m['wrist_rot_jitter_rad']} rad")
+    click.echo(
+        f"noise model: independent {n.jitter_m * 1e3:.2f} mm, fingers {n.finger_jitter_m * 1e3:.2f} mm, "
+        f"rigid rotation {list(n.rigid_rot_rad)} rad, rigid translation {list(n.rigid_pos_m)} m"
+    )
     click.echo(f"depth error {n.depth_bias_m * 1e3:.1f} mm (hand size rel. jitter {m['hand_size_rel_jitter']:.4f})")
     click.echo(f"lag {cal.lag_s * 1e3:.1f} ms -> {n.lag_frames} frame(s) at {control_hz:g} Hz")
     if write_path is not None:
