@@ -74,3 +74,19 @@ def test_load_yaml_errors_name_the_file(tmp_path):
         load_yaml(Outer, p)
     with pytest.raises(ConfigError, match="does not exist"):
         load_yaml(Outer, tmp_path / "missing.yaml")
+
+
+def test_registry_loads_builtins_once_on_first_use():
+    calls = []
+
+    def builtins(reg):
+        calls.append(1)
+        reg.register("builtin", 0)
+
+    reg: Registry[int] = Registry("widget", builtins=builtins)
+    assert calls == []
+    reg.register("user", 1)  # a user registration first still sees (and cannot shadow) the built-ins
+    assert calls == [1] and reg.names() == ["builtin", "user"] and "builtin" in reg and len(reg) == 2
+    with pytest.raises(DuplicateNameError):
+        reg.register("builtin", 2)
+    assert calls == [1]

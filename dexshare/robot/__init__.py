@@ -29,22 +29,17 @@ __all__ = [
     "register_robot",
 ]
 
-_REGISTRY: Registry[Path] = Registry("robot", UnknownRobotError)
-_BUILTINS_LOADED = False
 
-
-def _ensure_builtins() -> None:
-    global _BUILTINS_LOADED
-    if _BUILTINS_LOADED:
-        return
-    _BUILTINS_LOADED = True
+def _builtin_robots(registry: Registry[Path]) -> None:
     for yaml_path in sorted(robots_dir().glob("*/robot.yaml")):
-        _REGISTRY.register(yaml_path.parent.name, yaml_path)
+        registry.register(yaml_path.parent.name, yaml_path)
+
+
+_REGISTRY: Registry[Path] = Registry("robot", UnknownRobotError, _builtin_robots)
 
 
 def register_robot(path: str | Path) -> RobotConfig:
     """Register the robot described by the YAML file ``path`` under the ``name`` it declares."""
-    _ensure_builtins()
     path = Path(path).resolve()
     config = load_yaml(RobotConfig, path)
     _REGISTRY.register(config.name, path)
@@ -53,7 +48,6 @@ def register_robot(path: str | Path) -> RobotConfig:
 
 def list_robots() -> list[str]:
     """Names of the registered robots."""
-    _ensure_builtins()
     return _REGISTRY.names()
 
 
@@ -61,7 +55,6 @@ def _config_path(name_or_path: str | Path) -> Path:
     text = str(name_or_path)
     if text.endswith((".yaml", ".yml")) or Path(text).is_file():
         return Path(text).resolve()
-    _ensure_builtins()
     return _REGISTRY.get(text)
 
 

@@ -18,30 +18,25 @@ from dexshare.sim.base import Expert, Task, TaskConfig, TaskSpec
 __all__ = ["Expert", "Task", "TaskConfig", "TaskSpec", "list_tasks", "make", "register_task"]
 
 TaskFactory = Callable[[TaskConfig], Task]
-_REGISTRY: Registry[TaskFactory] = Registry("task", UnknownTaskError)
-_BUILTINS_LOADED = False
 
 
-def _ensure_builtins() -> None:
-    global _BUILTINS_LOADED
-    if _BUILTINS_LOADED:
-        return
-    _BUILTINS_LOADED = True
+def _builtin_tasks(registry: Registry[TaskFactory]) -> None:
     from dexshare.sim.tasks import BUILTIN_TASKS
 
     for cls in BUILTIN_TASKS:
-        _REGISTRY.register(cls.task_name, cls)
+        registry.register(cls.task_name, cls)
+
+
+_REGISTRY: Registry[TaskFactory] = Registry("task", UnknownTaskError, _builtin_tasks)
 
 
 def register_task(name: str, factory: TaskFactory) -> TaskFactory:
     """Register ``factory`` (TaskConfig -> Task) under ``name``; raises DuplicateNameError if taken."""
-    _ensure_builtins()
     return _REGISTRY.register(name, factory)
 
 
 def list_tasks() -> list[str]:
     """Names of the registered tasks."""
-    _ensure_builtins()
     return _REGISTRY.names()
 
 
@@ -53,6 +48,5 @@ def make(name: str, **config: Any) -> Task:
         UnknownFieldError / InvalidFieldError: an option is not a TaskConfig field or has an invalid value.
 
     """
-    _ensure_builtins()
     factory = _REGISTRY.get(name)
     return factory(from_mapping(TaskConfig, config, source=f"task {name!r} options"))
