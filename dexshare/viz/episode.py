@@ -57,13 +57,13 @@ def episode_frames(
     """Per-frame :class:`ViewFrame` records from episode arrays (see :func:`render_episode`)."""
     qh, T = _rows("q_human", q_human, None, (robot.nq,))
     qs, _ = _rows("q_shared", q_shared, T, (robot.nq,))
-    kp = _rows("keypoints", keypoints, T, (21, 3))[0] if keypoints is not None else [None] * T
-    wh = _rows("T_world_wrist", T_world_wrist, T, (4, 4))[0] if T_world_wrist is not None else [None] * T
-    ws = (
-        _rows("T_world_wrist_shared", T_world_wrist_shared, T, (4, 4))[0]
-        if T_world_wrist_shared is not None
-        else [None] * T
-    )
+
+    def optional(name: str, value: Any, shape: tuple[int, ...]) -> list[np.ndarray | None]:
+        return [None] * T if value is None else _rows(name, value, T, shape)[0]
+
+    kp = optional("keypoints", keypoints, (21, 3))
+    wh = optional("T_world_wrist", T_world_wrist, (4, 4))
+    ws = optional("T_world_wrist_shared", T_world_wrist_shared, (4, 4))
     if objects is not None and len(objects) != T:
         raise InvalidViewInputError("objects", objects, f"one sequence of SceneObject per frame ({T} frames)")
     objs = [tuple(o) for o in objects] if objects is not None else [()] * T
