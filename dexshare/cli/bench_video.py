@@ -2,8 +2,9 @@
 
 - ``fps_raw_mediapipe``: frames / time spent inside ``HandLandmarker.detect_for_video`` alone (a fresh landmarker,
   the frames decoded beforehand one at a time, decoding not timed).
-- ``fps_pipeline``: frames / wall time of decode (a background thread) + estimate (a second one) + filter +
-  retarget + guard (this thread), from the first frame asked for to the last step (model loading not counted).
+- ``fps_pipeline``: frames / wall time of decode (a background thread) + MediaPipe inference (a second one) +
+  keypoint conversion, filter, retarget and guard (the consuming threads), from the first frame asked for to the
+  last step (model loading not counted).
 - ``detected_ratio``: frames with a hand in the pipeline pass.
 - ``detect_fps_in_pipeline``: frames / time inside ``detect_for_video`` during the pipeline pass (below
   ``fps_raw_mediapipe`` when decoding competes with inference for the cores); ``fps_decode``: frames / time of

@@ -326,7 +326,7 @@ class MediaPipeHandEstimator(HandEstimator):
         )
         self._landmarker: Any = vision.HandLandmarker.create_from_options(opts)
         self._last_ms = -1
-        self._prefetch: Prefetch | None = None
+        self._prefetch: list[Prefetch] | None = None
         self._K_cache: dict[tuple[int, int], np.ndarray] = {}
         #: Seconds spent inside MediaPipe's ``detect*`` calls so far (the benchmark's raw figure).
         self.detect_seconds = 0.0
@@ -343,22 +343,34 @@ class MediaPipeHandEstimator(HandEstimator):
         raise VideoSourceError("(none)", "this estimator has no source; call estimate(rgb, timestamp) instead")
 
     def frames(self) -> Iterator[HandFrame]:
-        """Decode (in a background thread, ``prefetch`` frames ahead) and estimate every frame of the source."""
+        """Decode and estimate every frame of the source, as a three-stage pipeline.
+
+        Decoding (``prefetch`` frames ahead) and MediaPipe's inference each run in a background thread; the
+        conversion of MediaPipe's result into :class:`HandKeypoints` (Python, holding the GIL) runs in the
+        thread that iterates, so the inference thread does nothing but infer. Memory stays bounded (the queues
+        hold at most ``prefetch`` decoded and two inferred frames).
+        """
         reader = self._reader()
         if self.kind == "camera":  # open the camera now: a camera that does not open is an error, not an empty stream
             first = next(reader)
             reader = _chain_first(first, reader)
-        prefetch = Prefetch(_with_image(reader), self.config.prefetch)
-        self._prefetch = prefetch
-        limit = self.config.max_frames
+        decoded = Prefetch(_with_image(reader), self.config.prefetch, name="dexshare-decode")
+        detected = Prefetch(self._detect_stream(decoded), 2, name="dexshare-detect")
+        self._prefetch = [detected, decoded]
         try:
-            for n, (index, t, rgb, image) in enumerate(prefetch):
-                if limit is not None and n >= limit:
-                    return
-                yield self._estimate(rgb, t, index, image)
+            for index, t, width, height, result in detected:
+                yield self._frame(result, width, height, t, index)
         finally:
-            prefetch.close()
+            detected.close()
+            decoded.close()
             self._prefetch = None
+
+    def _detect_stream(self, decoded: Iterator[tuple[int, float, np.ndarray, Any]]) -> Iterator[tuple[Any, ...]]:
+        limit = self.config.max_frames
+        for n, (index, t, rgb, image) in enumerate(decoded):
+            if limit is not None and n >= limit:
+                return
+            yield index, t, rgb.shape[1], rgb.shape[0], self._detect(rgb, t, index, image)
 
     def estimate(self, rgb: np.ndarray, timestamp: float, index: int = 0) -> HandFrame:
         """Estimate the hand in one RGB image (H, W, 3) uint8 taken at ``timestamp`` [s].
@@ -366,9 +378,12 @@ class MediaPipeHandEstimator(HandEstimator):
         In VIDEO mode timestamps must increase (MediaPipe tracks the hand between frames); two frames within the
         same millisecond get consecutive millisecond stamps.
         """
-        return self._estimate(rgb, timestamp, index, None)
+        arr = np.asarray(rgb)
+        result = self._detect(arr, timestamp, index, None)
+        return self._frame(result, arr.shape[1], arr.shape[0], timestamp, index)
 
-    def _estimate(self, rgb: np.ndarray, timestamp: float, index: int, image: Any) -> HandFrame:
+    def _detect(self, rgb: np.ndarray, timestamp: float, index: int, image: Any) -> Any:
+        """MediaPipe's raw result for one frame (``image``: its ``mp.Image``, built here when ``None``)."""
         import mediapipe as mp
 
         arr = np.asarray(rgb)
@@ -394,7 +409,7 @@ class MediaPipeHandEstimator(HandEstimator):
         else:
             result = self._landmarker.detect(image)
         self.detect_seconds += time.perf_counter() - t0
-        return self._frame(result, arr.shape[1], arr.shape[0], timestamp, index)
+        return result
 
     def _K(self, width: int, height: int) -> np.ndarray:
         key = (width, height)
@@ -451,9 +466,9 @@ class MediaPipeHandEstimator(HandEstimator):
 
     def close(self) -> None:
         """Stop the reader thread and release MediaPipe."""
-        if self._prefetch is not None:
-            self._prefetch.close()
-            self._prefetch = None
+        for stage in self._prefetch or ():
+            stage.close()
+        self._prefetch = None
         lm, self._landmarker = self._landmarker, None
         if lm is not None:
             lm.close()
