@@ -222,8 +222,10 @@ def test_history_and_chunking(tmp_path):
     assert agent.act(hist, rng=0).shape == (3, D)
     assert agent.act(np.stack([s[:2], s[2:4]]), rng=0).shape == (2, 3, D)
     assert agent.sample(hist, 5, rng=0).shape == (5, 3, D)
+    agent.reset()  # a single current state: the agent keeps the history (the first state repeated)
+    assert np.allclose(agent.act(s[0], rng=0, deterministic=True), agent.act(s[[0, 0]], rng=0, deterministic=True))
     with pytest.raises(ShapeMismatchError):
-        agent.act(s[0])  # a single state where a history of 2 is needed
+        agent.act(s[:3])  # an explicit history of the wrong length
     agent.save(tmp_path / "h")
     assert np.array_equal(Agent.load(tmp_path / "h").act(hist, rng=1), agent.act(hist, rng=1))
 

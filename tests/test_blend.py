@@ -217,3 +217,38 @@ def test_linear_blender_keeps_a_history_agent_current():
     assert np.array_equal(with_history, expected)
     with pytest.raises(ShapeMismatchError):
         LinearBlender(agents["bc"]).blend(a[:2], s[:3], 0.0)
+
+
+def test_diffusion_agent_with_a_state_history_keeps_it_through_act_and_both_blenders():
+    s, a, _ = small_data()
+    hist = small_diffusion(150, obs_horizon=3)
+    assert hist.stateful and not small_diffusion(20).stateful
+    # act(current state) == act(the explicit window), the first state repeated at the episode start
+    hist.reset()
+    rng = np.random.default_rng
+    got = [hist.act(s[t], rng(t), deterministic=True) for t in range(4)]
+    windows = [s[[0, 0, 0]], s[[0, 0, 1]], s[[0, 1, 2]], s[[1, 2, 3]]]
+    for t in range(4):
+        assert np.allclose(got[t], hist.act(windows[t], rng(t), deterministic=True))
+    # the diffusion blender feeds the history at k = 0 too (the human's action comes back unchanged)
+    b = DiffusionBlender(hist, deterministic=True)
+    b.reset()
+    for t in range(2):
+        assert np.array_equal(b.blend(a[t], s[t], 0.0).action, a[t])
+    out = b.blend(a[2], s[2], 1.0, rng=5).action
+    hist.reset()
+    ref = DiffusionBlender(hist, deterministic=True).blend(a[2], s[[0, 1, 2]], 1.0, rng=5).action
+    assert np.allclose(out, ref)
+    # reset() starts a new episode; a wrong-sized state is refused and leaves the history as it was
+    b.reset()
+    b.blend(a[0], s[5], 0.0)
+    with pytest.raises(StateDimensionError):
+        b.blend(a[1], s[6, :-1], 0.5)
+    with pytest.raises(NonFiniteError):
+        hist.act(np.full(S, np.nan))
+    assert np.array_equal(hist.observe(s[7]), s[[5, 5, 7]])
+    # the linear blender keeps it current at γ = 0 (the agent is stateful)
+    lb = LinearBlender(hist)
+    lb.reset()
+    lb.blend(a[0], s[0], 0.0)
+    assert np.array_equal(hist.observe(s[1]), s[[0, 0, 1]])

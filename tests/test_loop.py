@@ -156,7 +156,9 @@ def test_joint_learning_two_rounds(tmp_path):
     assert any(not torch.equal(snapshots[0][k], snapshots[1][k]) for k in snapshots[0])
     agent = load_agent(res.checkpoint)
     assert agent.steps_trained == 90 and agent.rounds == 1
-    s = ds.episode(0)["observation.state"][:4]
+    states = ds.episode(0)["observation.state"][:4]
+    assert agent.config.obs_horizon == 2  # the loop's agent sees the state history (AGENT_OBS_HORIZON)
+    s = np.stack([states[t : t + 2] for t in range(3)])  # (B, T, S) explicit histories
     np.testing.assert_allclose(agent.act(s, 0, deterministic=True), jl.agent.act(s, 0, deterministic=True), atol=1e-6)
     # JSON-ready results
     d = res.to_dict()

@@ -166,7 +166,9 @@ class Agent(ABC):
 
     kind: ClassVar[str] = ""
     config_cls: ClassVar[type[TrainConfig]] = TrainConfig
-    stateful: ClassVar[bool] = False  # keeps a per-episode memory that must see every state (see reset)
+    #: keeps a per-episode memory that must see every state (see :meth:`reset`); set per instance where it
+    #: depends on the config (a DiffusionAgent with a state history)
+    stateful: bool = False
 
     def __init__(self, config: TrainConfig | None = None) -> None:
         cfg = config if config is not None else self.config_cls()

@@ -3,7 +3,9 @@
 Defaults follow the method's supplement: K = 50 diffusion steps, a sigmoid beta schedule from 1e-4 to 0.1,
 a 4-layer softplus MLP of width 128 with a step embedding, EMA weights, learning rate 1e-3. Optional
 observation history (``obs_horizon``) and action chunking (``action_horizon``) as in Diffusion Policy;
-both default to 1 (single step, as in the method).
+both default to 1 (single step, as in the method). With a history, :meth:`DiffusionAgent.act` and the
+blenders keep the last ``obs_horizon`` states of the episode themselves (:meth:`DiffusionAgent.observe`;
+call ``reset()`` at every episode start), so a caller gives the current state only.
 """
 
 from __future__ import annotations
@@ -96,6 +98,8 @@ class DiffusionAgent(Agent):
         self._fast: FastDenoiser | None = None
         self._fast_version = -1
         self._ab_t: torch.Tensor | None = None
+        self._history: np.ndarray | None = None  # (T, S) unnormalised, see observe()
+        self.stateful = self.config.obs_horizon > 1
 
     # ------------------------------------------------------------------------------------------ dimensions
     @property
@@ -166,6 +170,43 @@ class DiffusionAgent(Agent):
         check_finite("state", arr)
         single = arr.ndim == base_ndim
         return arr.reshape(1 if single else arr.shape[0], T * S), single
+
+    def observe(self, state: Any) -> Any:
+        """The agent's input for ``state``, keeping the episode's state history where it has one.
+
+        With ``obs_horizon`` T > 1, a single current state (S,) is appended to the history of the states given
+        since :meth:`reset` and the (T, S) window ending at it is returned (oldest first; at the first call
+        after a reset, the state repeated T times, as training pads the start of an episode). Anything else
+        (T = 1, or an explicit (T, S) / (B, T, S) history) is returned unchanged, for :meth:`check_state` to
+        validate. A state that is rejected leaves the history as it was.
+        """
+        T = self.config.obs_horizon
+        if T == 1:
+            return state
+        arr = np.asarray(state, dtype=np.float64)
+        if arr.ndim != 1:
+            return state
+        self._require_fitted("observe")
+        S = self.state_dim
+        if arr.shape != (S,):
+            raise StateDimensionError("state", arr.shape, [f"({S},) the current state", f"({T}, {S})"])
+        check_finite("state", arr)
+        if self._history is None:
+            self._history = np.repeat(arr[None, :], T, axis=0)
+        else:
+            self._history = np.concatenate([self._history[1:], arr[None, :]], axis=0)
+        return self._history.copy()
+
+    def reset(self) -> None:
+        """Forget the state history kept by :meth:`observe` (call at the start of every episode)."""
+        self._history = None
+
+    def act(self, state: Any, rng: RngLike = None, *, deterministic: bool = False) -> np.ndarray:
+        """The action for the current state (S,) or for an explicit history (T, S) / (B, T, S).
+
+        The current state's history is kept by :meth:`observe`; see :meth:`Agent.act` for the arguments.
+        """
+        return super().act(self.observe(state), rng, deterministic=deterministic)
 
     def normalize_cond(self, cond: np.ndarray) -> np.ndarray:
         """Unnormalised flattened condition (B, C) -> normalised (B, C)."""

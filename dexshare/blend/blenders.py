@@ -115,7 +115,9 @@ class DiffusionBlender(Blender):
     the only randomness left is ε, drawn from ``rng``: with a fixed seed runs are reproducible either way.
     ``info["human_out_of_range"]`` counts rows whose normalised human action lies outside [-1, 1] (the data
     range), which the sampler's x0 clipping pulls into the range. ``rng=None`` draws from the agent's own
-    generator, which is not thread-safe: give each thread its own ``rng``.
+    generator, which is not thread-safe: give each thread its own ``rng``. With an agent that keeps a state
+    history (``obs_horizon`` > 1) give the current state (S,) at every step and call :meth:`reset` at every
+    episode start; the state joins the history at k = 0 too.
     """
 
     name = "diffusion"
@@ -147,9 +149,14 @@ class DiffusionBlender(Blender):
         k = np.floor(np.asarray(gamma) * self.steps + 0.5).astype(np.int64)
         return int(k) if k.ndim == 0 else k
 
+    def reset(self) -> None:
+        """Reset the agent's state history (an agent with ``obs_horizon`` > 1); call at every episode start."""
+        self.agent.reset()
+
     def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:
         agent = self.agent
-        cond, _ = agent.check_state(state)
+        # the current state joins the agent's history at every step, k = 0 included, so that it stays current
+        cond, _ = agent.check_state(agent.observe(state))
         B = a_h.shape[0]
         if cond.shape[0] != B:
             raise ShapeMismatchError("state", np.shape(state), [f"a batch of {B} matching a_h"])

@@ -186,6 +186,9 @@ def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed:
 @click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: 10000).")
 @click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: 2000).")
 @click.option("--seed", default=0, show_default=True)
+@click.option(
+    "--obs-horizon", default=2, show_default=True, help="States the agent is conditioned on (1: the current one)."
+)
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder (default runs/study-...).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @click.option("--quiet", is_flag=True, help="No progress bars.")
@@ -201,6 +204,7 @@ def study(
     train_steps: int,
     finetune_steps: int,
     seed: int,
+    obs_horizon: int,
     out: str | None,
     as_json: bool,
     quiet: bool,
@@ -227,6 +231,7 @@ def study(
         train_steps=train_steps,
         finetune_steps=finetune_steps,
         seed=seed,
+        obs_horizon=obs_horizon,
     )
     folder = Path(out) if out else _default_out(f"study-{task}")
     res = run_study(cfg, folder, progress=not quiet, log=None if quiet else _stderr_log)

@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Generator, Iterator
+from collections.abc import Generator, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -365,7 +365,7 @@ class MediaPipeHandEstimator(HandEstimator):
             decoded.close()
             self._prefetch = None
 
-    def _detect_stream(self, decoded: Iterator[tuple[int, float, np.ndarray, Any]]) -> Iterator[tuple[Any, ...]]:
+    def _detect_stream(self, decoded: Iterable[tuple[int, float, np.ndarray, Any]]) -> Iterator[tuple[Any, ...]]:
         limit = self.config.max_frames
         for n, (index, t, rgb, image) in enumerate(decoded):
             if limit is not None and n >= limit:

@@ -49,6 +49,7 @@ if TYPE_CHECKING:
     from dexshare.sim import Task
 
 __all__ = [
+    "AGENT_OBS_HORIZON",
     "EVAL_SEED_OFFSET",
     "OPERATORS",
     "RESET_TIME_S",
@@ -74,6 +75,12 @@ RESET_TIME_S = 10.0
 
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""
+
+AGENT_OBS_HORIZON = 2
+"""States the loop's diffusion agent is conditioned on by default (``DiffusionConfig.obs_horizon``), as in
+Diffusion Policy. Measured (README "Joint learning: results"): a default agent fitted on 40 SimulatedHuman
+expert episodes of ``gripper_drawer`` reached 0.55 autonomy with the current state alone and 0.95 with two states
+(20 held-out seeds): the operator's reaction delay makes its actions depend on more than the current state."""
 
 ROUND_SEED_STRIDE = 10_000
 """Collection episode ``i`` of round ``r`` uses task seed ``seed + r * ROUND_SEED_STRIDE + i``."""
@@ -491,6 +498,8 @@ class JointLearningConfig:
         seed: base seed of tasks, operators and the agent.
         horizon: the task's episode limit (0: the task's default).
         agent_seed: seed of the agent's weights and batches.
+        obs_horizon: states the agent is conditioned on (the current one and the T - 1 before it;
+            :data:`AGENT_OBS_HORIZON` by default, see there).
 
     """
 
@@ -509,11 +518,12 @@ class JointLearningConfig:
     seed: int = 0
     horizon: int = 0
     agent_seed: int = 0
+    obs_horizon: int = AGENT_OBS_HORIZON
 
     def __post_init__(self) -> None:
         if self.operator not in OPERATORS:
             raise UnknownChoiceError("operator", self.operator, OPERATORS)
-        for name, lo in (("rounds", 1), ("episodes", 1), ("train_steps", 0), ("finetune_steps", 0)):
+        for name, lo in (("rounds", 1), ("episodes", 1), ("train_steps", 0), ("finetune_steps", 0), ("obs_horizon", 1)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise InvalidFieldError(name, v, f"an integer >= {lo}")
@@ -679,7 +689,7 @@ class JointLearning:
         if len(s) < 2:
             return None, len(valid), [f"round {rnd}: {len(s)} frame(s) of valid data, the agent is not trained"]
         if self.agent is None:
-            agent_cfg = DiffusionConfig(seed=cfg.agent_seed)
+            agent_cfg = DiffusionConfig(seed=cfg.agent_seed, obs_horizon=cfg.obs_horizon)
             agent = DiffusionAgent(agent_cfg)
             res = agent.fit(s, a, ends, steps=cfg.train_steps or None)
             self.agent = agent

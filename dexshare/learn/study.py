@@ -24,6 +24,7 @@ from typing import Any
 
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
 from dexshare.learn.loop import (
+    AGENT_OBS_HORIZON,
     EVAL_SEED_OFFSET,
     OPERATORS,
     RESET_TIME_S,
@@ -86,6 +87,7 @@ class StudyConfig:
         train_steps, finetune_steps: agent optimisation steps (0: the agent's defaults, 10000 / 2000).
         reset_time_s: operator time per attempt for the reset [s].
         seed: base seed.
+        obs_horizon: states the agent is conditioned on (:data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`).
 
     """
 
@@ -101,6 +103,7 @@ class StudyConfig:
     finetune_steps: int = 0
     reset_time_s: float = RESET_TIME_S
     seed: int = 0
+    obs_horizon: int = AGENT_OBS_HORIZON
 
     def __post_init__(self) -> None:
         if self.operator not in OPERATORS:
@@ -141,6 +144,7 @@ class StudyConfig:
             eval_gammas=tuple(float(g) for g in evals),
             eval_episodes=self.eval_episodes,
             seed=self.seed,
+            obs_horizon=self.obs_horizon,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -286,6 +290,8 @@ class DownstreamConfig:
         max_attempts_factor: at most this many attempts per valid episode asked for.
         horizon: the task's episode limit (0: the task's default).
         seed: base seed.
+        obs_horizon: states the diffusion assistant and the diffusion policy are conditioned on
+            (:data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`; BC sees one state, BC-RNN its own ``seq_len``).
 
     """
 
@@ -302,11 +308,12 @@ class DownstreamConfig:
     max_attempts_factor: int = 5
     horizon: int = 0
     seed: int = 0
+    obs_horizon: int = AGENT_OBS_HORIZON
 
     def __post_init__(self) -> None:
         if self.operator not in OPERATORS:
             raise UnknownChoiceError("operator", self.operator, OPERATORS)
-        for name in ("human_episodes", "mixed_human", "eval_episodes", "max_attempts_factor"):
+        for name in ("human_episodes", "mixed_human", "eval_episodes", "max_attempts_factor", "obs_horizon"):
             _check_int(name, getattr(self, name), 1)
         for name in ("mixed_shared", "train_steps", "horizon", "seed"):
             _check_int(name, getattr(self, name), 0)
@@ -360,14 +367,14 @@ class DownstreamResult:
         }
 
 
-def _make_agent(kind: str, seed: int) -> Any:
+def _make_agent(kind: str, seed: int, obs_horizon: int = AGENT_OBS_HORIZON) -> Any:
     from dexshare.agents import BCAgent, BCConfig, BCRNNAgent, BCRNNConfig, DiffusionAgent, DiffusionConfig
 
     if kind == "bc":
         return BCAgent(BCConfig(seed=seed))
     if kind == "bc_rnn":
         return BCRNNAgent(BCRNNConfig(seed=seed))
-    return DiffusionAgent(DiffusionConfig(seed=seed))
+    return DiffusionAgent(DiffusionConfig(seed=seed, obs_horizon=obs_horizon))
 
 
 def run_downstream(
@@ -432,7 +439,7 @@ def run_downstream(
     if seeds_m != seeds_h:
         notes.append("10H: the human episodes differ from the first ones of 40H (a non-deterministic operator)")
     s, a, ends, _ = valid_training_data(ds_m)
-    assistant = DiffusionAgent(DiffusionConfig(seed=cfg.seed))
+    assistant = DiffusionAgent(DiffusionConfig(seed=cfg.seed, obs_horizon=cfg.obs_horizon))
     assistant.fit(s, a, ends, steps=cfg.train_steps or None)
     with writer("10H+30S") as w:
         attempts_m += collect(
@@ -460,7 +467,7 @@ def run_downstream(
         policies[kind] = {}
         for name, ds in (("40H", ds_h), ("10H+30S", ds_m)):
             s, a, ends, _ = valid_training_data(ds)
-            agent = _make_agent(kind, cfg.seed)
+            agent = _make_agent(kind, cfg.seed, cfg.obs_horizon)
             res = agent.fit(s, a, ends, steps=cfg.train_steps or None)
             recs = collect_episodes(
                 task,
