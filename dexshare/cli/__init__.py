@@ -52,6 +52,7 @@ COMMANDS: dict[str, str] = {
 
 # Sub-commands of `dexshare bench`, one line each; every benchmark prints one JSON line with --json.
 BENCHMARKS: dict[str, str] = {
+    "autonomy": "dexshare.cli.bench_autonomy:bench_autonomy",
     "experts": "dexshare.cli.tasks:bench_experts",
     "dataset": "dexshare.learn.cli:bench_dataset",
     "blend": "dexshare.cli.bench_blend:bench_blend",

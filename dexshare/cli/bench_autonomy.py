@@ -1,0 +1,118 @@
+"""``dexshare bench autonomy``: how well the loop's diffusion agent acts alone, for each state-history length.
+
+The measurement behind the default :data:`~dexshare.learn.loop.AGENT_OBS_HORIZON` and the README's diagnosis
+of the joint-learning figures:
+
+1. collect ``--episodes`` attempts of the operator alone (γ = 0, the SDK's ``collect_episodes`` on the MuJoCo
+   task) into a LeRobot v3.0 dataset;
+2. for every T of ``--obs-horizons``, fit a default :class:`~dexshare.agents.DiffusionAgent` conditioned on T
+   states (``DiffusionConfig(obs_horizon=T)``) on the successful attempts;
+3. evaluate it as a policy (γ = 1 through the diffusion blender, the operator ignored) on the held-out seeds
+   (``autonomy_heldout``) and on the seeds of its own first training episodes (``autonomy_train_seeds``: a
+   policy that fails there fails in closed loop, not for lack of data coverage).
+
+One JSON line per T.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import click
+
+from dexshare.cli._util import dexshare_errors, one_core, print_json
+
+
+def _horizons(text: str) -> list[int]:
+    from dexshare.errors import InvalidFieldError
+
+    try:
+        values = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise InvalidFieldError("--obs-horizons", text, "comma-separated integers >= 1, e.g. 1,2,4") from None
+    if not values or min(values) < 1:
+        raise InvalidFieldError("--obs-horizons", text, "comma-separated integers >= 1, e.g. 1,2,4")
+    return values
+
+
+@click.command("autonomy")
+@click.option("--task", default="gripper_drawer", show_default=True, help="Simulated task (dexshare tasks).")
+@click.option("--operator", default="simulated_human", show_default=True, help="expert, noisy_expert, simulated_human.")
+@click.option("--skill", default="expert", show_default=True, help="Operator skill level.")
+@click.option("--episodes", default=40, show_default=True, help="Attempts of the operator alone (training data).")
+@click.option("--obs-horizons", default="1,2,4", show_default=True, help="State-history lengths T to compare.")
+@click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per T.")
+@click.option("--train-steps", default=0, show_default=True, help="Fit steps (0: the agent's default, 10000).")
+@click.option("--seed", default=0, show_default=True)
+@click.option("--out", type=click.Path(file_okay=False), default=None, help="Dataset folder (default: temporary).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line per T.")
+@dexshare_errors
+def bench_autonomy(
+    task: str,
+    operator: str,
+    skill: str,
+    episodes: int,
+    obs_horizons: str,
+    eval_episodes: int,
+    train_steps: int,
+    seed: int,
+    out: str | None,
+    as_json: bool,
+) -> None:
+    """Autonomy (γ = 1) of the diffusion agent fitted on the operator's demonstrations, per state history."""
+    from dexshare.agents import DiffusionAgent, DiffusionConfig
+    from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender
+    from dexshare.learn.dataset import DatasetWriter, DexshareDataset
+    from dexshare.learn.lerobot_format import dexshare_features
+    from dexshare.learn.loop import build_operator, collect_episodes, evaluate, valid_training_data
+    from dexshare.sim import make
+
+    horizons = _horizons(obs_horizons)
+    one_core()
+    t = make(task)
+    op = build_operator(operator, t, skill=None if operator == "expert" else skill, seed=seed)
+    name = operator + ("" if operator == "expert" else f":{skill}")
+    with tempfile.TemporaryDirectory(prefix="dexshare-autonomy-") as tmp:
+        root = Path(out) if out else Path(tmp) / "dataset"
+        spec = t.spec
+        features = dexshare_features(t.obs_size, t.action_size)
+        with DatasetWriter(root, fps=round(spec.control_hz), features=features, robot_type=spec.robot) as w:
+            collect_episodes(
+                t, op, IdentityBlender(t.action_size), FixedRatio(0.0), episodes, writer=w, seed=seed, progress=False
+            )
+        ds = DexshareDataset(root)
+        s, a, ends, valid = valid_training_data(ds)
+        train_seeds = [int(ds.episodes[i].extra["seed"]) for i in valid[:eval_episodes]]
+        for T in horizons:
+            agent = DiffusionAgent(DiffusionConfig(obs_horizon=T, seed=seed))
+            t0 = time.perf_counter()
+            res = agent.fit(s, a, ends, steps=train_steps or None)
+            train_s = time.perf_counter() - t0
+            held = evaluate(t, op, DiffusionBlender(agent), 1.0, eval_episodes, agent=agent, progress=False)
+            own = collect_episodes(
+                t, op, DiffusionBlender(agent), FixedRatio(1.0), len(train_seeds), seeds=train_seeds, progress=False
+            )
+            row = {
+                "task": task,
+                "operator": name,
+                "obs_horizon": T,
+                "attempts": episodes,
+                "valid_episodes": len(valid),
+                "frames": int(s.shape[0]),
+                "train_steps": res.steps,
+                "train_s": round(train_s, 1),
+                "loss_last": round(float(res.loss_last), 4),
+                "autonomy_heldout": held.success_rate,
+                "horizon_heldout": held.horizon,
+                "autonomy_train_seeds": sum(r.success for r in own) / len(own) if own else None,
+                "eval_episodes": eval_episodes,
+            }
+            if as_json:
+                print_json(row)
+            else:
+                click.echo(
+                    f"{task} T={T}: autonomy {row['autonomy_heldout']:.2f} held-out, "
+                    f"{row['autonomy_train_seeds']} on training seeds ({len(valid)} valid episodes)"
+                )
