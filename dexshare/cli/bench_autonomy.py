@@ -23,6 +23,7 @@ from pathlib import Path
 import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json
+from dexshare.cli.learn import OPERATOR_CHOICES
 
 
 def _horizons(text: str) -> list[int]:
@@ -39,7 +40,7 @@ def _horizons(text: str) -> list[int]:
 
 @click.command("autonomy")
 @click.option("--task", default="gripper_drawer", show_default=True, help="Simulated task (dexshare tasks).")
-@click.option("--operator", default="simulated_human", show_default=True, help="expert, noisy_expert, simulated_human.")
+@click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
 @click.option("--skill", default="expert", show_default=True, help="Operator skill level.")
 @click.option("--episodes", default=40, show_default=True, help="Attempts of the operator alone (training data).")
 @click.option("--obs-horizons", default="1,2,4", show_default=True, help="State-history lengths T to compare.")

@@ -77,10 +77,12 @@ EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""
 
 AGENT_OBS_HORIZON = 2
-"""States the loop's diffusion agent is conditioned on by default (``DiffusionConfig.obs_horizon``), as in
-Diffusion Policy. Measured (README "Joint learning: results"): a default agent fitted on 40 SimulatedHuman
-expert episodes of ``gripper_drawer`` reached 0.55 autonomy with the current state alone and 0.95 with two states
-(20 held-out seeds): the operator's reaction delay makes its actions depend on more than the current state."""
+"""States the loop's diffusion agent is conditioned on by default (``DiffusionConfig.obs_horizon``), Diffusion
+Policy's default. Measured with ``dexshare bench autonomy`` (README "Joint learning: results"): a default agent
+fitted on 40 SimulatedHuman expert attempts of ``gripper_drawer`` acts alone with success 0.90 / 0.95 / 0.90 on
+20 held-out seeds and 0.60 / 0.85 / 0.85 on the seeds of its own training episodes for 1 / 2 / 4 states; on
+``hand_pick_place`` 0.10 / 0.10 / 0.40 held-out and 0.20 / 0.20 / 0.15 on its own seeds. Most differences are
+within the spread of 20 attempts."""
 
 ROUND_SEED_STRIDE = 10_000
 """Collection episode ``i`` of round ``r`` uses task seed ``seed + r * ROUND_SEED_STRIDE + i``."""
