@@ -252,3 +252,22 @@ def test_diffusion_agent_with_a_state_history_keeps_it_through_act_and_both_blen
     lb.reset()
     lb.blend(a[0], s[0], 0.0)
     assert np.array_equal(hist.observe(s[1]), s[[0, 0, 1]])
+
+
+def test_human_influence_is_one_minus_gamma_for_linear_and_bounded_for_diffusion(agent, data):
+    from dexshare.blend import human_influence
+
+    s, a, _ = data
+    idx = np.arange(0, len(s), 40)
+    for g in (0.0, 0.3, 1.0):
+        np.testing.assert_allclose(human_influence(LinearBlender(agent), s[idx], a[idx], g), 1.0 - g, atol=1e-9)
+    np.testing.assert_allclose(human_influence(IdentityBlender(D), s[idx], a[idx], 0.0), 1.0, atol=1e-12)
+    diff = DiffusionBlender(agent)
+    assert np.array_equal(human_influence(diff, s[idx], a[idx], 0.0, draws=2), np.ones(D))  # k = 0: a_h itself
+    assert np.array_equal(human_influence(diff, s[idx], a[idx], 1.0, draws=2), np.zeros(D))  # k = K: a_h ignored
+    mid = human_influence(diff, s[idx], a[idx], 0.5, draws=3)
+    assert np.all(np.isfinite(mid)) and 0.0 < float(np.mean(mid)) < 1.0
+    with pytest.raises(ShapeMismatchError):
+        human_influence(diff, s[:3], a[:2], 0.5)
+    with pytest.raises(InvalidGammaError):
+        human_influence(diff, s[:2], a[:2], 1.5)

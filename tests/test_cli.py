@@ -66,3 +66,17 @@ def test_bench_autonomy_fits_and_evaluates_per_history_length():
         assert 0.0 <= r["autonomy_heldout"] <= 1.0 and 0.0 <= r["autonomy_train_seeds"] <= 1.0
     bad = CliRunner().invoke(main, ["bench", "autonomy", "--obs-horizons", "0,x"])
     assert bad.exit_code != 0 and "comma-separated integers >= 1" in bad.output
+
+
+def test_bench_influence_on_a_collected_dataset(tmp_path):
+    ds = str(tmp_path / "ds")
+    collect = ["collect", "--task", "gripper_drawer", "--operator", "expert", "--episodes", "2", "--out", ds]
+    assert CliRunner().invoke(main, collect).exit_code == 0
+    args = ["bench", "influence", "--dataset", ds, "--gammas", "0,1", "--states", "3", "--draws", "1"]
+    result = CliRunner().invoke(main, [*args, "--train-steps", "20", "--json"])
+    assert result.exit_code == 0, result.output
+    rows = [json.loads(line) for line in result.output.splitlines() if line.startswith("{")]
+    assert [(r["gamma"], r["k"]) for r in rows] == [(0.0, 0), (1.0, 50)]
+    assert rows[0]["influence"] == [1.0] * 7 and rows[1]["influence"] == [0.0] * 7
+    bad = CliRunner().invoke(main, [*args[:-2], "--gammas", "half"])
+    assert bad.exit_code != 0 and "comma-separated numbers" in bad.output

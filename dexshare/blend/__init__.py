@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dexshare.blend.base import Blender, BlendResult, check_gamma
 from dexshare.blend.blenders import BLENDERS, DiffusionBlender, IdentityBlender, LinearBlender, make_blender
+from dexshare.blend.influence import human_influence
 from dexshare.blend.ratio import AdaptiveRatio, ControlRatio, FixedRatio, ManualRatio, RatioUpdate
 
 __all__ = [
@@ -22,5 +23,6 @@ __all__ = [
     "ManualRatio",
     "RatioUpdate",
     "check_gamma",
+    "human_influence",
     "make_blender",
 ]

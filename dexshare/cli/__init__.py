@@ -57,6 +57,7 @@ BENCHMARKS: dict[str, str] = {
     "dataset": "dexshare.learn.cli:bench_dataset",
     "blend": "dexshare.cli.bench_blend:bench_blend",
     "fk": "dexshare.cli.bench:bench_fk",
+    "influence": "dexshare.cli.bench_blend:bench_influence",
     "loop": "dexshare.cli.learn:bench_loop",
     "operators": "dexshare.cli.calibrate:bench_operators",
     "train": "dexshare.cli.bench_blend:bench_train",

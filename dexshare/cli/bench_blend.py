@@ -104,3 +104,66 @@ def bench_train(demos: int, length: int, steps: int | None, as_json: bool) -> No
         f"default fit: {row['steps']} steps (batch {row['batch_size']}) on {demos} demos x {length} steps in "
         f"{wall:.1f} s ({row['steps_per_s']:.0f} steps/s); loss {result.loss_first:.3f} -> {result.loss_last:.3f}"
     )
+
+
+@click.command("influence")
+@click.option("--dataset", type=click.Path(exists=True, file_okay=False), required=True, help="A dexshare dataset.")
+@click.option("--agent", "agent_dir", type=click.Path(exists=True, file_okay=False), default=None, help="Checkpoint.")
+@click.option("--gammas", default="0.1,0.25,0.4,0.5,0.75", show_default=True, help="Comma-separated γ values.")
+@click.option("--states", default=40, show_default=True, help="Valid-episode frames used (evenly spaced).")
+@click.option("--draws", default=5, show_default=True, help="Noise draws per state.")
+@click.option("--train-steps", default=0, show_default=True, help="Fit steps without --agent (0: 10000).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line per γ.")
+@dexshare_errors
+def bench_influence(
+    dataset: str, agent_dir: str | None, gammas: str, states: int, draws: int, train_steps: int, as_json: bool
+) -> None:
+    """How much of the human's action survives diffusion blending at each γ (linear blending keeps 1 - γ).
+
+    The agent is the checkpoint given, or a default DiffusionAgent (the loop's state history) fitted here on the
+    dataset's valid episodes. ``influence`` is the mean derivative of each shared-action component with respect
+    to the same human component (``dexshare.blend.human_influence``) on evenly spaced frames of the valid
+    episodes, around the recorded human actions; ``wrist_mean`` averages the six wrist components.
+    """
+    import numpy as np
+
+    from dexshare.agents import DiffusionAgent, DiffusionConfig, load_agent
+    from dexshare.blend import DiffusionBlender, human_influence
+    from dexshare.errors import InvalidFieldError
+    from dexshare.learn.dataset import DexshareDataset
+    from dexshare.learn.loop import AGENT_OBS_HORIZON, valid_training_data
+
+    try:
+        gs = [float(g) for g in gammas.split(",") if g.strip()]
+    except ValueError:
+        raise InvalidFieldError("--gammas", gammas, "comma-separated numbers in [0, 1]") from None
+    one_core()
+    ds = DexshareDataset(dataset)
+    s, a, ends, valid = valid_training_data(ds)
+    if agent_dir is not None:
+        agent = load_agent(agent_dir)
+        if not isinstance(agent, DiffusionAgent):
+            raise InvalidFieldError("--agent", agent_dir, "a DiffusionAgent checkpoint")
+    else:
+        agent = DiffusionAgent(DiffusionConfig(obs_horizon=AGENT_OBS_HORIZON))
+        agent.fit(s, a, ends, steps=train_steps or None)
+    human = ds.frames(valid, ["action.human"])["action.human"]
+    idx = np.linspace(0, len(s) - 1, min(states, len(s))).round().astype(int)
+    blender = DiffusionBlender(agent)
+    for g in gs:
+        inf = human_influence(blender, s[idx], human[idx], g, draws=draws)
+        row = {
+            "dataset": dataset,
+            "gamma": g,
+            "k": int(blender.k_of(g)),
+            "K": blender.steps,
+            "linear_would_keep": round(1.0 - g, 3),
+            "wrist_mean": round(float(np.mean(inf[:6])), 4),
+            "influence": [round(float(x), 4) for x in inf],
+            "states": int(idx.size),
+            "valid_episodes": len(valid),
+        }
+        if as_json:
+            print_json(row)
+        else:
+            click.echo(f"γ = {g} (k = {row['k']}): the human keeps {row['wrist_mean']:.2f} of the wrist motion")
