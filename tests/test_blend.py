@@ -7,6 +7,7 @@ from _small_agents import D, S, random_actions, small_agents, small_data, small_
 from dexshare.blend import BLENDERS, DiffusionBlender, IdentityBlender, LinearBlender, make_blender
 from dexshare.errors import (
     IncompatibleAgentError,
+    InvalidFieldError,
     InvalidGammaError,
     NonFiniteError,
     ShapeMismatchError,
@@ -271,3 +272,30 @@ def test_human_influence_is_one_minus_gamma_for_linear_and_bounded_for_diffusion
         human_influence(diff, s[:3], a[:2], 0.5)
     with pytest.raises(InvalidGammaError):
         human_influence(diff, s[:2], a[:2], 1.5)
+
+
+def test_share_table_maps_gamma_to_the_share_the_human_keeps(agent, data):
+    from dexshare.blend.influence import human_influence, share_table
+
+    s, a, _ = data
+    idx = np.arange(0, len(s), 60)
+    plain = DiffusionBlender(agent)
+    table = share_table(plain, s[idx], a[idx], components=D)
+    K = plain.steps
+    assert table.shape == (K + 1,) and table[0] == 1.0 and table[K] == 0.0 and np.all(np.diff(table) <= 0)
+    by_share = DiffusionBlender(agent, share_table=table)
+    for g in (0.25, 0.5, 0.75):
+        k = by_share.k_of(g)
+        assert abs(table[k] - (1 - g)) == np.min(np.abs(table - (1 - g)))  # the nearest share
+        res = by_share.blend(a[0], s[0], g, rng=0)
+        assert res.info["k"] == k and res.gamma == pytest.approx(1.0 - table[k])
+    assert by_share.k_of(0.0) == 0 and by_share.k_of(1.0) == K
+    assert np.array_equal(by_share.k_of(np.array([0.0, 1.0])), [0, K])
+    # measured share at the chosen k is near 1 - γ (the table is an average over the same states)
+    k_half = by_share.k_of(0.5)
+    got = float(np.mean(human_influence(plain, s[idx], a[idx], k_half / K, draws=1)))
+    assert got == pytest.approx(table[k_half], abs=0.1)
+    with pytest.raises(InvalidFieldError):
+        DiffusionBlender(agent, share_table=table[::-1])
+    with pytest.raises(InvalidFieldError):
+        share_table(by_share, s[idx], a[idx])

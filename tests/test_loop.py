@@ -196,3 +196,26 @@ def test_no_valid_episode_is_a_named_error(tmp_path):
         )
     with pytest.raises(NoValidEpisodesError, match="success = true"):
         valid_training_data(DexshareDataset(tmp_path / "ds"))
+
+
+def test_joint_learning_blends_by_measured_share(tmp_path):
+    cfg = JointLearningConfig(
+        task=TASK,
+        operator="noisy_expert",
+        skill="expert",
+        rounds=2,
+        episodes=2,
+        gamma=0.5,
+        train_steps=60,
+        finetune_steps=20,
+        gamma_map="share",
+    )
+    res = JointLearning(cfg, tmp_path / "run", progress=False).run()
+    table = np.asarray(res.rounds[0].train["share_table"])
+    assert table.shape == (51,) and table[0] == 1.0 and table[-1] == 0.0
+    k = int(np.argmin(np.abs(table - 0.5)))
+    # round 1 collected at the k that leaves the human the share nearest 0.5; gamma is the agent's measured share
+    assert res.rounds[1].collection.gamma_mean == pytest.approx(1.0 - table[k], abs=1e-4)
+    assert len(res.rounds[1].train["share_table"]) == 51  # measured again after the fine-tune
+    with pytest.raises(UnknownChoiceError, match="share"):
+        JointLearningConfig(gamma_map="nominal")

@@ -10,7 +10,7 @@ from dexshare.agents._arrays import RngLike, as_generator
 from dexshare.agents.base import Agent
 from dexshare.agents.diffusion import Backend
 from dexshare.blend.base import Blender, BlendResult
-from dexshare.errors import IncompatibleAgentError, ShapeMismatchError, UnknownBlenderError
+from dexshare.errors import IncompatibleAgentError, InvalidFieldError, ShapeMismatchError, UnknownBlenderError
 from dexshare.registry import Registry
 
 BLENDERS: Registry[type[Blender]] = Registry("blender", UnknownBlenderError)
@@ -118,11 +118,24 @@ class DiffusionBlender(Blender):
     generator, which is not thread-safe: give each thread its own ``rng``. With an agent that keeps a state
     history (``obs_horizon`` > 1) give the current state (S,) at every step and call :meth:`reset` at every
     episode start; the state joins the history at k = 0 too.
+
+    ``share_table`` (optional, (K + 1,)): the human's measured share of the blend at every k
+    (:func:`~dexshare.blend.influence.share_table`). With it, γ means the agent's share of the *result*: k is the
+    step whose human share is nearest 1 − γ, and the returned ``gamma`` is 1 − that share. Without it (the
+    method's definition) k = floor(γ K + 1/2), which at mid γ leaves the human much less than 1 − γ
+    (README "Shared control").
     """
 
     name = "diffusion"
 
-    def __init__(self, agent: Agent, *, deterministic: bool = False, backend: Backend = "numpy") -> None:
+    def __init__(
+        self,
+        agent: Agent,
+        *,
+        deterministic: bool = False,
+        backend: Backend = "numpy",
+        share_table: np.ndarray | None = None,
+    ) -> None:
         from dexshare.agents.diffusion import DiffusionAgent
 
         if not isinstance(agent, DiffusionAgent):
@@ -133,6 +146,16 @@ class DiffusionBlender(Blender):
         self.agent: DiffusionAgent = _check_agent(agent, "DiffusionBlender")  # type: ignore[assignment]
         self.deterministic = deterministic
         self.backend = backend
+        self.share_table: np.ndarray | None = None
+        if share_table is not None:
+            table = np.asarray(share_table, dtype=np.float64)
+            K = self.agent.steps
+            ok = table.shape == (K + 1,) and np.all(np.isfinite(table)) and np.all(np.diff(table) <= 1e-12)
+            if not ok or table[0] != 1.0 or table[-1] != 0.0:
+                raise InvalidFieldError(
+                    "share_table", table.shape, f"({K + 1},) non-increasing from 1 at k = 0 to 0 at k = {K}"
+                )
+            self.share_table = table
 
     @property
     def action_dim(self) -> int | None:
@@ -145,9 +168,24 @@ class DiffusionBlender(Blender):
         return self.agent.steps
 
     def k_of(self, gamma: float | np.ndarray) -> int | np.ndarray:
-        """The number of denoising steps for γ: floor(γ K + 1/2)."""
-        k = np.floor(np.asarray(gamma) * self.steps + 0.5).astype(np.int64)
+        """The number of denoising steps for γ.
+
+        floor(γ K + 1/2), or, with a ``share_table``, the k whose measured human share is nearest 1 − γ
+        (γ = 0 gives 0 and γ = 1 gives K either way).
+        """
+        g = np.asarray(gamma, dtype=np.float64)
+        if self.share_table is None:
+            k = np.floor(g * self.steps + 0.5).astype(np.int64)
+        else:
+            dist = np.abs(self.share_table[None, :] - (1.0 - g.reshape(-1, 1)))
+            k = np.argmin(dist, axis=1).astype(np.int64).reshape(g.shape)  # first (smallest) k of a tie
+            k = np.where(g == 1.0, self.steps, np.where(g == 0.0, 0, k))
         return int(k) if k.ndim == 0 else k
+
+    def effective_gamma(self, k: int | np.ndarray) -> float | np.ndarray:
+        """The agent's share of the blend at k: k / K, or 1 minus the measured human share with a ``share_table``."""
+        g = np.asarray(k) / self.steps if self.share_table is None else 1.0 - self.share_table[np.asarray(k)]
+        return float(g) if np.ndim(g) == 0 else np.asarray(g, dtype=np.float64)
 
     def reset(self) -> None:
         """Reset the agent's state history (an agent with ``obs_horizon`` > 1); call at every episode start."""
@@ -161,12 +199,8 @@ class DiffusionBlender(Blender):
         if cond.shape[0] != B:
             raise ShapeMismatchError("state", np.shape(state), [f"a batch of {B} matching a_h"])
         K = self.steps
-        if isinstance(gamma, float):
-            k: int | np.ndarray = int(np.floor(gamma * K + 0.5))
-            per_row = False
-        else:
-            k = self.k_of(gamma)
-            per_row = True
+        k = self.k_of(gamma)
+        per_row = not isinstance(gamma, float)
         info: dict[str, Any] = {"k": k, "K": K, "gamma_requested": gamma}
         k_max = int(np.max(k))
         if k_max == 0:
@@ -191,8 +225,7 @@ class DiffusionBlender(Blender):
         if per_row:
             zero = k == 0
             out[zero] = a_h[zero]
-        g_eff: float | np.ndarray = float(k) / K if np.ndim(k) == 0 else np.asarray(k) / K
-        return BlendResult(self._shape_out(out, single), g_eff, info)
+        return BlendResult(self._shape_out(out, single), self.effective_gamma(k), info)
 
 
 def make_blender(name: str, agent: Agent | None = None, **kwargs: Any) -> Blender:

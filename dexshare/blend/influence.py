@@ -82,3 +82,27 @@ def human_influence(
                     out.append(float(np.asarray(res.action)[j]))
                 total[j] += (out[0] - out[1]) / (2.0 * d[j])
     return total / (s.shape[0] * draws)
+
+
+def share_table(
+    blender: Blender, states: np.ndarray, actions: np.ndarray, *, components: int = 6, draws: int = 1, seed: int = 0
+) -> np.ndarray:
+    """(K + 1,) the human's share at every k of a :class:`~dexshare.blend.DiffusionBlender` (k = γ K mapping).
+
+    The share at k is the mean :func:`human_influence` of the first ``components`` action components (the wrist
+    motion by default) at γ = k / K, made non-increasing in k and clipped to [0, 1]; it is 1 at k = 0 and 0 at
+    k = K exactly. Give it to ``DiffusionBlender(agent, share_table=...)`` to blend by share.
+    """
+    from dexshare.blend.blenders import DiffusionBlender
+
+    if not isinstance(blender, DiffusionBlender) or blender.share_table is not None:
+        raise InvalidFieldError("blender", type(blender).__name__, "a DiffusionBlender without a share_table")
+    K = blender.steps
+    table = np.empty(K + 1)
+    table[0], table[K] = 1.0, 0.0
+    for k in range(1, K):
+        inf = human_influence(blender, states, actions, k / K, draws=draws, seed=seed)
+        table[k] = float(np.mean(inf[:components]))
+    table = np.minimum.accumulate(np.clip(table, 0.0, 1.0))
+    table[K] = 0.0
+    return table

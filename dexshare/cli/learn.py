@@ -189,6 +189,13 @@ def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed:
 @click.option(
     "--obs-horizon", default=2, show_default=True, help="States the agent is conditioned on (1: the current one)."
 )
+@click.option(
+    "--gamma-map",
+    type=click.Choice(["steps", "share"]),
+    default="steps",
+    show_default=True,
+    help="k = round(gamma K) (steps), or the k that leaves the human 1 - gamma, measured per agent (share).",
+)
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder (default runs/study-...).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @click.option("--quiet", is_flag=True, help="No progress bars.")
@@ -205,6 +212,7 @@ def study(
     finetune_steps: int,
     seed: int,
     obs_horizon: int,
+    gamma_map: str,
     out: str | None,
     as_json: bool,
     quiet: bool,
@@ -232,6 +240,7 @@ def study(
         finetune_steps=finetune_steps,
         seed=seed,
         obs_horizon=obs_horizon,
+        gamma_map=gamma_map,
     )
     folder = Path(out) if out else _default_out(f"study-{task}")
     res = run_study(cfg, folder, progress=not quiet, log=None if quiet else _stderr_log)

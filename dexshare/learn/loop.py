@@ -51,6 +51,7 @@ if TYPE_CHECKING:
 __all__ = [
     "AGENT_OBS_HORIZON",
     "EVAL_SEED_OFFSET",
+    "GAMMA_MAPS",
     "OPERATORS",
     "RESET_TIME_S",
     "CollectionStats",
@@ -83,6 +84,12 @@ fitted on 40 SimulatedHuman expert attempts of ``gripper_drawer`` acts alone wit
 20 held-out seeds and 0.60 / 0.85 / 0.85 on the seeds of its own training episodes for 1 / 2 / 4 states; on
 ``hand_pick_place`` 0.10 / 0.10 / 0.40 held-out and 0.20 / 0.20 / 0.15 on its own seeds. Most differences are
 within the spread of 20 attempts."""
+
+GAMMA_MAPS = ("steps", "share")
+"""How γ sets the diffusion blend's k (``JointLearningConfig.gamma_map``)."""
+
+SHARE_TABLE_STATES = 20
+"""Evenly spaced valid frames the ``share`` mapping measures the human's share on, after every training."""
 
 ROUND_SEED_STRIDE = 10_000
 """Collection episode ``i`` of round ``r`` uses task seed ``seed + r * ROUND_SEED_STRIDE + i``."""
@@ -502,6 +509,9 @@ class JointLearningConfig:
         agent_seed: seed of the agent's weights and batches.
         obs_horizon: states the agent is conditioned on (the current one and the T - 1 before it;
             :data:`AGENT_OBS_HORIZON` by default, see there).
+        gamma_map: how γ sets the diffusion blend's k: ``steps`` (the method's k = round(γ K)) or ``share``
+            (after every training, the human's share at every k is measured on the valid episodes,
+            :func:`~dexshare.blend.influence.share_table`, and k is the step that leaves the human 1 − γ).
 
     """
 
@@ -521,10 +531,13 @@ class JointLearningConfig:
     horizon: int = 0
     agent_seed: int = 0
     obs_horizon: int = AGENT_OBS_HORIZON
+    gamma_map: str = "steps"
 
     def __post_init__(self) -> None:
         if self.operator not in OPERATORS:
             raise UnknownChoiceError("operator", self.operator, OPERATORS)
+        if self.gamma_map not in GAMMA_MAPS:
+            raise UnknownChoiceError("gamma_map", self.gamma_map, GAMMA_MAPS)
         for name, lo in (("rounds", 1), ("episodes", 1), ("train_steps", 0), ("finetune_steps", 0), ("obs_horizon", 1)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
@@ -659,6 +672,7 @@ class JointLearning:
         self.operator = build_operator(config.operator, self.task, skill=config.skill, seed=config.seed)
         self.operator_name = config.operator + (f":{config.skill}" if config.skill else "")
         self.agent: DiffusionAgent | None = None
+        self._share: np.ndarray | None = None  # the human's share at every k (gamma_map="share")
 
     @property
     def dataset_dir(self) -> Path:
@@ -700,6 +714,14 @@ class JointLearning:
             res = self.agent.finetune(s, a, ends, steps=cfg.finetune_steps or None)
             summary = _train_summary(res, "finetune") | {k: float(v) for k, v in res.info.items()}
         self.agent.save(self.checkpoint_dir)
+        if cfg.gamma_map == "share":
+            from dexshare.blend import DiffusionBlender
+            from dexshare.blend.influence import share_table
+
+            human = ds.frames(valid, ["action.human"])["action.human"]
+            idx = np.linspace(0, len(s) - 1, min(SHARE_TABLE_STATES, len(s))).round().astype(int)
+            self._share = share_table(DiffusionBlender(self.agent), s[idx], human[idx])
+            summary["share_table"] = [round(float(x), 4) for x in self._share]
         self.log(
             f"round {rnd}: {summary['kind']} on {len(valid)} valid episodes ({len(s)} frames), "
             f"{summary['steps']} steps, loss {summary['loss_first']:.3f} -> {summary['loss_last']:.3f}"
@@ -711,7 +733,7 @@ class JointLearning:
 
         if self.agent is None:
             return IdentityBlender(self.task.action_size), FixedRatio(0.0)
-        return DiffusionBlender(self.agent), make_ratio(gamma, self.agent)
+        return DiffusionBlender(self.agent, share_table=self._share), make_ratio(gamma, self.agent)
 
     def evaluate(self, gamma: float | str, n: int, *, desc: str = "eval") -> CollectionStats:
         """The operator on ``n`` held-out seeds at γ (a number or ``"auto"``).

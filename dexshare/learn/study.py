@@ -88,6 +88,7 @@ class StudyConfig:
         reset_time_s: operator time per attempt for the reset [s].
         seed: base seed.
         obs_horizon: states the agent is conditioned on (:data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`).
+        gamma_map: ``steps`` (k = round(γ K)) or ``share`` (k leaves the human 1 − γ; ``JointLearningConfig``).
 
     """
 
@@ -104,6 +105,7 @@ class StudyConfig:
     reset_time_s: float = RESET_TIME_S
     seed: int = 0
     obs_horizon: int = AGENT_OBS_HORIZON
+    gamma_map: str = "steps"
 
     def __post_init__(self) -> None:
         if self.operator not in OPERATORS:
@@ -145,6 +147,7 @@ class StudyConfig:
             eval_episodes=self.eval_episodes,
             seed=self.seed,
             obs_horizon=self.obs_horizon,
+            gamma_map=self.gamma_map,
         )
 
     def to_dict(self) -> dict[str, Any]:
