@@ -370,3 +370,46 @@ def test_missing_chromium_is_an_actionable_error(tmp_path, monkeypatch):
     page.write_text("<html></html>")
     with pytest.raises(MissingDependencyError, match="apt-get install chromium"):
         browser.screenshot(page, tmp_path / "p.png")
+
+
+def test_screenshot_kills_a_hung_chromium_with_its_children_and_retries(tmp_path):
+    """A browser that hangs on its first run (as headless Chromium's virtual-time screenshot now and then does)."""
+    import stat
+    import time
+    from pathlib import Path
+
+    from PIL import Image
+
+    from dexshare.errors import BrowserError
+    from dexshare.viz import browser
+
+    Image.new("RGB", (4, 4), (0, 200, 200)).save(tmp_path / "real.png")
+    fake = tmp_path / "hangs-once"
+    fake.write_text(
+        "#!/bin/sh\n"
+        f'n=$(cat "{tmp_path}/runs" 2>/dev/null || echo 0); echo $((n + 1)) > "{tmp_path}/runs"\n'
+        f'if [ "$n" = 0 ]; then sleep 600 & echo $! > "{tmp_path}/child"; sleep 600; fi\n'
+        'for a in "$@"; do case "$a" in --screenshot=*) cp "'
+        + str(tmp_path)
+        + '/real.png" "${a#--screenshot=}";; esac; done\n'
+    )
+    fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
+    page = tmp_path / "p.html"
+    page.write_text("<html></html>")
+    shot = browser.screenshot(page, tmp_path / "p.png", chromium=str(fake), timeout=4.0, attempts=2)
+    assert shot.is_file() and (tmp_path / "runs").read_text().strip() == "2"
+    child = int((tmp_path / "child").read_text())
+
+    def alive(pid: int) -> bool:  # a zombie (killed, not yet reaped by its new parent) counts as dead
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+        except FileNotFoundError:
+            return False
+
+    deadline = time.monotonic() + 5.0
+    while alive(child) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not alive(child)  # the hung run's child process was killed with it
+    (tmp_path / "runs").unlink()
+    with pytest.raises(BrowserError, match="1 attempts"):
+        browser.screenshot(page, tmp_path / "p2.png", chromium=str(fake), timeout=1.0, attempts=1)

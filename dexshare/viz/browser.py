@@ -25,6 +25,8 @@ CHROMIUM_FLAGS = (
     "--disable-sync",
     "--hide-scrollbars",
     "--mute-audio",
+    # without it the virtual-time screenshot of an animated page sometimes never finishes (see screenshot())
+    "--run-all-compositor-stages-before-draw",
 )
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 
@@ -48,15 +50,21 @@ def screenshot(
     size: tuple[int, int] = (1280, 720),
     virtual_time_ms: int = 4000,
     timeout: float = 180.0,
+    attempts: int = 3,
     chromium: str | None = None,
 ) -> Path:
     """Render the HTML file ``page`` in headless Chromium and save a ``size`` (width, height) PNG to ``png``.
 
     ``virtual_time_ms`` is the page time Chromium lets pass before the shot (animations advance in it).
+    Headless Chromium's virtual-time screenshot of an animated page now and then never finishes: measured
+    here on the ``viz demo`` page, 2 runs in 6 hung without ``--run-all-compositor-stages-before-draw`` (the
+    others took 3-5 s) and none of 16 with it (2.6-8.8 s). As a safety net ``timeout`` [s] is split over up to
+    ``attempts`` runs, each in a fresh profile; a run that overstays its share is killed with all its child
+    processes and tried again.
 
     Raises:
         MissingDependencyError: no Chromium found (Debian: ``apt-get install chromium``).
-        BrowserError: Chromium failed, timed out, or wrote no image.
+        BrowserError: Chromium failed, timed out in every attempt, or wrote no image.
 
     """
     exe = chromium or find_chromium()
@@ -64,33 +72,53 @@ def screenshot(
         raise MissingDependencyError(
             "chromium", "install it (Debian: apt-get install chromium) or set DEXSHARE_CHROMIUM"
         )
+    if not isinstance(attempts, int) or isinstance(attempts, bool) or attempts < 1:
+        raise InvalidViewInputError("attempts", attempts, "an integer >= 1")
     page = Path(page).resolve()
     if not page.is_file():
         raise InvalidViewInputError("page", str(page), "an existing HTML file")
     png = Path(png).resolve()
     png.parent.mkdir(parents=True, exist_ok=True)
-    if png.exists():
-        png.unlink()
-    with tempfile.TemporaryDirectory(prefix="dexshare-chromium-") as profile:
-        cmd = [
-            exe,
-            *CHROMIUM_FLAGS,
-            f"--user-data-dir={profile}",
-            f"--window-size={size[0]},{size[1]}",
-            f"--virtual-time-budget={int(virtual_time_ms)}",
-            f"--screenshot={png}",
-            page.as_uri(),
-        ]
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
-        except subprocess.TimeoutExpired as exc:
-            raise BrowserError(f"chromium did not finish within {timeout:.0f} s rendering {page}") from exc
-    if proc.returncode != 0 or not png.is_file():
-        raise BrowserError(
-            f"chromium exited with {proc.returncode} and {'no' if not png.is_file() else 'an'} image for {page}: "
-            f"{(proc.stderr or proc.stdout)[-1500:]}"
-        )
-    return png
+    per_attempt = timeout / attempts
+    for _ in range(attempts):
+        if png.exists():
+            png.unlink()
+        with tempfile.TemporaryDirectory(prefix="dexshare-chromium-") as profile:
+            cmd = [
+                exe,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={profile}",
+                f"--window-size={size[0]},{size[1]}",
+                f"--virtual-time-budget={int(virtual_time_ms)}",
+                f"--screenshot={png}",
+                page.as_uri(),
+            ]
+            proc = subprocess.Popen(
+                cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+            )
+            try:
+                out, err = proc.communicate(timeout=per_attempt)
+            except subprocess.TimeoutExpired:
+                _kill_group(proc)
+                continue
+        if proc.returncode != 0 or not png.is_file():
+            raise BrowserError(
+                f"chromium exited with {proc.returncode} and {'no' if not png.is_file() else 'an'} image for "
+                f"{page}: {(err or out)[-1500:]}"
+            )
+        return png
+    raise BrowserError(f"chromium did not finish rendering {page} in {attempts} attempts of {per_attempt:.0f} s each")
+
+
+def _kill_group(proc: subprocess.Popen[str]) -> None:
+    """Kill a timed-out Chromium and every process it started (its own session), then reap it."""
+    import signal
+
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        proc.kill()
+    proc.communicate()
 
 
 @dataclass(frozen=True)
