@@ -41,6 +41,7 @@ def human_influence(
     delta: float | np.ndarray | None = None,
     draws: int = 5,
     seed: int = 0,
+    components: int | None = None,
 ) -> np.ndarray:
     """Mean ∂a_s/∂a_h of each action component at ``gamma`` (1 − γ for linear blending); see the module docstring.
 
@@ -52,9 +53,10 @@ def human_influence(
         delta: perturbation per component: a scalar or (D,) [action units]; default :func:`default_delta`.
         draws: noise draws per state (the same draws on both sides of the difference).
         seed: seeds the draws.
+        components: only the first C components (e.g. 6: the wrist motion); ``None``: all D.
 
     Returns:
-        (D,) the mean derivative of each shared-action component with respect to the same human component.
+        (C,) the mean derivative of each shared-action component with respect to the same human component.
 
     """
     s = np.asarray(states, dtype=np.float64)
@@ -69,9 +71,12 @@ def human_influence(
     d = default_delta(blender, D) if delta is None else np.broadcast_to(np.asarray(delta, dtype=np.float64), (D,))
     if not np.all(np.isfinite(d)) or np.any(d <= 0):
         raise InvalidFieldError("delta", delta, "a positive perturbation per action component")
-    total = np.zeros(D)
+    C = D if components is None else components
+    if isinstance(C, bool) or not isinstance(C, int) or not 1 <= C <= D:
+        raise InvalidFieldError("components", components, f"None or an integer in 1..{D}")
+    total = np.zeros(C)
     for i in range(s.shape[0]):
-        for j in range(D):
+        for j in range(C):
             e = np.zeros(D)
             e[j] = d[j]
             for r in range(draws):
@@ -101,8 +106,8 @@ def share_table(
     table = np.empty(K + 1)
     table[0], table[K] = 1.0, 0.0
     for k in range(1, K):
-        inf = human_influence(blender, states, actions, k / K, draws=draws, seed=seed)
-        table[k] = float(np.mean(inf[:components]))
+        inf = human_influence(blender, states, actions, k / K, draws=draws, seed=seed, components=components)
+        table[k] = float(np.mean(inf))
     table = np.minimum.accumulate(np.clip(table, 0.0, 1.0))
     table[K] = 0.0
     return table
