@@ -18,6 +18,7 @@ import click
 import numpy as np
 
 from dexshare.cli._util import dexshare_errors, print_json
+from dexshare.cli.learn import OPERATOR_CHOICES, loop_options
 
 # The default demo: chosen so that the whole run takes <= 5 minutes on 2 cores (README "Quick start").
 DEMO_TASK = "gripper_drawer"
@@ -113,20 +114,9 @@ def _ratio(a: float | None, b: float | None) -> float | None:
 
 @click.command()
 @click.option("--task", default=DEMO_TASK, show_default=True, help="Simulated task (dexshare tasks).")
-@click.option(
-    "--operator",
-    type=click.Choice(["expert", "noisy_expert", "simulated_human"]),
-    default=DEMO_OPERATOR,
-    show_default=True,
-)
+@click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default=DEMO_OPERATOR, show_default=True)
 @click.option("--skill", default=DEMO_SKILL, show_default=True, help="Operator skill level (expert, novice).")
-@click.option("--rounds", default=3, show_default=True, help="Rounds, round 0 (gamma 0) included.")
-@click.option("--episodes", default=10, show_default=True, help="Attempts per round.")
-@click.option("--gamma", default="0.5", show_default=True, help="Assisted gamma in (0, 1] or 'auto'.")
-@click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per evaluated gamma.")
-@click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000).")
-@click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: the agent's 2000).")
-@click.option("--seed", default=0, show_default=True)
+@loop_options
 @click.option("--quick", is_flag=True, help="Tiny sizes (a smoke run in well under a minute; figures meaningless).")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder (default runs/demo-<time>).")
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as one JSON line.")

@@ -10,6 +10,7 @@ from typing import Any
 import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json
+from dexshare.learn.loop import AGENT_OBS_HORIZON, GAMMA_MAPS
 
 OPERATOR_CHOICES = ("expert", "noisy_expert", "simulated_human")
 
@@ -35,6 +36,22 @@ def single_core() -> None:
     import torch  # noqa: F401  (one_core limits the threads of an already imported torch)
 
     one_core()
+
+
+def loop_options(command: Any) -> Any:
+    """The options of Algorithm 1 that ``study`` and ``demo`` share: rounds, attempts, γ, evaluation, training, seed."""
+    options = (
+        click.option("--rounds", default=3, show_default=True, help="Rounds, round 0 (gamma 0) included."),
+        click.option("--episodes", default=10, show_default=True, help="Attempts per round."),
+        click.option("--gamma", default="0.5", show_default=True, help="Assisted gamma in (0, 1] or 'auto'."),
+        click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per evaluated gamma."),
+        click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000)."),
+        click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: the agent's 2000)."),
+        click.option("--seed", default=0, show_default=True),
+    )
+    for option in reversed(options):
+        command = option(command)
+    return command
 
 
 def _stderr_log(line: str) -> None:
@@ -179,19 +196,16 @@ def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed:
 @click.option("--task", default="gripper_drawer", show_default=True)
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
 @click.option("--skills", default="novice,expert", show_default=True, help="Comma-separated skill levels.")
-@click.option("--rounds", default=3, show_default=True, help="Rounds, round 0 (gamma 0) included.")
-@click.option("--episodes", default=10, show_default=True, help="Attempts per round.")
-@click.option("--gamma", default="0.5", show_default=True, help="Assisted gamma in (0, 1] or 'auto'.")
-@click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per gamma and round.")
-@click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: 10000).")
-@click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: 2000).")
-@click.option("--seed", default=0, show_default=True)
+@loop_options
 @click.option(
-    "--obs-horizon", default=2, show_default=True, help="States the agent is conditioned on (1: the current one)."
+    "--obs-horizon",
+    default=AGENT_OBS_HORIZON,
+    show_default=True,
+    help="States the agent is conditioned on (1: the current one).",
 )
 @click.option(
     "--gamma-map",
-    type=click.Choice(["steps", "share"]),
+    type=click.Choice(GAMMA_MAPS),
     default="steps",
     show_default=True,
     help="k = round(gamma K) (steps), or the k that leaves the human 1 - gamma, measured per agent (share).",
@@ -369,7 +383,7 @@ def bench_loop(
     import numpy as np
 
     from dexshare.agents import DiffusionAgent, DiffusionConfig
-    from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender
+    from dexshare.blend import DiffusionBlender, IdentityBlender
     from dexshare.learn.dataset import DatasetWriter, DexshareDataset
     from dexshare.learn.lerobot_format import dexshare_features
     from dexshare.learn.loop import build_operator, valid_training_data
@@ -378,64 +392,61 @@ def bench_loop(
     single_core()
     task = make(task_name)
     op = build_operator(operator, task, skill=skill)
-    rows = []
+    spec = task.spec
+    feats = dexshare_features(task.obs_size, task.action_size)
+
+    def timed(root: str, label: str, blender: Any, g: float) -> dict[str, Any]:
+        parts = {"operator": 0.0, "blend": 0.0, "sim": 0.0, "record": 0.0}
+        steps = 0
+        with DatasetWriter(root, fps=round(spec.control_hz), features=feats) as w:
+            for e in range(episodes):
+                obs, info = task.reset(seed=e)
+                op.reset(e)
+                blender.reset()
+                rng = np.random.default_rng(e)
+                while True:
+                    t0 = time.perf_counter()
+                    out = op.act(obs, info)
+                    t1 = time.perf_counter()
+                    a_s = blender.blend(out.action, obs, g, rng=rng).action
+                    t2 = time.perf_counter()
+                    w.add_frame(
+                        {
+                            "observation.state": obs,
+                            "action": a_s,
+                            "action.human": out.action,
+                            "gamma": g,
+                            "observation.hand_keypoints": out.hand_keypoints,
+                        }
+                    )
+                    t3 = time.perf_counter()
+                    obs, _, term, trunc, info = task.step(a_s)
+                    t4 = time.perf_counter()
+                    parts["operator"] += t1 - t0
+                    parts["blend"] += t2 - t1
+                    parts["record"] += t3 - t2
+                    parts["sim"] += t4 - t3
+                    steps += 1
+                    if term or trunc:
+                        break
+                t5 = time.perf_counter()
+                w.end_episode(task=spec.description, success=bool(info["success"]), mode=label, operator=operator)
+                parts["record"] += time.perf_counter() - t5
+        total = sum(parts.values())
+        return {
+            "setting": label,
+            "gamma": g,
+            "steps": steps,
+            "steps_per_s": round(steps / total, 1),
+            **{f"ms_per_step_{k}": round(v / steps * 1e3, 3) for k, v in parts.items()},
+        }
+
     with tempfile.TemporaryDirectory() as tmp:
-        spec = task.spec
-        feats = dexshare_features(task.obs_size, task.action_size)
-        settings: list[tuple[str, Any, float]] = [("human", IdentityBlender(task.action_size), 0.0)]
-        for i in range(2):
-            label, blender, g = settings[i] if i < len(settings) else settings[-1]
-            parts = {"operator": 0.0, "blend": 0.0, "sim": 0.0, "record": 0.0}
-            steps = 0
-            with DatasetWriter(f"{tmp}/{label}", fps=round(spec.control_hz), features=feats) as w:
-                for e in range(episodes):
-                    obs, info = task.reset(seed=e)
-                    op.reset(e)
-                    blender.reset()
-                    rng = np.random.default_rng(e)
-                    while True:
-                        t0 = time.perf_counter()
-                        out = op.act(obs, info)
-                        t1 = time.perf_counter()
-                        a_s = blender.blend(out.action, obs, FixedRatio(g).gamma, rng=rng).action
-                        t2 = time.perf_counter()
-                        w.add_frame(
-                            {
-                                "observation.state": obs,
-                                "action": a_s,
-                                "action.human": out.action,
-                                "gamma": g,
-                                "observation.hand_keypoints": out.hand_keypoints,
-                            }
-                        )
-                        t3 = time.perf_counter()
-                        obs, _, term, trunc, info = task.step(a_s)
-                        t4 = time.perf_counter()
-                        parts["operator"] += t1 - t0
-                        parts["blend"] += t2 - t1
-                        parts["record"] += t3 - t2
-                        parts["sim"] += t4 - t3
-                        steps += 1
-                        if term or trunc:
-                            break
-                    t5 = time.perf_counter()
-                    w.end_episode(task=spec.description, success=bool(info["success"]), mode=label, operator=operator)
-                    parts["record"] += time.perf_counter() - t5
-            total = sum(parts.values())
-            rows.append(
-                {
-                    "setting": label,
-                    "gamma": g,
-                    "steps": steps,
-                    "steps_per_s": round(steps / total, 1),
-                    **{f"ms_per_step_{k}": round(v / steps * 1e3, 3) for k, v in parts.items()},
-                }
-            )
-            if i == 0:
-                s, a, ends, _ = valid_training_data(DexshareDataset(f"{tmp}/human"))
-                agent = DiffusionAgent(DiffusionConfig())
-                agent.fit(s, a, ends, steps=train_steps)
-                settings.append(("shared", DiffusionBlender(agent), float(gamma)))
+        rows = [timed(f"{tmp}/human", "human", IdentityBlender(task.action_size), 0.0)]
+        s, a, ends, _ = valid_training_data(DexshareDataset(f"{tmp}/human"))
+        agent = DiffusionAgent(DiffusionConfig())
+        agent.fit(s, a, ends, steps=train_steps)
+        rows.append(timed(f"{tmp}/shared", "shared", DiffusionBlender(agent), float(gamma)))
     result = {"task": task_name, "operator": f"{operator}:{skill}", "episodes": episodes, "results": rows}
     if as_json:
         print_json(result)
