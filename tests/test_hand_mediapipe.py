@@ -244,3 +244,74 @@ def test_camera_that_does_not_open_is_an_error(model):
         assert est.kind == "camera"
         with pytest.raises(VideoSourceError, match="camera 57 at frame 0: cannot be opened"):
             next(iter(est.frames()))
+
+
+# ------------------------------------------------------------------------------------------ direct C call
+def _estimates(est: MediaPipeHandEstimator, frames) -> list:
+    out = []
+    for i, t, rgb in frames:
+        f = est.estimate(rgb, t, i)
+        out.append(None if f.keypoints is None else (f.keypoints.positions, f.keypoints.side, f.info["hands"]))
+    return out
+
+
+@pytest.mark.parametrize("mode", ["video", "image"])
+def test_direct_call_equals_the_public_api_bit_for_bit(model, first_frames, mode):
+    direct = MediaPipeHandEstimator(None, model_path=str(model), mode=mode)
+    public = MediaPipeHandEstimator(None, model_path=str(model), mode=mode)
+    public.direct = None
+    try:
+        assert direct.direct is not None, "mediapipe 1.2.3's internals moved: DirectDetect no longer attaches"
+        a, b = _estimates(direct, first_frames[:20]), _estimates(public, first_frames[:20])
+    finally:
+        direct.close()
+        public.close()
+    assert all(x is not None for x in a)
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x[0], y[0])
+        assert x[1:] == y[1:]
+
+
+def test_pipeline_frames_take_pending_results_in_order(video, model):
+    from dexshare.hand.mediapipe_estimator import PendingResult
+
+    with MediaPipeHandEstimator(video, model_path=str(model), max_frames=15) as est:
+        streamed = [(f.index, f.keypoints.positions) for f in est.frames()]
+    public = MediaPipeHandEstimator(None, model_path=str(model), mode="video")
+    public.direct = None
+    try:
+        frames = [item for _, item in zip(range(15), read_video(video), strict=False)]
+        expected = _estimates(public, frames)
+    finally:
+        public.close()
+    assert [i for i, _ in streamed] == list(range(15))
+    for (_, pos), exp in zip(streamed, expected, strict=True):
+        np.testing.assert_array_equal(pos, exp[0])
+    # a pending result converts once, and a dropped one is freed without being taken
+    est = MediaPipeHandEstimator(None, model_path=str(model), mode="video")
+    try:
+        import mediapipe as mp
+
+        image = mp.Image(image_format=mp.ImageFormat.SRGB, data=np.ascontiguousarray(frames[0][2]))
+        pending = est.direct(image, 1, convert=False)
+        assert isinstance(pending, PendingResult)
+        assert len(pending.take().hand_landmarks) == 1
+        with pytest.raises(RuntimeError, match="twice"):
+            pending.take()
+        del pending
+        dropped = est.direct(image, 2, convert=False)
+        del dropped
+    finally:
+        est.close()
+    with pytest.raises(VideoSourceError, match="closed"):
+        est.direct(image, 3)
+
+
+def test_direct_call_falls_back_to_the_public_api_where_internals_differ():
+    from dexshare.hand.mediapipe_estimator import DirectDetect
+
+    class NotMediapipe123:
+        _handle = None
+
+    assert DirectDetect.attach(NotMediapipe123(), video=True) is None
+    assert DirectDetect.attach(object(), video=False) is None

@@ -28,6 +28,27 @@ def test_roundtrip_every_hand(robot):
     assert np.mean(errs) < 0.5e-3, errs
 
 
+@pytest.mark.parametrize("robot", ["allegro_right", "allegro_left"])
+def test_dexpilot_roundtrip_is_exact_where_no_pinch_is_projected(robot):
+    rt = load_retargeter(robot, "dexpilot")
+    rng = np.random.default_rng(1)
+    free, projected = [], 0
+    for _ in range(30):
+        q_true = rt.robot.random_q(rng)
+        human = rt.human_keypoints_for(q_true)
+        rt.reset()
+        for _ in range(8):
+            res = rt.retarget(human)
+            assert rt.robot.within_limits(res.q, tol=0.0)
+        err = np.linalg.norm(rt.fingertip_positions(res.q) - rt.fingertip_positions(q_true), axis=1).mean()
+        if any(res.info["pinch"].values()):
+            projected += 1  # a thumb-finger pair within pinch_on_m is moved to contact, by design
+        else:
+            free.append(err)
+    assert len(free) >= 20 and projected >= 1
+    assert np.mean(free) < 0.5e-3, free
+
+
 @pytest.mark.parametrize("method", ["position", "dexpilot"])
 def test_other_methods_track_human_hand(method):
     rt = load_retargeter("human_hand", method)

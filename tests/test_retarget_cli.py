@@ -100,3 +100,4 @@ def test_bench_video_json(hand_video_file, hand_model_file):
     row = json.loads(result.output.strip().splitlines()[-1])
     assert row["frames"] == 30 and row["detected_ratio"] == 1.0
     assert row["fps_raw_mediapipe"] > 0 and row["fps_pipeline"] > 0
+    assert row["fps_raw_mediapipe"] == max(row["fps_raw_public_api"], row["fps_raw_direct"])

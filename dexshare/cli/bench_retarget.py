@@ -22,7 +22,7 @@ def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> di
         iters.append(res.info["iterations"])
         violations += int(not robot.within_limits(res.q, tol=0.0))
     rng = np.random.default_rng(0)
-    first, held = [], []
+    first, held, projected = [], [], []
     for _ in range(roundtrip_samples):
         q_true = robot.random_q(rng)
         human = rt.human_keypoints_for(q_true)
@@ -35,7 +35,9 @@ def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> di
             if j == 0:
                 first.append(err)
         held.append(err)
+        projected.append(any(res.info.get("pinch", {}).values()))  # DexPilot moved a pair's target to a pinch
     ms = np.array(times) * 1e3
+    free = [e for e, p in zip(held, projected, strict=True) if not p]
     return {
         "median_ms": round(float(np.median(ms)), 4),
         "p95_ms": round(float(np.percentile(ms, 95)), 4),
@@ -43,6 +45,9 @@ def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> di
         "roundtrip_mean_mm": round(float(np.mean(held)) * 1e3, 4),
         "roundtrip_max_mm": round(float(np.max(held)) * 1e3, 4),
         "roundtrip_first_frame_mean_mm": round(float(np.mean(first)) * 1e3, 4),
+        "roundtrip_pinch_projected": int(sum(projected)),
+        "roundtrip_unprojected_mean_mm": round(float(np.mean(free)) * 1e3, 4) if free else None,
+        "roundtrip_unprojected_max_mm": round(float(np.max(free)) * 1e3, 4) if free else None,
         "tip_vector_error_mm": round(float(np.mean(tip_err)) * 1e3, 3),
         "joint_limit_violations": violations,
     }

@@ -1,7 +1,10 @@
 """``dexshare bench video``: MediaPipe alone vs the whole pipeline on the same video frames, in the same run.
 
-- ``fps_raw_mediapipe``: frames / time spent inside ``HandLandmarker.detect_for_video`` alone (a fresh landmarker,
-  the frames decoded beforehand one at a time, decoding not timed).
+- ``fps_raw_mediapipe``: frames / time spent inside MediaPipe's detection alone (a fresh landmarker, the frames
+  decoded beforehand one at a time, decoding not timed), the faster of two ways of calling it, each measured:
+  ``fps_raw_public_api`` (the public ``HandLandmarker.detect_for_video``) and ``fps_raw_direct`` (the same C
+  function and result conversion without mediapipe's thread dispatcher, as the estimator calls it:
+  ``dexshare.hand.mediapipe_estimator.DirectDetect``).
 - ``fps_pipeline``: frames / wall time of decode (a background thread) + MediaPipe inference (a second one) +
   keypoint conversion, filter, retarget and guard (the consuming threads), from the first frame asked for to the
   last step (model loading not counted).
@@ -10,10 +13,11 @@
   ``fps_raw_mediapipe`` when decoding competes with inference for the cores); ``fps_decode``: frames / time of
   decoding + colour conversion alone (raw pass).
 
-``--repeats`` alternates the two passes and reports the best of each (other processes on the machine slow
-either pass at random), ``ratio`` = best pipeline / best raw, and ``ratio_per_repeat`` (each pipeline pass over
-the raw pass just before it). BLAS is held to one thread (``one_core``); MediaPipe's own inference threads and the
-decoder thread are not restricted (the pipeline's point is to overlap decoding with inference).
+``--repeats`` alternates the raw passes and the pipeline pass and reports the best of each (other processes on
+the machine slow any pass at random), ``ratio`` = best pipeline / best raw, and ``ratio_per_repeat`` (each
+pipeline pass over the faster raw pass just before it). BLAS is held to one thread (``one_core``); MediaPipe's
+own inference threads and the decoder thread are not restricted (the pipeline's point is to overlap decoding
+with inference).
 """
 
 from __future__ import annotations
@@ -26,11 +30,16 @@ import click
 from dexshare.cli._util import dexshare_errors, one_core, print_json
 
 
-def raw_pass(video: str, model: str | None, max_frames: int | None) -> tuple[int, float, float]:
-    """``(frames, seconds inside detect_for_video, seconds decoding)`` for MediaPipe alone on the video's frames."""
+def raw_pass(video: str, model: str | None, max_frames: int | None, public: bool = False) -> tuple[int, float, float]:
+    """``(frames, seconds inside detection, seconds decoding)`` for MediaPipe alone on the video's frames.
+
+    ``public=True`` calls the public ``detect_for_video``; else the estimator's direct call (when available).
+    """
     from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator, read_video
 
     est = MediaPipeHandEstimator(None, model_path=model, mode="video")
+    if public:
+        est.direct = None
     n = 0
     decode_s = 0.0
     frames = read_video(video)
@@ -104,15 +113,19 @@ def bench_video(
 ) -> None:
     """Video pipeline vs MediaPipe alone: fps_raw_mediapipe, fps_pipeline, detected_ratio."""
     one_core()
-    best_raw = 0.0
+    best_raw = best_public = best_direct = 0.0
     best: dict[str, float | int] = {}
     frames = 0
     ratios = []
     best_decode = 0.0
     for _ in range(max(1, repeats)):
+        frames, public_s, _ = raw_pass(video, model, max_frames, public=True)
         frames, raw_s, decode_s = raw_pass(video, model, max_frames)
         best_decode = max(best_decode, frames / decode_s if decode_s > 0 else 0.0)
-        raw_fps = frames / raw_s if raw_s > 0 else 0.0
+        public_fps = frames / public_s if public_s > 0 else 0.0
+        direct_fps = frames / raw_s if raw_s > 0 else 0.0
+        best_public, best_direct = max(best_public, public_fps), max(best_direct, direct_fps)
+        raw_fps = max(public_fps, direct_fps)
         best_raw = max(best_raw, raw_fps)
         run = pipeline_pass(video, robot, method, model, max_frames, overlap)
         ratios.append(round(float(run["fps"]) / raw_fps, 3) if raw_fps else 0.0)
@@ -124,6 +137,8 @@ def bench_video(
         "method": method,
         "frames": frames,
         "fps_raw_mediapipe": round(best_raw, 2),
+        "fps_raw_public_api": round(best_public, 2),
+        "fps_raw_direct": round(best_direct, 2),
         "fps_pipeline": round(float(best["fps"]), 2),
         "ratio": round(float(best["fps"]) / best_raw, 3) if best_raw else 0.0,
         "ratio_per_repeat": ratios,

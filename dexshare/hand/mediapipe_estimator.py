@@ -38,8 +38,10 @@ camera index that does not open raises it too (never an empty stream).
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
+import threading
 import time
 from collections.abc import Generator, Iterable, Iterator
 from dataclasses import dataclass
@@ -325,6 +327,9 @@ class MediaPipeHandEstimator(HandEstimator):
             min_tracking_confidence=c.min_tracking_confidence,
         )
         self._landmarker: Any = vision.HandLandmarker.create_from_options(opts)
+        #: MediaPipe's C detection call made from the calling thread (see :class:`DirectDetect`), or ``None``
+        #: where this mediapipe build lacks the internals it needs (then the public ``detect*`` methods are used).
+        self.direct = DirectDetect.attach(self._landmarker, video=mode == "video")
         self._last_ms = -1
         self._prefetch: list[Prefetch] | None = None
         self._K_cache: dict[tuple[int, int], np.ndarray] = {}
@@ -359,6 +364,8 @@ class MediaPipeHandEstimator(HandEstimator):
         self._prefetch = [detected, decoded]
         try:
             for index, t, width, height, result in detected:
+                if isinstance(result, PendingResult):
+                    result = result.take()
                 yield self._frame(result, width, height, t, index)
         finally:
             detected.close()
@@ -370,7 +377,7 @@ class MediaPipeHandEstimator(HandEstimator):
         for n, (index, t, rgb, image) in enumerate(decoded):
             if limit is not None and n >= limit:
                 return
-            yield index, t, rgb.shape[1], rgb.shape[0], self._detect(rgb, t, index, image)
+            yield index, t, rgb.shape[1], rgb.shape[0], self._detect(rgb, t, index, image, convert=False)
 
     def estimate(self, rgb: np.ndarray, timestamp: float, index: int = 0) -> HandFrame:
         """Estimate the hand in one RGB image (H, W, 3) uint8 taken at ``timestamp`` [s].
@@ -382,8 +389,12 @@ class MediaPipeHandEstimator(HandEstimator):
         result = self._detect(arr, timestamp, index, None)
         return self._frame(result, arr.shape[1], arr.shape[0], timestamp, index)
 
-    def _detect(self, rgb: np.ndarray, timestamp: float, index: int, image: Any) -> Any:
-        """MediaPipe's raw result for one frame (``image``: its ``mp.Image``, built here when ``None``)."""
+    def _detect(self, rgb: np.ndarray, timestamp: float, index: int, image: Any, convert: bool = True) -> Any:
+        """MediaPipe's raw result for one frame (``image``: its ``mp.Image``, built here when ``None``).
+
+        ``convert=False`` (the pipeline's inference thread) may return a :class:`PendingResult` to be taken by the
+        thread that converts it; :attr:`detect_seconds` then excludes that conversion.
+        """
         import mediapipe as mp
 
         arr = np.asarray(rgb)
@@ -405,7 +416,12 @@ class MediaPipeHandEstimator(HandEstimator):
                     )
                 ms = self._last_ms + 1
             self._last_ms = ms
-            result = self._landmarker.detect_for_video(image, ms)
+            if self.direct is not None:
+                result = self.direct(image, ms, convert=convert)
+            else:
+                result = self._landmarker.detect_for_video(image, ms)
+        elif self.direct is not None:
+            result = self.direct(image, convert=convert)
         else:
             result = self._landmarker.detect(image)
         self.detect_seconds += time.perf_counter() - t0
@@ -471,13 +487,122 @@ class MediaPipeHandEstimator(HandEstimator):
         self._prefetch = None
         lm, self._landmarker = self._landmarker, None
         if lm is not None:
-            lm.close()
+            if self.direct is not None:
+                with self.direct.lock:  # never free the landmarker under a detection still running in a thread
+                    self.direct.closed = True
+                    lm.close()
+            else:
+                lm.close()
 
     def __del__(self) -> None:  # mediapipe's own __del__ fails at interpreter exit; close while we still can
         try:
             self.close()
         except Exception:
             pass
+
+
+class DirectDetect:
+    """MediaPipe's C detection function called from the calling thread, without mediapipe's ``SerialDispatcher``.
+
+    mediapipe 1.2.3 sends every C call of a task (``detect_for_video``, then ``CloseResult``) to a one-worker
+    ``ThreadPoolExecutor`` and waits for its future. Each call is then two thread hand-offs, and every hand-off
+    must take the GIL. When another thread runs Python (the pipeline's decode glue, keypoint conversion and
+    retargeting), each wait can last up to the interpreter's switch interval (5 ms). So one detection that takes
+    10 ms alone took 36 ms beside one busy Python thread. Through this class, with the same C function, arguments
+    and result conversion, it took 14.6 ms (one GIL re-acquisition is left, after the C call returns).
+
+    Same results bit for bit: ``tests/test_mediapipe.py`` compares it with the public ``detect_for_video``. It relies on
+    three private names of mediapipe 1.2.3 (pinned in ``pyproject.toml``): ``HandLandmarker._lib._lib`` (the
+    ``ctypes.CDLL``), ``HandLandmarker._handle`` and ``hand_landmarker.MpHandLandmarkerResultC``. :meth:`attach`
+    returns ``None`` when any of them is missing, and the estimator then uses the public methods.
+
+    One estimator's detections are serialised by :attr:`lock`, which :meth:`MediaPipeHandEstimator.close` also
+    takes, so the landmarker is never freed while one of its detections is running.
+    """
+
+    def __init__(self, landmarker: Any, video: bool) -> None:
+        from mediapipe.tasks.python.core import mediapipe_c_utils
+        from mediapipe.tasks.python.vision import hand_landmarker as hl
+
+        lib = landmarker._lib._lib
+        self._handle = landmarker._handle
+        self._fn = lib.MpHandLandmarkerDetectForVideo if video else lib.MpHandLandmarkerDetectImage
+        self._close_result = lib.MpHandLandmarkerCloseResult
+        self._free_error = lib.MpErrorFree
+        self._result_type = hl.MpHandLandmarkerResultC
+        self._from_ctypes = hl.HandLandmarkerResult.from_ctypes
+        self._to_exception = mediapipe_c_utils.convert_to_exception
+        self.video = video
+        self.lock = threading.Lock()
+        self.closed = False
+
+    @classmethod
+    def attach(cls, landmarker: Any, video: bool) -> DirectDetect | None:
+        """A direct caller for ``landmarker``, or ``None`` where mediapipe's internals differ from 1.2.3's."""
+        try:
+            direct = cls(landmarker, video)
+        except (AttributeError, ImportError):
+            return None
+        if not isinstance(direct._handle, ctypes.c_void_p) or not direct._fn.argtypes:
+            return None  # not registered the way 1.2.3 registers it: keep the public path
+        return direct
+
+    def __call__(self, image: Any, timestamp_ms: int | None = None, *, convert: bool = True) -> Any:
+        """``HandLandmarkerResult`` for ``image`` (VIDEO mode: at ``timestamp_ms``), as the public method gives.
+
+        ``convert=False`` returns a :class:`PendingResult` instead: the C result, converted to Python (and freed)
+        by its ``take()`` in whichever thread needs it, so that the inference thread runs no Python beyond the call.
+        """
+        result = self._result_type()
+        error = ctypes.c_char_p()
+        with self.lock:
+            if self.closed:
+                raise VideoSourceError("(closed)", "the estimator was closed; create a new one", frame=0)
+            if self.video:
+                status = self._fn(
+                    self._handle,
+                    image._image_ptr,
+                    None,
+                    int(timestamp_ms or 0),
+                    ctypes.byref(result),
+                    ctypes.byref(error),
+                )
+            else:
+                status = self._fn(self._handle, image._image_ptr, None, ctypes.byref(result), ctypes.byref(error))
+        try:
+            exc = self._to_exception(status, error)
+        finally:
+            if error.value is not None:
+                self._free_error(error)
+        if exc is not None:
+            raise exc
+        pending = PendingResult(self, result)
+        return pending.take() if convert else pending
+
+
+class PendingResult:
+    """A detection's C result not yet converted: :meth:`take` converts and frees it; dropped untaken, it is freed."""
+
+    __slots__ = ("_c", "_direct")
+
+    def __init__(self, direct: DirectDetect, c_result: Any) -> None:
+        self._direct = direct
+        self._c: Any = c_result
+
+    def take(self) -> Any:
+        """The ``HandLandmarkerResult`` (once: the C memory is freed here)."""
+        c, self._c = self._c, None
+        if c is None:
+            raise RuntimeError("PendingResult.take() called twice")
+        try:
+            return self._direct._from_ctypes(c)
+        finally:
+            self._direct._close_result(ctypes.byref(c))
+
+    def __del__(self) -> None:
+        c, self._c = getattr(self, "_c", None), None
+        if c is not None:
+            self._direct._close_result(ctypes.byref(c))
 
 
 def _chain_first(

@@ -160,16 +160,23 @@ class HandRetargeter(Retargeter):
 
         The inverse of the keypoint mapping, for round-trip tests: the ``human_hand`` model's neutral keypoints,
         with every keypoint that has a robot frame replaced by the robot frame mapped back to the human side.
+        ``vector`` keeps the human model's finger bases (its terms are relative to them); ``dexpilot`` also maps
+        the finger bases back from the robot's (``position``'s offset), so that its fingertip-to-fingertip
+        vectors agree with the per-finger ones. A DexPilot pair whose tips come within ``pinch_on_m`` is still
+        projected to a pinch, by design, and is then not reached exactly.
         """
         human = _human_model_keypoints().copy()
         P = self.solver.points(self.robot.check_q(q))
         frames = self.terms.frames
+        back = self.R.T / self.scaling
         for frame, idx, _f, hbase, p_base in self.entries:
             p = P[frames.index(frame)]
-            if self.config.method == "position":
-                human[idx] = self.R.T @ (p - self.offset) / self.scaling
+            if self.config.method == "vector":
+                human[idx] = human[hbase] + back @ (p - p_base)
             else:
-                human[idx] = human[hbase] + self.R.T @ (p - p_base) / self.scaling
+                human[idx] = back @ (p - self.offset)
+                if self.config.method == "dexpilot":
+                    human[hbase] = back @ (p_base - self.offset)
         return human
 
     def fingertip_positions(self, q: np.ndarray) -> np.ndarray:
