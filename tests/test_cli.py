@@ -56,16 +56,19 @@ def test_unknown_robot_is_a_clean_cli_error():
 def test_bench_autonomy_fits_and_evaluates_per_history_length():
     args = ["bench", "autonomy", "--task", "gripper_drawer", "--operator", "expert", "--episodes", "2"]
     result = CliRunner().invoke(
-        main, [*args, "--obs-horizons", "1,2", "--eval-episodes", "1", "--train-steps", "20", "--json"]
+        main,
+        [*args, "--obs-horizons", "1,2", "--eval-episodes", "1", "--train-steps", "20", "--hidden", "32", "--json"],
     )
     assert result.exit_code == 0, result.output
     rows = [json.loads(line) for line in result.output.splitlines() if line.startswith("{")]
-    assert [r["obs_horizon"] for r in rows] == [1, 2]
+    assert [r["obs_horizon"] for r in rows] == [1, 2] and {r["hidden"] for r in rows} == {32}
     for r in rows:
         assert r["valid_episodes"] == 2 and r["train_steps"] == 20 and r["frames"] > 0  # the scripted expert succeeds
         assert 0.0 <= r["autonomy_heldout"] <= 1.0 and 0.0 <= r["autonomy_train_seeds"] <= 1.0
     bad = CliRunner().invoke(main, ["bench", "autonomy", "--obs-horizons", "0,x"])
     assert bad.exit_code != 0 and "comma-separated integers >= 1" in bad.output
+    bad = CliRunner().invoke(main, ["bench", "autonomy", "--hidden", "-3"])
+    assert bad.exit_code != 0 and "InvalidFieldError" in bad.output and "width >= 1" in bad.output
 
 
 def test_bench_influence_on_a_collected_dataset(tmp_path):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dexshare.agents import load_agent
 from dexshare.blend import FixedRatio, IdentityBlender
 from dexshare.errors import InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
 from dexshare.learn.dataset import DatasetWriter, DexshareDataset
@@ -219,3 +220,16 @@ def test_joint_learning_blends_by_measured_share(tmp_path):
     assert len(res.rounds[1].train["share_table"]) == 51  # measured again after the fine-tune
     with pytest.raises(UnknownChoiceError, match="share"):
         JointLearningConfig(gamma_map="nominal")
+    assert load_agent(res.checkpoint).config.hidden == 128  # agent_hidden=0: the agent's default width
+
+
+def test_agent_width_reaches_the_loop_agent(tmp_path):
+    from dexshare.learn.study import StudyConfig
+
+    with pytest.raises(InvalidFieldError, match="agent_hidden"):
+        JointLearningConfig(agent_hidden=-1)
+    assert StudyConfig(agent_hidden=48).loop_config("expert").agent_hidden == 48
+    cfg = JointLearningConfig(task=TASK, operator="expert", rounds=1, episodes=1, train_steps=5, agent_hidden=48)
+    res = JointLearning(cfg, tmp_path / "run", progress=False).run()
+    agent = load_agent(res.checkpoint)
+    assert agent.config.hidden == 48 and agent.config.obs_horizon == 2

@@ -46,6 +46,9 @@ def _horizons(text: str) -> list[int]:
 @click.option("--obs-horizons", default="1,2,4", show_default=True, help="State-history lengths T to compare.")
 @click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per T.")
 @click.option("--train-steps", default=0, show_default=True, help="Fit steps (0: the agent's default, 10000).")
+@click.option(
+    "--hidden", default=0, show_default=True, help="Width of the denoiser MLP's hidden layers (0: the default, 128)."
+)
 @click.option("--seed", default=0, show_default=True)
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Dataset folder (default: temporary).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line per T.")
@@ -58,6 +61,7 @@ def bench_autonomy(
     obs_horizons: str,
     eval_episodes: int,
     train_steps: int,
+    hidden: int,
     seed: int,
     out: str | None,
     as_json: bool,
@@ -65,12 +69,15 @@ def bench_autonomy(
     """Autonomy (γ = 1) of the diffusion agent fitted on the operator's demonstrations, per state history."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
     from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender
+    from dexshare.errors import InvalidFieldError
     from dexshare.learn.dataset import DatasetWriter, DexshareDataset
     from dexshare.learn.lerobot_format import dexshare_features
     from dexshare.learn.loop import build_operator, collect_episodes, evaluate, valid_training_data
     from dexshare.sim import make
 
     horizons = _horizons(obs_horizons)
+    if hidden < 0:
+        raise InvalidFieldError("--hidden", hidden, "0 (the agent's default width) or a width >= 1")
     one_core()
     t = make(task)
     op = build_operator(operator, t, skill=None if operator == "expert" else skill, seed=seed)
@@ -87,7 +94,7 @@ def bench_autonomy(
         s, a, ends, valid = valid_training_data(ds)
         train_seeds = [int(ds.episodes[i].extra["seed"]) for i in valid[:eval_episodes]]
         for T in horizons:
-            agent = DiffusionAgent(DiffusionConfig(obs_horizon=T, seed=seed))
+            agent = DiffusionAgent(DiffusionConfig(obs_horizon=T, seed=seed, hidden=hidden or DiffusionConfig.hidden))
             t0 = time.perf_counter()
             res = agent.fit(s, a, ends, steps=train_steps or None)
             train_s = time.perf_counter() - t0
@@ -99,6 +106,7 @@ def bench_autonomy(
                 "task": task,
                 "operator": name,
                 "obs_horizon": T,
+                "hidden": agent.config.hidden,
                 "attempts": episodes,
                 "valid_episodes": len(valid),
                 "frames": int(s.shape[0]),

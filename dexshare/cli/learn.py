@@ -47,6 +47,7 @@ def loop_options(command: Any) -> Any:
         click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per evaluated gamma."),
         click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000)."),
         click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: the agent's 2000)."),
+        click.option("--agent-hidden", default=0, show_default=True, help="Agent MLP width (0: the agent's 128)."),
         click.option("--seed", default=0, show_default=True),
     )
     for option in reversed(options):
@@ -224,6 +225,7 @@ def study(
     eval_episodes: int,
     train_steps: int,
     finetune_steps: int,
+    agent_hidden: int,
     seed: int,
     obs_horizon: int,
     gamma_map: str,
@@ -252,6 +254,7 @@ def study(
         eval_episodes=eval_episodes,
         train_steps=train_steps,
         finetune_steps=finetune_steps,
+        agent_hidden=agent_hidden,
         seed=seed,
         obs_horizon=obs_horizon,
         gamma_map=gamma_map,

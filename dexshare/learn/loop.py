@@ -509,6 +509,8 @@ class JointLearningConfig:
         agent_seed: seed of the agent's weights and batches.
         obs_horizon: states the agent is conditioned on (the current one and the T - 1 before it;
             :data:`AGENT_OBS_HORIZON` by default, see there).
+        agent_hidden: width of the agent's denoiser MLP (0: the agent config's default, 128). The README's
+            "Joint learning: results" measures 256 with 40,000 fit steps on the hand tasks.
         gamma_map: how γ sets the diffusion blend's k: ``steps`` (the method's k = round(γ K)) or ``share``
             (after every training, the human's share at every k is measured on the valid episodes,
             :func:`~dexshare.blend.influence.share_table`, and k is the step that leaves the human 1 − γ).
@@ -531,6 +533,7 @@ class JointLearningConfig:
     horizon: int = 0
     agent_seed: int = 0
     obs_horizon: int = AGENT_OBS_HORIZON
+    agent_hidden: int = 0
     gamma_map: str = "steps"
 
     def __post_init__(self) -> None:
@@ -542,7 +545,7 @@ class JointLearningConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise InvalidFieldError(name, v, f"an integer >= {lo}")
-        for name in ("eval_episodes", "horizon", "seed", "agent_seed"):
+        for name in ("eval_episodes", "horizon", "seed", "agent_seed", "agent_hidden"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise InvalidFieldError(name, v, "an integer >= 0")
@@ -705,7 +708,9 @@ class JointLearning:
         if len(s) < 2:
             return None, len(valid), [f"round {rnd}: {len(s)} frame(s) of valid data, the agent is not trained"]
         if self.agent is None:
-            agent_cfg = DiffusionConfig(seed=cfg.agent_seed, obs_horizon=cfg.obs_horizon)
+            agent_cfg = DiffusionConfig(
+                seed=cfg.agent_seed, obs_horizon=cfg.obs_horizon, hidden=cfg.agent_hidden or DiffusionConfig.hidden
+            )
             agent = DiffusionAgent(agent_cfg)
             res = agent.fit(s, a, ends, steps=cfg.train_steps or None)
             self.agent = agent

@@ -88,6 +88,7 @@ class StudyConfig:
         reset_time_s: operator time per attempt for the reset [s].
         seed: base seed.
         obs_horizon: states the agent is conditioned on (:data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`).
+        agent_hidden: width of the agent's denoiser MLP (0: the agent's default, 128).
         gamma_map: ``steps`` (k = round(γ K)) or ``share`` (k leaves the human 1 − γ; ``JointLearningConfig``).
 
     """
@@ -105,6 +106,7 @@ class StudyConfig:
     reset_time_s: float = RESET_TIME_S
     seed: int = 0
     obs_horizon: int = AGENT_OBS_HORIZON
+    agent_hidden: int = 0
     gamma_map: str = "steps"
 
     def __post_init__(self) -> None:
@@ -147,6 +149,7 @@ class StudyConfig:
             eval_episodes=self.eval_episodes,
             seed=self.seed,
             obs_horizon=self.obs_horizon,
+            agent_hidden=self.agent_hidden,
             gamma_map=self.gamma_map,
         )
 
