@@ -57,6 +57,33 @@ def test_shapes_match_cli(name, built, cli_specs):
 
 
 @pytest.mark.parametrize("name", TASKS)
+def test_wrist_relative_points_follow_the_wrist(name, built):
+    task = get(built, name)
+    names = [n for n, _ in task.spec.obs_layout]
+    ends = np.cumsum([k for _, k in task.spec.obs_layout])
+    seg = {n: slice(e - k, e) for n, (_, k), e in zip(names, task.spec.obs_layout, ends, strict=True)}
+    assert task.relative_points and names[-len(task.relative_points) :] == [
+        f"{p}_from_wrist" for p in task.relative_points
+    ]
+    obs, info = task.reset(3)
+    for _ in range(2):
+        for p in task.relative_points:
+            np.testing.assert_allclose(obs[seg[f"{p}_from_wrist"]], obs[seg[p]] - obs[seg["wrist_pos"]], atol=1e-6)
+        obs, *_ = task.step(np.concatenate([[0.02, -0.01, 0.01], np.zeros(3), info["fingers_cmd"]]))
+
+
+def test_a_relative_point_must_be_a_3d_segment():
+    from dexshare.errors import UnknownChoiceError
+    from dexshare.sim.tasks.gripper_drawer import GripperDrawer
+
+    class Bad(GripperDrawer):
+        relative_points = ("drawer_opening",)
+
+    with pytest.raises(UnknownChoiceError, match="handle_pos"):
+        Bad()
+
+
+@pytest.mark.parametrize("name", TASKS)
 def test_random_actions_stable(name, built):
     task = get(built, name)
     rng = np.random.default_rng(123)

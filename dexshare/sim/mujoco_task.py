@@ -37,6 +37,11 @@ class MujocoTask(Task):
         default_horizon: control steps per episode when ``config.horizon`` is 0.
         workspace: ``((x, y, z) low, (x, y, z) high)`` box [m] of the commanded wrist position.
         task_obs_layout: ``(name, size)`` segments of the task part of ``obs`` (after the robot part).
+        relative_points: names of ``task_obs_layout`` segments that are world positions (size 3). Each is
+            repeated at the end of ``obs`` relative to the wrist (``<name>_from_wrist`` = point − wrist_pos,
+            world axes), so that a learned policy reads "how far to move" without subtracting two absolute
+            positions itself. On ``hand_pick_place`` this took the autonomy of a 256-wide diffusion agent
+            fitted on 40 SimulatedHuman episodes from 0.60 to 0.85 (README, "Joint learning: results").
 
     """
 
@@ -47,6 +52,7 @@ class MujocoTask(Task):
     default_horizon: ClassVar[int]
     workspace: ClassVar[tuple[tuple[float, float, float], tuple[float, float, float]]]
     task_obs_layout: ClassVar[tuple[tuple[str, int], ...]]
+    relative_points: ClassVar[tuple[str, ...]] = ()
     settle_steps: ClassVar[int] = 50
 
     def __init__(self, config: TaskConfig | None = None) -> None:
@@ -82,7 +88,7 @@ class MujocoTask(Task):
             name=self.task_name,
             robot=self.robot_name,
             description=self.description,
-            obs_layout=(*robot_obs, *self.task_obs_layout),
+            obs_layout=(*robot_obs, *self.task_obs_layout, *((f"{n}_from_wrist", 3) for n in self.relative_points)),
             action_layout=tuple(action),
             horizon=self.config.horizon or self.default_horizon,
             control_hz=float(self.config.control_hz),
@@ -90,6 +96,17 @@ class MujocoTask(Task):
             max_dp=float(self.config.max_dp),
             max_dr=float(self.config.max_dr),
         )
+        offsets, at = {}, 0
+        for name, size in self.task_obs_layout:
+            offsets[name] = (at, size)
+            at += size
+        for name in self.relative_points:
+            if name not in offsets or offsets[name][1] != 3:
+                valid = tuple(n for n, k in self.task_obs_layout if k == 3)
+                raise UnknownChoiceError(
+                    f"{self.task_name} relative point (a 3-D task_obs_layout segment)", name, valid
+                )
+        self._relative_offsets = [offsets[n][0] for n in self.relative_points]
         self._ws_lo = np.array(self.workspace[0], dtype=float)
         self._ws_hi = np.array(self.workspace[1], dtype=float)
         self._p_cmd = np.zeros(3)
@@ -264,7 +281,9 @@ class MujocoTask(Task):
     def _obs(self) -> np.ndarray:
         p, R = self.wrist_pose()
         fingers = self.finger_q()
-        return np.concatenate([p, mat_to_quat(R), fingers, self._task_obs()]).astype(np.float32)
+        task = self._task_obs()
+        rel = [task[i : i + 3] - p for i in self._relative_offsets]
+        return np.concatenate([p, mat_to_quat(R), fingers, task, *rel]).astype(np.float32)
 
     def sim_warnings(self) -> dict[str, int]:
         """MuJoCo warnings raised since the last reset (name -> count); empty when the simulation is sound."""

@@ -32,6 +32,7 @@ class GripperDrawer(MujocoTask):
     default_horizon = 150
     workspace = ((-0.5, -0.4, 0.04), (0.4, 0.4, 0.5))
     task_obs_layout = (("handle_pos", 3), ("drawer_opening", 1), ("cabinet_yaw", 1))
+    relative_points = ("handle_pos",)
 
     def _task_reset(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         yaw = rng.uniform(-0.26, 0.26)

@@ -34,6 +34,7 @@ class GripperPickPlace(MujocoTask):
     default_horizon = 200
     workspace = ((-0.4, -0.4, 0.06), (0.4, 0.4, 0.5))
     task_obs_layout = (("cube_pos", 3), ("cube_quat", 4), ("container_pos", 3))
+    relative_points = ("cube_pos", "container_pos")
 
     def _task_reset(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         cube = np.array([rng.uniform(-0.12, 0.12), rng.uniform(-0.2, -0.06), CUBE_HALF + 1e-4])

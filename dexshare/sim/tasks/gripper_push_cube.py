@@ -33,6 +33,7 @@ class GripperPushCube(MujocoTask):
     default_horizon = 200
     workspace = ((-0.4, -0.4, 0.03 + PANDA_TCP - 0.02), (0.4, 0.4, 0.5))
     task_obs_layout = (("cube_pos", 3), ("cube_quat", 4), ("target_xy", 2))
+    relative_points = ("cube_pos",)
 
     def _task_reset(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         cube = np.array([rng.uniform(-0.18, -0.1), rng.uniform(-0.12, 0.12), CUBE_HALF + 1e-4])

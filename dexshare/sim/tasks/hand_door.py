@@ -38,6 +38,7 @@ class HandDoor(MujocoTask):
     default_horizon = 200
     workspace = ((-0.5, -0.5, 0.05), (0.4, 0.5, 0.5))
     task_obs_layout = (("lever_pos", 3), ("handle_angle", 1), ("door_angle", 1), ("frame_yaw", 1))
+    relative_points = ("lever_pos",)
 
     def _task_reset(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         import mujoco

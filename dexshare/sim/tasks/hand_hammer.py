@@ -36,6 +36,7 @@ class HandHammer(MujocoTask):
     default_horizon = 250
     workspace = ((-0.4, -0.4, 0.03), (0.4, 0.4, 0.5))
     task_obs_layout = (("hammer_pos", 3), ("hammer_quat", 4), ("face_pos", 3), ("nail_top", 3), ("nail_depth", 1))
+    relative_points = ("hammer_pos", "face_pos", "nail_top")
 
     def _task_reset(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         yaw = rng.uniform(-0.35, 0.35)

@@ -34,6 +34,7 @@ class HandPickPlace(MujocoTask):
     default_horizon = 200
     workspace = ((-0.4, -0.4, 0.03), (0.4, 0.4, 0.5))
     task_obs_layout = (("block_pos", 3), ("block_quat", 4), ("container_pos", 3))
+    relative_points = ("block_pos", "container_pos")
 
     def _task_reset(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         pos = np.array([rng.uniform(-0.08, 0.08), rng.uniform(-0.2, -0.08), BLOCK_HALF[2] + 1e-4])
