@@ -12,28 +12,11 @@ from dexshare.retarget import load_retargeter
 HANDS = ["allegro_right", "allegro_left", "human_hand"]
 
 
-@pytest.mark.parametrize("robot", HANDS)
-def test_roundtrip_every_hand(robot):
-    rt = load_retargeter(robot, "vector")
-    rng = np.random.default_rng(0)
-    errs = []
-    for _ in range(10):
-        q_true = rt.robot.random_q(rng)
-        human = rt.human_keypoints_for(q_true)
-        rt.reset()
-        for _ in range(8):
-            res = rt.retarget(human)
-            assert rt.robot.within_limits(res.q, tol=0.0)
-        errs.append(np.linalg.norm(rt.fingertip_positions(res.q) - rt.fingertip_positions(q_true), axis=1).mean())
-    assert np.mean(errs) < 0.5e-3, errs
-
-
-@pytest.mark.parametrize("robot", ["allegro_right", "allegro_left"])
-def test_dexpilot_roundtrip_is_exact_where_no_pinch_is_projected(robot):
-    rt = load_retargeter(robot, "dexpilot")
-    rng = np.random.default_rng(1)
-    free, projected = [], 0
-    for _ in range(30):
+def _roundtrips(rt, seed: int, poses: int) -> list[tuple[float, dict]]:
+    """Random in-limit q -> the human keypoints that map to it -> 8 retarget frames: (mean tip error [m], info)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(poses):
         q_true = rt.robot.random_q(rng)
         human = rt.human_keypoints_for(q_true)
         rt.reset()
@@ -41,10 +24,22 @@ def test_dexpilot_roundtrip_is_exact_where_no_pinch_is_projected(robot):
             res = rt.retarget(human)
             assert rt.robot.within_limits(res.q, tol=0.0)
         err = np.linalg.norm(rt.fingertip_positions(res.q) - rt.fingertip_positions(q_true), axis=1).mean()
-        if any(res.info["pinch"].values()):
-            projected += 1  # a thumb-finger pair within pinch_on_m is moved to contact, by design
-        else:
-            free.append(err)
+        out.append((float(err), res.info))
+    return out
+
+
+@pytest.mark.parametrize("robot", HANDS)
+def test_roundtrip_every_hand(robot):
+    errs = [err for err, _ in _roundtrips(load_retargeter(robot, "vector"), 0, 10)]
+    assert np.mean(errs) < 0.5e-3, errs
+
+
+@pytest.mark.parametrize("robot", ["allegro_right", "allegro_left"])
+def test_dexpilot_roundtrip_is_exact_where_no_pinch_is_projected(robot):
+    trips = _roundtrips(load_retargeter(robot, "dexpilot"), 1, 30)
+    # a thumb-finger pair within pinch_on_m is moved to contact, by design: those poses are not exact
+    projected = sum(any(info["pinch"].values()) for _, info in trips)
+    free = [err for err, info in trips if not any(info["pinch"].values())]
     assert len(free) >= 20 and projected >= 1
     assert np.mean(free) < 0.5e-3, free
 
