@@ -197,6 +197,10 @@ class ModelDownloadError(HandError, OSError):
     """Downloading the hand model failed (network error or checksum mismatch)."""
 
 
+class ResultTakenError(HandError, RuntimeError):
+    """A pending MediaPipe result was converted already (``PendingResult.take()`` gives it once)."""
+
+
 class VideoSourceError(HandError, OSError):
     """A video file, camera or image folder cannot be opened or read."""
 

@@ -273,6 +273,7 @@ def test_direct_call_equals_the_public_api_bit_for_bit(model, first_frames, mode
 
 
 def test_pipeline_frames_take_pending_results_in_order(video, model):
+    from dexshare.errors import ResultTakenError
     from dexshare.hand.mediapipe_estimator import PendingResult
 
     with MediaPipeHandEstimator(video, model_path=str(model), max_frames=15) as est:
@@ -296,7 +297,7 @@ def test_pipeline_frames_take_pending_results_in_order(video, model):
         pending = est.direct(image, 1, convert=False)
         assert isinstance(pending, PendingResult)
         assert len(pending.take().hand_landmarks) == 1
-        with pytest.raises(RuntimeError, match="twice"):
+        with pytest.raises(ResultTakenError, match="twice"):
             pending.take()
         del pending
         dropped = est.direct(image, 2, convert=False)

@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from dexshare.errors import InvalidFieldError, UnknownChoiceError, VideoSourceError
+from dexshare.errors import InvalidFieldError, ResultTakenError, UnknownChoiceError, VideoSourceError
 from dexshare.hand._threads import Prefetch
 from dexshare.hand.estimator import HandEstimator, HandFrame
 from dexshare.hand.keypoints import HandKeypoints
@@ -593,7 +593,7 @@ class PendingResult:
         """The ``HandLandmarkerResult`` (once: the C memory is freed here)."""
         c, self._c = self._c, None
         if c is None:
-            raise RuntimeError("PendingResult.take() called twice")
+            raise ResultTakenError("PendingResult.take() called twice: the result was converted and freed already")
         try:
             return self._direct._from_ctypes(c)
         finally:
