@@ -41,7 +41,8 @@ class MujocoTask(Task):
             repeated at the end of ``obs`` relative to the wrist (``<name>_from_wrist`` = point − wrist_pos,
             world axes), so that a learned policy reads "how far to move" without subtracting two absolute
             positions itself. On ``hand_pick_place`` this took the autonomy of a 256-wide diffusion agent
-            fitted on 40 SimulatedHuman episodes from 0.60 to 0.80 (``dexshare bench autonomy``; README, "Joint learning: results").
+            fitted on 40 SimulatedHuman episodes from 0.60 to 0.80 (``dexshare bench autonomy``; README,
+            "Joint learning: results").
 
     """
 
