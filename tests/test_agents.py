@@ -251,3 +251,29 @@ def test_import_does_not_pull_torch():
     code = "import sys, dexshare.agents, dexshare.blend; print('torch' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == "False"
+
+
+def test_a_constant_action_dimension_decodes_to_its_constant(tmp_path):
+    # The normaliser used to give a constant dimension the range v +- 1, so any residue of the model decoded to
+    # a command there (a roll the demonstrations never made). It must decode to the constant exactly.
+    from dexshare.agents import MinMaxNormalizer
+
+    x = np.random.default_rng(0).normal(size=(50, 3))
+    x[:, 1] = 0.25
+    norm = MinMaxNormalizer.fit(x)
+    assert norm.constant.tolist() == [False, True, False]
+    y = np.random.default_rng(1).normal(size=(20, 3)) * 3.0
+    out = norm.unnormalize(y)
+    assert np.all(out[:, 1] == 0.25)
+    np.testing.assert_allclose(norm.unnormalize(norm.normalize(x)), x, atol=1e-12)
+    assert np.all(norm.normalize(x)[:, 1] == 0.0)
+    s, a, e = small_data()
+    a = a.copy()
+    a[:, 1] = 0.0
+    agent = DiffusionAgent(DiffusionConfig(steps=50, hidden=32, batch_size=64))
+    agent.fit(s, a, e)
+    acts = agent.act(s[:8], rng=0)
+    assert np.all(acts[:, 1] == 0.0) and np.any(acts[:, 0] != 0.0)
+    agent.save(tmp_path / "ckpt")
+    again = load_agent(tmp_path / "ckpt")
+    assert np.all(again.act(s[:8], rng=0)[:, 1] == 0.0)

@@ -13,9 +13,11 @@ from dexshare.errors import CheckpointMismatchError, ShapeMismatchError
 class MinMaxNormalizer:
     """Maps each dimension of x linearly from [lo, hi] (the fitted data range) to [-1, 1].
 
-    A dimension that is constant in the data (hi - lo < ``eps``) gets the range [v - 1, v + 1]: it maps to 0 and
-    back to v, and nothing is divided by zero. Values outside the fitted range map outside [-1, 1]; nothing here
-    clips (the diffusion sampler's x0 clipping is reported by the blenders).
+    A dimension that is constant in the data (``fit`` stores it as ``lo == hi`` = v) normalises as ``x - v`` (so
+    v maps to 0, nothing is divided by zero) and *decodes to v exactly*, whatever the normalised value: a model's
+    residue on a dimension the data never moved (e.g. a roll that is always 0) cannot become a command. Values
+    of the other dimensions outside the fitted range map outside [-1, 1]; nothing here clips (the diffusion
+    sampler's x0 clipping is reported by the blenders).
 
     Attributes:
         lo: (F,) the per-dimension minimum of the data.
@@ -27,6 +29,7 @@ class MinMaxNormalizer:
     hi: np.ndarray
     _scale: np.ndarray = field(init=False, repr=False)
     _centre: np.ndarray = field(init=False, repr=False)
+    _flat: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         lo = np.asarray(self.lo, dtype=np.float64)
@@ -35,16 +38,19 @@ class MinMaxNormalizer:
             raise ShapeMismatchError("normaliser lo/hi", lo.shape, ["two (F,) arrays with hi >= lo"])
         object.__setattr__(self, "lo", lo)
         object.__setattr__(self, "hi", hi)
-        object.__setattr__(self, "_scale", (hi - lo) / 2.0)
-        object.__setattr__(self, "_centre", (hi + lo) / 2.0)
+        flat = hi == lo
+        object.__setattr__(self, "_flat", flat)
+        object.__setattr__(self, "_scale", np.where(flat, 1.0, (hi - lo) / 2.0))
+        object.__setattr__(self, "_centre", np.where(flat, lo, (hi + lo) / 2.0))
 
     @classmethod
     def fit(cls, x: np.ndarray, eps: float = 1e-8) -> MinMaxNormalizer:
-        """Fit on data ``x`` (N, F); a constant dimension v gets the range [v - 1, v + 1] (it maps to 0)."""
+        """Fit on data ``x`` (N, F); a dimension whose range is below ``eps`` is constant: ``lo = hi`` = its mean."""
         x = np.asarray(x, dtype=np.float64)
         lo, hi = x.min(axis=0), x.max(axis=0)
         flat = (hi - lo) < eps
-        return cls(np.where(flat, lo - 1.0, lo), np.where(flat, lo + 1.0, hi))
+        mean = x.mean(axis=0)
+        return cls(np.where(flat, mean, lo), np.where(flat, mean, hi))
 
     @property
     def dim(self) -> int:
@@ -52,8 +58,13 @@ class MinMaxNormalizer:
         return int(self.lo.shape[0])
 
     @property
+    def constant(self) -> np.ndarray:
+        """(F,) bool: the dimensions that were constant in the data (they decode to their value exactly)."""
+        return self._flat.copy()
+
+    @property
     def scale(self) -> np.ndarray:
-        """(F,) half the fitted range: normalised = (x - centre) / scale."""
+        """(F,) half the fitted range (1 for a constant dimension): normalised = (x - centre) / scale."""
         return self._scale.copy()
 
     @property
@@ -66,8 +77,9 @@ class MinMaxNormalizer:
         return (np.asarray(x, dtype=np.float64) - self._centre) / self._scale
 
     def unnormalize(self, y: np.ndarray) -> np.ndarray:
-        """The inverse of :meth:`normalize`."""
-        return np.asarray(y, dtype=np.float64) * self._scale + self._centre
+        """The inverse of :meth:`normalize`; a constant dimension decodes to its constant whatever ``y`` holds."""
+        x = np.asarray(y, dtype=np.float64) * self._scale + self._centre
+        return np.where(self._flat, self._centre, x)
 
     def tensors(self, prefix: str) -> dict[str, np.ndarray]:
         """The arrays to store in a checkpoint under ``prefix``."""
