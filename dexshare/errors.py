@@ -162,6 +162,14 @@ class TaskNotResetError(SimError, RuntimeError):
     """``step`` or ``render`` was called before ``reset``."""
 
 
+class ExpertInputError(SimError, ValueError):
+    """A scripted expert was given an observation that is not a state of its task (NaN, object out of reach)."""
+
+    def __init__(self, task: str, message: str) -> None:
+        self.task = task
+        super().__init__(f"task {task!r} expert: {message}")
+
+
 # ------------------------------------------------------------------------------------ hand and retargeting
 class HandError(DexshareError):
     """Hand keypoints, estimators or filters cannot work with what they were given."""

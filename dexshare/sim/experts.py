@@ -1,111 +1,158 @@
-"""Scripted experts from privileged state: a sequence of phases, each a wrist goal pose and a finger command.
+"""Scripted experts that are policies of the observation: each step they decide from ``obs`` alone.
 
-A :class:`Phase` gives, from the current ``info``, the goal wrist pose ``(p, R)`` and the finger command, and
-says when it is done (goal reached and held for ``min_steps``, or its own ``until`` test). The expert moves the
-*commanded* wrist pose (``info["T_world_wrist_cmd"]``) towards the goal at most ``speed`` x the action bounds
-per step, so its actions always lie within bounds and are never clipped.
+A :class:`ReactiveExpert` parses ``obs`` by its task's layout (:class:`Scene`: named segments, the observed
+wrist pose), checks it is a state of the task (finite, objects inside the task's workspace box, else
+:class:`~dexshare.errors.ExpertInputError`) and asks its task's rule, :meth:`ReactiveExpert.decide`, for a
+:class:`Decision`: a goal wrist pose and a finger command. What the expert is doing (holding the object, above
+the target, ...) is read from the scene each step: finger closure, the object's pose relative to the observed
+wrist, heights and distances, judged with person-scale tolerances (about 1-2 cm, 0.1 rad). Nothing is planned
+at reset and no counter gates a phase, so the same observation always gives the same action, and the expert
+carries on from any state it is put in (it re-grasps after a drop, re-approaches after a bump).
+
+The move is measured from the *observed* wrist pose: ``dp = goal_p - wrist_p`` and ``dr = log(R_goal R^T)``,
+each limited to ``speed`` x the action bounds, so its actions always lie within bounds. Because the command
+integrates these moves, the wrist reaches the goal even when a load or a contact holds it off the command.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import abc
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from dexshare.sim.base import Expert
-from dexshare.sim.rotations import so3_log
-
-Info = dict[str, Any]
-PoseFn = Callable[[Info], tuple[np.ndarray, np.ndarray]]
+from dexshare.errors import ExpertInputError
+from dexshare.sim.base import Expert, TaskSpec
+from dexshare.sim.rotations import quat_to_mat, so3_log
 
 
 @dataclass(frozen=True)
-class Phase:
-    """One step of a scripted plan.
+class Decision:
+    """What a reactive expert does this step.
 
     Attributes:
-        name: what the expert is doing (``Expert.phase``).
-        goal: info -> goal wrist pose (p (3,), R (3, 3)) in the world frame.
-        fingers: info -> finger command (hand: 16 angles; gripper: width (1,)).
-        tol: position [m] / rotation [rad] tolerance of "goal reached".
-        min_steps: control steps the phase lasts at least (e.g. to let the fingers close).
-        max_steps: the phase ends after this many steps even if the goal is not reached.
-        until: optional extra test info -> bool that must hold for the phase to end.
-        speed: fraction of the action bounds used per step.
-        abort: optional test info -> bool; when it holds the plan goes to ``on_fail`` (e.g. re-approach).
-        on_fail: index of the phase to go to on ``abort`` or when ``max_steps`` elapse (default: the next one).
+        phase: what it is doing (``Expert.phase``), a label only: it never feeds back into a decision.
+        p: (3,) goal wrist position in the world [m].
+        R: (3, 3) goal wrist orientation in the world.
+        fingers: finger command (hand: 16 joint targets [rad]; gripper: width (1,) [m]).
+        speed: fraction of the action bounds the move may use.
 
     """
 
-    name: str
-    goal: PoseFn
-    fingers: Callable[[Info], np.ndarray]
-    tol: float = 0.005
-    min_steps: int = 0
-    max_steps: int = 200
-    until: Callable[[Info], bool] | None = None
+    phase: str
+    p: np.ndarray
+    R: np.ndarray
+    fingers: np.ndarray
     speed: float = 0.9
-    abort: Callable[[Info], bool] | None = None
-    on_fail: int | None = None
 
 
-class PhaseExpert(Expert):
-    """An :class:`Expert` that runs a list of :class:`Phase` built by ``plan(info)`` at the first ``act``.
+class Scene:
+    """An observation parsed by its task's layout: ``scene["cube_pos"]``, ``scene.p``, ``scene.R``.
+
+    Attributes:
+        p: (3,) observed wrist position [m]; ``R``: (3, 3) observed wrist orientation (from ``wrist_quat``).
+        fingers: observed finger joints (hand: 16 angles [rad]; gripper: width (1,) [m]).
+
+    """
+
+    def __init__(self, obs: np.ndarray, spec: TaskSpec) -> None:
+        self._seg: dict[str, np.ndarray] = {}
+        at = 0
+        for name, size in spec.obs_layout:
+            self._seg[name] = obs[at : at + size]
+            at += size
+        self.p = self._seg["wrist_pos"].copy()
+        self.R = quat_to_mat(self._seg["wrist_quat"])
+        self.fingers = self._seg.get("finger_q", self._seg.get("gripper_width", np.zeros(0))).copy()
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._seg[name].copy()
+
+    def scalar(self, name: str) -> float:
+        """A size-1 segment as a float."""
+        return float(self._seg[name][0])
+
+
+class ReactiveExpert(Expert):
+    """Base of the scene-reactive experts: parse and check ``obs``, :meth:`decide`, move from the observed pose.
 
     Args:
-        plan: info of the first step -> the phases of the episode.
-        max_dp, max_dr: the task's action bounds.
+        spec: the task's :class:`TaskSpec` (its ``obs_layout``, ``max_dp``, ``max_dr``).
+        workspace: ``(low, high)`` box [m] that every tracked point named in ``points`` must lie in.
+        points: the ``obs`` segments that are world positions of objects or fixtures (checked against
+            ``workspace``).
 
+    ``act(obs, info=None)`` reads ``obs`` only; ``info`` is accepted for the :class:`Expert` interface and ignored.
+    The expert keeps no state between calls: :meth:`reset` does nothing, and ``phase`` only reports the last
+    decision.
     """
 
-    def __init__(self, plan: Callable[[Info], Sequence[Phase]], max_dp: float, max_dr: float) -> None:
-        self._plan_fn = plan
-        self.max_dp = max_dp
-        self.max_dr = max_dr
-        self.reset()
-
-    def reset(self) -> None:
-        """Forget the previous episode."""
-        self.phases: list[Phase] = []
-        self.index = 0
-        self.steps_in_phase = 0
+    def __init__(
+        self,
+        spec: TaskSpec,
+        workspace: tuple[tuple[float, float, float], tuple[float, float, float]],
+        points: tuple[str, ...],
+    ) -> None:
+        self.spec = spec
+        self.max_dp = float(spec.max_dp)
+        self.max_dr = float(spec.max_dr)
+        self.ws_lo = np.asarray(workspace[0], dtype=float)
+        self.ws_hi = np.asarray(workspace[1], dtype=float)
+        self.points = points
         self.phase = "idle"
 
-    def _advance(self, to: int | None = None) -> None:
-        self.index = self.index + 1 if to is None else to
-        self.steps_in_phase = 0
-        self.phase = self.phases[self.index].name if self.index < len(self.phases) else "done"
+    def reset(self) -> None:
+        """Nothing to forget: the expert decides from each observation alone."""
+        self.phase = "idle"
 
-    def act(self, obs: np.ndarray, info: Info) -> np.ndarray:
-        """The next action from the commanded wrist pose and the privileged state in ``info``."""
-        if not self.phases:
-            self.phases = list(self._plan_fn(info))
-            self.index, self.steps_in_phase = 0, 0
-            self.phase = self.phases[0].name
-        T_cmd = np.asarray(info["T_world_wrist_cmd"])
-        p_cmd, R_cmd = T_cmd[:3, 3], T_cmd[:3, :3]
-        while True:
-            ph = self.phases[min(self.index, len(self.phases) - 1)]
-            p_goal, R_goal = ph.goal(info)
-            err_p = p_goal - p_cmd
-            err_r = so3_log(R_goal @ R_cmd.T)
-            if self.index >= len(self.phases):
-                break
-            reached = np.linalg.norm(err_p) <= ph.tol and np.linalg.norm(err_r) <= 10 * ph.tol
-            done = reached and self.steps_in_phase >= ph.min_steps and (ph.until is None or ph.until(info))
-            if done:
-                self._advance()
-                continue
-            if self.steps_in_phase >= ph.max_steps or (ph.abort is not None and ph.abort(info)):
-                self._advance(ph.on_fail)
-                continue
-            break
-        self.steps_in_phase += 1
-        dp = _limit_norm(err_p, ph.speed * self.max_dp)
-        dr = _limit_norm(err_r, ph.speed * self.max_dr)
-        return np.concatenate([dp, dr, np.asarray(ph.fingers(info), dtype=float).reshape(-1)])
+    def scene(self, obs: Any) -> Scene:
+        """``obs`` parsed and checked; raises :class:`ExpertInputError` for a state outside the task."""
+        try:
+            o = np.asarray(obs, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ExpertInputError(self.spec.name, f"obs must be numbers, got {type(obs).__name__}") from None
+        layout = ", ".join(f"{n} ({k})" for n, k in self.spec.obs_layout)
+        if o.shape != (self.spec.obs_size,):
+            raise ExpertInputError(self.spec.name, f"obs of shape {o.shape}; expected ({self.spec.obs_size},) = [{layout}]")
+        bad = [n for n, k in self.spec.obs_layout if not np.all(np.isfinite(_segment(o, self.spec, n)))]
+        if bad:
+            raise ExpertInputError(self.spec.name, f"non-finite values in {bad}; every segment of [{layout}] must be finite")
+        q = _segment(o, self.spec, "wrist_quat")
+        if abs(float(np.linalg.norm(q)) - 1.0) > 0.05:
+            raise ExpertInputError(self.spec.name, f"wrist_quat {q.round(3).tolist()} is not a unit quaternion")
+        lo, hi = self.ws_lo, self.ws_hi
+        for name in self.points:
+            x = _segment(o, self.spec, name)
+            if np.any(x < lo) or np.any(x > hi):
+                raise ExpertInputError(
+                    self.spec.name,
+                    f"{name} = {x.round(3).tolist()} is outside the task's workspace box "
+                    f"[{lo.tolist()}, {hi.tolist()}] [m]; valid: every point of {list(self.points)} inside it",
+                )
+        return Scene(o, self.spec)
+
+    @abc.abstractmethod
+    def decide(self, s: Scene) -> Decision:
+        """The task's rule: the scene -> what to do now."""
+
+    def act(self, obs: Any, info: dict[str, Any] | None = None) -> np.ndarray:
+        """The next action (float64, the task's action size) from ``obs`` alone."""
+        s = self.scene(obs)
+        d = self.decide(s)
+        self.phase = d.phase
+        dp = _limit_norm(np.asarray(d.p, dtype=float) - s.p, d.speed * self.max_dp)
+        dr = _limit_norm(so3_log(np.asarray(d.R, dtype=float) @ s.R.T), d.speed * self.max_dr)
+        return np.concatenate([dp, dr, np.asarray(d.fingers, dtype=float).reshape(-1)])
+
+
+def _segment(o: np.ndarray, spec: TaskSpec, name: str) -> np.ndarray:
+    at = 0
+    for n, k in spec.obs_layout:
+        if n == name:
+            return o[at : at + k]
+        at += k
+    raise KeyError(name)
 
 
 def _limit_norm(v: np.ndarray, bound: float) -> np.ndarray:
@@ -113,13 +160,46 @@ def _limit_norm(v: np.ndarray, bound: float) -> np.ndarray:
     return v * (bound / n) if n > bound else v.copy()
 
 
-def const(value: Any) -> Callable[[Info], np.ndarray]:
-    """A finger command that does not depend on the state."""
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
-    return lambda info: arr
+def rot_error(R_goal: np.ndarray, R: np.ndarray) -> float:
+    """Angle [rad] between two orientations."""
+    return float(np.linalg.norm(so3_log(R_goal @ R.T)))
 
 
-def fixed(p: Any, R: Any) -> PoseFn:
-    """A goal pose that does not depend on the state."""
-    p, R = np.array(p, dtype=float), np.array(R, dtype=float)
-    return lambda info: (p, R)
+def nearest_yaw(target: float, current: float, period: float) -> float:
+    """The yaw ``target + k * period`` nearest to ``current`` [rad] (symmetric grasps: a cube's faces, two fingers)."""
+    return float(current + (target - current + period / 2) % period - period / 2)
+
+
+def up_face_yaw(R_obj: np.ndarray) -> float:
+    """Heading [rad] of a box's horizontal face normal: of the body axes, the most horizontal one not vertical.
+
+    For a box resting on any face this is the yaw of one of its side faces (defined modulo pi/2).
+    """
+    up = int(np.argmax(np.abs(R_obj[2, :])))
+    k = (up + 1) % 3
+    axis = R_obj[:, k]
+    return float(np.arctan2(axis[1], axis[0]))
+
+
+def random_steps(task: Any, n: int, rng: np.random.Generator) -> tuple[np.ndarray, dict[str, Any], bool]:
+    """Apply ``n`` random in-bound actions to a reset ``task`` (a perturbed start); returns ``(obs, info, done)``.
+
+    Each action: ``dp`` uniform in the per-axis bound, ``dr`` uniform per axis within ``max_dr / sqrt(3)``,
+    finger targets uniform within their limits. ``done`` says the episode ended (success or horizon) on the way.
+    """
+    lo, hi = task.action_bounds()
+    obs = info = None
+    for _ in range(n):
+        a = np.concatenate(
+            [
+                rng.uniform(-task.config.max_dp, task.config.max_dp, 3),
+                rng.uniform(-1.0, 1.0, 3) * task.config.max_dr / np.sqrt(3.0),
+                rng.uniform(lo, hi),
+            ]
+        )
+        obs, _, terminated, truncated, info = task.step(a)
+        if terminated or truncated:
+            return obs, info, True
+    if obs is None:
+        raise ExpertInputError(task.name, f"random_steps needs n >= 1 steps, got {n}")
+    return obs, info, False

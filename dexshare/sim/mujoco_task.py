@@ -54,6 +54,11 @@ class MujocoTask(Task):
     workspace: ClassVar[tuple[tuple[float, float, float], tuple[float, float, float]]]
     task_obs_layout: ClassVar[tuple[tuple[str, int], ...]]
     relative_points: ClassVar[tuple[str, ...]] = ()
+    #: ``(low, high)`` box [m] of the tracked object and fixture positions an expert accepts as a task state.
+    object_space: ClassVar[tuple[tuple[float, float, float], tuple[float, float, float]]] = (
+        (-0.6, -0.6, -0.02),
+        (0.6, 0.6, 0.6),
+    )
     settle_steps: ClassVar[int] = 50
 
     def __init__(self, config: TaskConfig | None = None) -> None:
@@ -171,6 +176,10 @@ class MujocoTask(Task):
     def wrist_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Actual world pose of the robot's wrist frame."""
         return self.data.xpos[self._root_body].copy(), self.data.xmat[self._root_body].reshape(3, 3).copy()
+
+    def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of the finger part of an action (hand: joint angles [rad]; gripper: width [m])."""
+        return self._lower.copy(), self._upper.copy()
 
     def finger_q(self) -> np.ndarray:
         """Actual finger joint values (hand: 16 angles [rad]; gripper: the width [m])."""

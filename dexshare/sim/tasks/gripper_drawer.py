@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from dexshare.sim.base import Expert
-from dexshare.sim.experts import Phase, PhaseExpert, const
+from dexshare.sim.experts import Decision, ReactiveExpert, Scene, rot_error
 from dexshare.sim.mujoco_task import MujocoTask
 from dexshare.sim.rotations import rot_y, rot_z
 from dexshare.sim.tasks._common import PANDA_OPEN, PANDA_TCP
@@ -68,22 +68,49 @@ class GripperDrawer(MujocoTask):
         return bool(self.data.joint("drawer").qpos[0] > OPEN_THRESHOLD)
 
     def make_expert(self) -> Expert:
-        """Approach the handle along the drawer axis, close on the bar, pull straight back."""
+        """A :class:`DrawerExpert` for this task's observation."""
+        return DrawerExpert(self.spec, self.object_space, ("handle_pos",))
 
-        def plan(info: dict[str, Any]) -> list[Phase]:
-            st = info["state"]
-            u = st["cabinet_R"][:, 0]  # into the cabinet
-            R = self._approach_R(float(np.arctan2(u[1], u[0])))
 
-            def at(offset: float):
-                return lambda i: (i["state"]["handle_pos"] - u * (PANDA_TCP + offset), R)
+class DrawerExpert(ReactiveExpert):
+    """Approach the handle along the drawer axis, close on the bar, pull straight back; from ``obs`` alone.
 
-            opened, closed = const(PANDA_OPEN), const(0.0)
-            return [
-                Phase("pre_grasp", at(0.08), opened, tol=0.005),
-                Phase("approach", at(-0.004), opened, tol=0.003),
-                Phase("close", at(-0.004), closed, min_steps=8),
-                Phase("pull", at(0.2), closed, tol=0.005, speed=0.4, max_steps=10**6),
-            ]
+    The drawer axis comes from the observed cabinet yaw. The handle is *grasped* when the gripper width is that of
+    a grasp on the bar (0.8-3 cm) and the bar is within 1.5 cm of the tool centre point. Rules, first match:
 
-        return PhaseExpert(plan, self.config.max_dp, self.config.max_dr)
+    - grasped: pull the bar 4 cm further out each step (slowly) until the drawer is 16.5 cm open, then hold
+      (``pull``, ``hold``);
+    - the tool centre point at the bar (1 cm, 0.1 rad): close (``close``);
+    - in line in front of the bar (1 cm off the axis): advance with the fingers open, opening them first in
+      place (``advance``, ``open``);
+    - else: open and go to 8 cm in front of the bar on its axis (``pre_grasp``).
+    """
+
+    def decide(self, s: Scene) -> Decision:
+        h = s["handle_pos"]
+        psi = s.scalar("cabinet_yaw")
+        u = np.array([np.cos(psi), np.sin(psi), 0.0])  # into the cabinet
+        R = GripperDrawer._approach_R(psi)
+        tcp = s.p + s.R[:, 2] * PANDA_TCP
+        width = float(s.fingers[0])
+        rel = h - tcp
+        along = float(rel @ u)
+        lateral = float(np.linalg.norm(rel - along * u))
+        opened, closed = np.array([PANDA_OPEN]), np.array([0.0])
+
+        def wrist_at(tcp_goal: np.ndarray) -> np.ndarray:
+            return tcp_goal - u * PANDA_TCP
+
+        grasp = h + u * 0.004
+        if 0.008 < width < 0.03 and float(np.linalg.norm(rel)) < 0.015:
+            if s.scalar("drawer_opening") < 0.165:
+                return Decision("pull", wrist_at(h - u * 0.04), R, closed, speed=0.4)
+            return Decision("hold", wrist_at(grasp), R, closed)
+        yaw_ok = rot_error(R, s.R) < 0.1
+        if float(np.linalg.norm(grasp - tcp)) < 0.01 and yaw_ok:
+            return Decision("close", wrist_at(grasp), R, closed)
+        if lateral < 0.01 and along > 0.0 and yaw_ok:
+            if width < 0.07:
+                return Decision("open", s.p, R, opened)
+            return Decision("advance", wrist_at(grasp), R, opened)
+        return Decision("pre_grasp", wrist_at(h - u * 0.08), R, opened)

@@ -7,14 +7,19 @@ from typing import Any
 import numpy as np
 
 from dexshare.sim.base import Expert
-from dexshare.sim.experts import Phase, PhaseExpert, const, fixed
+from dexshare.sim.experts import Decision, ReactiveExpert, Scene, nearest_yaw, rot_error, up_face_yaw
 from dexshare.sim.mujoco_task import MujocoTask
-from dexshare.sim.tasks._common import PANDA_OPEN, PANDA_TCP, body_yaw, gripper_down, wrap_quarter
+from dexshare.sim.rotations import quat_to_mat
+from dexshare.sim.tasks._common import PANDA_OPEN, PANDA_TCP, gripper_down, yaw_of
 
 CUBE_HALF = 0.02
 CONTAINER_INNER = 0.07  # half width of the container's inside [m]
 CONTAINER_WALL_TOP = 0.05
-HOVER = 0.25
+#: Wrist heights [m]: carrying (cube bottom 3 cm over the walls), approaching, grasping, placing.
+CARRY_Z = CONTAINER_WALL_TOP + 0.03 + 2 * CUBE_HALF + PANDA_TCP
+CLEAR_Z = 2 * CUBE_HALF + 0.04 + PANDA_TCP
+GRASP_Z = CUBE_HALF + PANDA_TCP - 0.005
+PLACE_Z = 0.008 + CUBE_HALF + PANDA_TCP + 0.015
 
 
 class GripperPickPlace(MujocoTask):
@@ -61,28 +66,53 @@ class GripperPickPlace(MujocoTask):
         return bool(inside and still and not self.robot_contacts({"cube"}))
 
     def make_expert(self) -> Expert:
-        """Top-down grasp aligned with the cube's faces, carry over the container, lower, release."""
-        grasp_z = CUBE_HALF + PANDA_TCP - 0.005
-        place_z = 0.008 + CUBE_HALF + PANDA_TCP + 0.015
+        """A :class:`PickPlaceExpert` for this task's observation."""
+        return PickPlaceExpert(self.spec, self.object_space, ("cube_pos", "container_pos"))
 
-        def plan(info: dict[str, Any]) -> list[Phase]:
-            st = info["state"]
-            R = gripper_down(wrap_quarter(body_yaw(st["cube_R"])))
-            box = st["container_pos"]
-            opened, closed = const(PANDA_OPEN), const(0.0)
 
-            def above_cube(z: float):
-                return lambda i: (np.array([*i["state"]["cube_pos"][:2], z]), R)
+class PickPlaceExpert(ReactiveExpert):
+    """Top-down grasp on the cube's faces, carry over the container, lower, release, withdraw; from ``obs`` alone.
 
-            return [
-                Phase("approach", above_cube(HOVER), opened, tol=0.01),
-                Phase("descend", above_cube(grasp_z), opened, tol=0.003),
-                Phase("close", above_cube(grasp_z), closed, min_steps=8),
-                Phase("lift", fixed([*st["cube_pos"][:2], HOVER], R), closed, tol=0.01),
-                Phase("carry", fixed([box[0], box[1], HOVER], R), closed, tol=0.01),
-                Phase("lower", fixed([box[0], box[1], place_z], R), closed, tol=0.004),
-                Phase("release", fixed([box[0], box[1], place_z], R), opened, min_steps=6),
-                Phase("retreat", fixed([box[0], box[1], HOVER], R), opened, tol=0.01, max_steps=10**6),
-            ]
+    The scene, each step: the cube is *held* when the gripper width is that of a closed grasp on the cube
+    (between 3 and 4.8 cm) and the cube's centre is within 2 cm (xy) / 2.5 cm (z) of the tool centre point; it
+    is *in the container* when its centre is inside the walls and below their top. Rules, first match:
 
-        return PhaseExpert(plan, self.config.max_dp, self.config.max_dr)
+    - in the container: open; once open (width > 7 cm) rise over it (``release``, ``retreat``);
+    - held: rise to the carry height, move the cube over the container (1.5 cm), lower it (``lift``, ``carry``,
+      ``lower``); the container rule then releases it;
+    - not held: with the gripper over the cube (1 cm, 0.1 rad of the nearest face yaw) and the fingertips at
+      the cube's centre (1 cm), close (``close``); over it and open, descend (``descend``); else open and go
+      over the cube at a clearance height, rising first if low and more than 2 cm off (``approach``).
+    """
+
+    def decide(self, s: Scene) -> Decision:
+        cube, box = s["cube_pos"], s["container_pos"]
+        yaw = nearest_yaw(up_face_yaw(quat_to_mat(s["cube_quat"])), yaw_of(s.R), np.pi / 2)
+        R = gripper_down(yaw)
+        tcp = s.p + s.R[:, 2] * PANDA_TCP
+        width = float(s.fingers[0])
+        rel = cube - tcp
+        opened, closed = np.array([PANDA_OPEN]), np.array([0.0])
+        off_box = cube[:2] - box[:2]
+        if np.all(np.abs(off_box) < CONTAINER_INNER) and cube[2] < CONTAINER_WALL_TOP:
+            if width < 0.07:
+                return Decision("release", s.p, R, opened)
+            return Decision("retreat", np.array([*s.p[:2], CARRY_Z]), R, opened)
+        held = 0.03 < width < 0.048 and float(np.linalg.norm(rel[:2])) < 0.02 and abs(float(rel[2])) < 0.025
+        if held:
+            if float(np.linalg.norm(off_box)) > 0.015:
+                if s.p[2] < CARRY_Z - 0.02:
+                    return Decision("lift", np.array([*s.p[:2], CARRY_Z]), R, closed)
+                return Decision("carry", np.array([*(s.p[:2] - off_box), CARRY_Z]), R, closed)
+            return Decision("lower", np.array([*(s.p[:2] - off_box), PLACE_Z]), R, closed)
+        off = float(np.linalg.norm(rel[:2]))
+        aligned = off < 0.01 and rot_error(R, s.R) < 0.1
+        over = np.array([*(s.p[:2] + rel[:2]), 0.0])
+        if aligned and abs(float(rel[2])) < 0.01:
+            return Decision("close", over + [0, 0, GRASP_Z], R, closed)
+        if aligned and width > 0.07:
+            return Decision("descend", over + [0, 0, GRASP_Z], R, opened)
+        clear_z = CLEAR_Z if off > 0.01 else max(float(s.p[2]), GRASP_Z + 0.02)
+        if off > 0.02 and tcp[2] < cube[2] + CUBE_HALF + 0.02:
+            return Decision("approach", np.array([*s.p[:2], CLEAR_Z]), R, opened)
+        return Decision("approach", over + [0, 0, clear_z], R, opened)

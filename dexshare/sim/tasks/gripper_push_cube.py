@@ -7,14 +7,15 @@ from typing import Any
 import numpy as np
 
 from dexshare.sim.base import Expert
-from dexshare.sim.experts import Phase, PhaseExpert, const
+from dexshare.sim.experts import Decision, ReactiveExpert, Scene, nearest_yaw, rot_error
 from dexshare.sim.mujoco_task import MujocoTask
-from dexshare.sim.tasks._common import PANDA_TCP, gripper_down
+from dexshare.sim.tasks._common import PANDA_TCP, gripper_down, yaw_of
 
 CUBE_HALF = 0.025
 TARGET_RADIUS = 0.05
 PUSH_WIDTH = 0.03  # gripper width while pushing: two finger pads side by side [m]
-HOVER = 0.12
+PUSH_TCP_Z = 0.02  # fingertip height while pushing: below the cube's centre of mass [m]
+HOVER_TCP_Z = 0.09  # fingertip height while moving over the table [m]
 
 
 class GripperPushCube(MujocoTask):
@@ -57,47 +58,47 @@ class GripperPushCube(MujocoTask):
         return bool(cube[0] > 0.0 and d < TARGET_RADIUS and cube[2] < CUBE_HALF + 0.01)
 
     def make_expert(self) -> Expert:
-        """Stand behind the cube on the cube-target line, then push, re-aiming at the contact point each step.
+        """A :class:`PushExpert` for this task's observation."""
+        return PushExpert(self.spec, self.object_space, ("cube_pos",))
 
-        If the cube drifts off the pushing line (more than 2 cm) the expert lifts and approaches again.
-        """
-        push_z = 0.02 + PANDA_TCP  # finger pads at 2 cm height, below the cube's centre of mass
 
-        def direction(info: dict[str, Any]) -> np.ndarray:
-            st = info["state"]
-            d = st["target_pos"][:2] - st["cube_pos"][:2]
-            return d / max(float(np.linalg.norm(d)), 1e-9)
+class PushExpert(ReactiveExpert):
+    """Stand behind the cube on the cube-target line, lower the finger pads, push; from ``obs`` alone.
 
-        def behind(z: float, gap: float):
-            def goal(info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-                d = direction(info)
-                xy = info["state"]["cube_pos"][:2] - d * (CUBE_HALF + 0.012 + gap)
-                return np.array([xy[0], xy[1], z]), gripper_down(float(np.arctan2(d[1], d[0])))
+    Each step the push direction is the observed cube-to-target direction. The fingertips are *low* when they
+    are within 1.5 cm of the pushing height (2 cm); *behind* the cube when they are on the far side of it from
+    the target, at most 6 cm off its face. Rules, first match:
 
-            return goal
+    - low: behind the cube, within 2 cm of the line and 0.15 rad of its heading, push through the cube towards
+      the target (slowly, re-aimed each step) (``push``); else rise (``lift``);
+    - over the standing point (1 cm, 0.1 rad), 4 cm behind the cube on the line: descend (``descend``);
+    - below the cube's top + 2 cm elsewhere: rise straight up (``lift``); else go over the standing point
+      (``approach``).
+    """
 
-        def off_line(info: dict[str, Any]) -> bool:
-            # lateral offset of the fingers from the line through the cube along the push direction
-            d = direction(info)
-            rel = info["T_world_wrist"][:2, 3] - info["state"]["cube_pos"][:2]
-            return abs(float(d[0] * rel[1] - d[1] * rel[0])) > 0.02 or float(d @ rel) > 0.0
+    def decide(self, s: Scene) -> Decision:
+        cube, target = s["cube_pos"], s["target_xy"]
+        d = target - cube[:2]
+        d = d / max(float(np.linalg.norm(d)), 1e-9)
+        R = gripper_down(nearest_yaw(float(np.arctan2(d[1], d[0])), yaw_of(s.R), np.pi))
+        tcp = s.p + s.R[:, 2] * PANDA_TCP
+        rel = tcp[:2] - cube[:2]
+        along = float(d @ rel)
+        lateral = abs(float(d[0] * rel[1] - d[1] * rel[0]))
+        yaw_err = rot_error(R, s.R)
+        standoff = CUBE_HALF + 0.012
+        fingers = np.array([PUSH_WIDTH])
 
-        fingers = const(PUSH_WIDTH)
+        def wrist(xy: np.ndarray, tcp_z: float) -> np.ndarray:
+            return np.array([xy[0], xy[1], tcp_z + PANDA_TCP])
 
-        def plan(info: dict[str, Any]) -> list[Phase]:
-            return [
-                Phase(
-                    "lift",
-                    lambda i: (
-                        np.array([*i["T_world_wrist_cmd"][:2, 3], HOVER + PANDA_TCP]),
-                        i["T_world_wrist_cmd"][:3, :3],
-                    ),
-                    fingers,
-                    tol=0.01,
-                ),
-                Phase("approach", behind(HOVER + PANDA_TCP, 0.04), fingers, tol=0.006),
-                Phase("descend", behind(push_z, 0.04), fingers, tol=0.004),
-                Phase("push", behind(push_z, -0.03), fingers, speed=0.35, max_steps=10**6, abort=off_line, on_fail=0),
-            ]
-
-        return PhaseExpert(plan, self.config.max_dp, self.config.max_dr)
+        if tcp[2] < PUSH_TCP_Z + 0.015:
+            if -(standoff + 0.06) < along < -CUBE_HALF and lateral < 0.02 and yaw_err < 0.15:
+                return Decision("push", wrist(cube[:2] - d * (standoff - 0.03), PUSH_TCP_Z), R, fingers, speed=0.35)
+            return Decision("lift", wrist(s.p[:2], HOVER_TCP_Z), R, fingers)
+        stand = cube[:2] - d * (standoff + 0.04)
+        if float(np.linalg.norm(tcp[:2] - stand)) < 0.01 and yaw_err < 0.1:
+            return Decision("descend", wrist(stand, PUSH_TCP_Z), R, fingers)
+        if tcp[2] < 2 * CUBE_HALF + 0.02:
+            return Decision("lift", wrist(s.p[:2], HOVER_TCP_Z), R, fingers)
+        return Decision("approach", wrist(stand, HOVER_TCP_Z), R, fingers)

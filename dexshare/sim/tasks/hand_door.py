@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from dexshare.sim.base import Expert
-from dexshare.sim.experts import Phase, PhaseExpert, const, fixed
+from dexshare.sim._phase_legacy import Phase, PhaseExpert, const, fixed
 from dexshare.sim.mujoco_task import MujocoTask
 from dexshare.sim.rotations import so3_exp
 from dexshare.sim.tasks._common import hand_palm_down, yaw_of

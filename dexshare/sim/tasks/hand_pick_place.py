@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from dexshare.sim.base import Expert
-from dexshare.sim.experts import Phase, PhaseExpert, const, fixed
+from dexshare.sim._phase_legacy import Phase, PhaseExpert, const, fixed
 from dexshare.sim.mujoco_task import MujocoTask
 from dexshare.sim.tasks._common import body_yaw, hand_palm_down
 from dexshare.sim.tasks.hand_grasp import HAND_CLOSED, HAND_OPEN, PALM_DEPTH, PALM_REACH
