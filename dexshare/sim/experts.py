@@ -9,9 +9,10 @@ wrist, heights and distances, judged with person-scale tolerances (about 1-2 cm,
 at reset and no counter gates a phase, so the same observation always gives the same action, and the expert
 carries on from any state it is put in (it re-grasps after a drop, re-approaches after a bump).
 
-The move is measured from the *observed* wrist pose: ``dp = goal_p - wrist_p`` and ``dr = log(R_goal R^T)``,
-each limited to ``speed`` x the action bounds, so its actions always lie within bounds. Because the command
-integrates these moves, the wrist reaches the goal even when a load or a contact holds it off the command.
+The move is measured from the *observed* wrist pose: ``dp = gain (goal_p - wrist_p)`` and
+``dr = gain log(R_goal R^T)``, each limited to ``speed`` x the action bounds, so its actions always lie within
+bounds. Because the command integrates these moves, the wrist reaches the goal even when a load or a contact
+holds it off the command; ``gain`` < 1 keeps the wrist, which lags its command, from overshooting the goal.
 """
 
 from __future__ import annotations
@@ -22,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from dexshare.errors import ExpertInputError
+from dexshare.errors import ExpertInputError, InvalidFieldError
 from dexshare.sim.base import Expert, TaskSpec
-from dexshare.sim.rotations import quat_to_mat, so3_log
+from dexshare.sim.rotations import quat_to_mat, rot_z, so3_log
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,7 @@ class ReactiveExpert(Expert):
         workspace: ``(low, high)`` box [m] that every tracked point named in ``points`` must lie in.
         points: the ``obs`` segments that are world positions of objects or fixtures (checked against
             ``workspace``).
+        gain: fraction of the remaining error moved per step (before the speed limit), in (0, 1].
 
     ``act(obs, info=None)`` reads ``obs`` only; ``info`` is accepted for the :class:`Expert` interface and ignored.
     The expert keeps no state between calls: :meth:`reset` does nothing, and ``phase`` only reports the last
@@ -93,7 +95,11 @@ class ReactiveExpert(Expert):
         spec: TaskSpec,
         workspace: tuple[tuple[float, float, float], tuple[float, float, float]],
         points: tuple[str, ...],
+        gain: float = 0.6,
     ) -> None:
+        if not (isinstance(gain, (int, float)) and 0.0 < gain <= 1.0):
+            raise InvalidFieldError("gain", gain, "a fraction in (0, 1]")
+        self.gain = float(gain)
         self.spec = spec
         self.max_dp = float(spec.max_dp)
         self.max_dr = float(spec.max_dr)
@@ -141,8 +147,8 @@ class ReactiveExpert(Expert):
         s = self.scene(obs)
         d = self.decide(s)
         self.phase = d.phase
-        dp = _limit_norm(np.asarray(d.p, dtype=float) - s.p, d.speed * self.max_dp)
-        dr = _limit_norm(so3_log(np.asarray(d.R, dtype=float) @ s.R.T), d.speed * self.max_dr)
+        dp = _limit_norm(self.gain * (np.asarray(d.p, dtype=float) - s.p), d.speed * self.max_dp)
+        dr = _limit_norm(self.gain * so3_log(np.asarray(d.R, dtype=float) @ s.R.T), d.speed * self.max_dr)
         return np.concatenate([dp, dr, np.asarray(d.fingers, dtype=float).reshape(-1)])
 
 
@@ -165,6 +171,17 @@ def rot_error(R_goal: np.ndarray, R: np.ndarray) -> float:
     return float(np.linalg.norm(so3_log(R_goal @ R.T)))
 
 
+def yaw_only(R_goal: np.ndarray, R: np.ndarray, axis: int) -> np.ndarray:
+    """``R`` turned about the world z axis so that its ``axis`` column has ``R_goal``'s heading; tilt is kept.
+
+    A goal for contact phases: the heading is corrected, the tilt a contact imposes on the compliant wrist is
+    not fought (fighting it would wind the command up against the contact).
+    """
+    want = float(np.arctan2(R_goal[1, axis], R_goal[0, axis]))
+    have = float(np.arctan2(R[1, axis], R[0, axis]))
+    return rot_z((want - have + np.pi) % (2 * np.pi) - np.pi) @ R
+
+
 def nearest_yaw(target: float, current: float, period: float) -> float:
     """The yaw ``target + k * period`` nearest to ``current`` [rad] (symmetric grasps: a cube's faces, two fingers)."""
     return float(current + (target - current + period / 2) % period - period / 2)
@@ -179,6 +196,12 @@ def up_face_yaw(R_obj: np.ndarray) -> float:
     k = (up + 1) % 3
     axis = R_obj[:, k]
     return float(np.arctan2(axis[1], axis[0]))
+
+
+def closure(q: np.ndarray, q_open: np.ndarray, q_closed: np.ndarray) -> float:
+    """Finger closure: the joints ``q`` projected on the segment ``q_open -> q_closed`` (0 open, 1 closed)."""
+    seg = np.asarray(q_closed, dtype=float) - np.asarray(q_open, dtype=float)
+    return float((np.asarray(q, dtype=float) - q_open) @ seg / (seg @ seg))
 
 
 def random_steps(task: Any, n: int, rng: np.random.Generator) -> tuple[np.ndarray, dict[str, Any], bool]:

@@ -27,6 +27,11 @@ def yaw_of(R: np.ndarray) -> float:
     return float(np.arctan2(R[1, 0], R[0, 0]))
 
 
+def finger_yaw(R_world_palm: np.ndarray) -> float:
+    """Heading [rad] of the Allegro's finger direction (+z_palm) in the x-y plane (:func:`hand_palm_down`'s yaw)."""
+    return float(np.arctan2(R_world_palm[1, 2], R_world_palm[0, 2]))
+
+
 def wrap_quarter(yaw: float) -> float:
     """``yaw`` modulo pi/2, in [-pi/4, pi/4) (the yaws of a square's faces)."""
     return float((yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4)

@@ -7,14 +7,20 @@ from typing import Any
 import numpy as np
 
 from dexshare.sim.base import Expert
-from dexshare.sim._phase_legacy import Phase, PhaseExpert, const, fixed
+from dexshare.sim.experts import Decision, ReactiveExpert, Scene, closure, nearest_yaw, rot_error, yaw_only
 from dexshare.sim.mujoco_task import MujocoTask
-from dexshare.sim.tasks._common import body_yaw, hand_palm_down
+from dexshare.sim.rotations import quat_to_mat
+from dexshare.sim.tasks._common import body_yaw, finger_yaw, hand_palm_down
 from dexshare.sim.tasks.hand_grasp import HAND_CLOSED, HAND_OPEN, PALM_DEPTH, PALM_REACH
 
 BLOCK_HALF = np.array([0.03, 0.05, 0.035])
 CONTAINER_INNER = (0.11, 0.09)  # half x, half y of the container's inside [m]
-HOVER = 0.22
+FLOOR_Z = 0.008  # the container floor's top [m]
+#: Wrist (palm_link) heights [m]: grasping, approaching, carrying.
+GRASP_Z = 2 * BLOCK_HALF[2] + PALM_DEPTH
+CLEAR_Z = GRASP_Z + 0.05
+CARRY_Z = 0.2
+GRIPPED = 0.57  # finger closure of a power grasp that has squeezed the block
 
 
 class HandPickPlace(MujocoTask):
@@ -61,31 +67,69 @@ class HandPickPlace(MujocoTask):
         return bool(inside and still and not self.robot_contacts({"block"}))
 
     def make_expert(self) -> Expert:
-        """Palm-down power grasp: hover over the block, descend, close fingers and thumb, lift, carry, release."""
-        grasp_z = 2 * BLOCK_HALF[2] + PALM_DEPTH
-        place_z = grasp_z + 0.008 + 0.015
+        """A :class:`HandPickPlaceExpert` for this task's observation."""
+        return HandPickPlaceExpert(self.spec, self.object_space, ("block_pos", "container_pos"))
 
-        def plan(info: dict[str, Any]) -> list[Phase]:
-            st = info["state"]
-            yaw = body_yaw(st["block_R"])
-            R = hand_palm_down(yaw)
-            f = R[:, 2]  # finger direction
-            box = st["container_pos"]
 
-            def over_block(z: float):
-                return lambda i: (np.array([*(i["state"]["block_pos"][:2] - PALM_REACH * f[:2]), z]), R)
+class HandPickPlaceExpert(ReactiveExpert):
+    """Palm-down power grasp, lift, carry over the container, lower, release, withdraw; from ``obs`` alone.
 
-            opened, closed = const(HAND_OPEN), const(HAND_CLOSED)
-            drop = np.array([*(box[:2] - PALM_REACH * f[:2]), place_z])
-            return [
-                Phase("approach", over_block(HOVER), opened, tol=0.01),
-                Phase("descend", over_block(grasp_z), opened, tol=0.003),
-                Phase("close", over_block(grasp_z), closed, min_steps=15),
-                Phase("lift", fixed([*(st["block_pos"][:2] - PALM_REACH * f[:2]), HOVER], R), closed, tol=0.01),
-                Phase("carry", fixed([drop[0], drop[1], HOVER], R), closed, tol=0.01),
-                Phase("lower", fixed(drop, R), closed, tol=0.004),
-                Phase("release", fixed(drop, R), opened, min_steps=12),
-                Phase("retreat", fixed([drop[0], drop[1], HOVER], R), opened, tol=0.01, max_steps=10**6),
-            ]
+    The grasp signal is the finger closure ``c`` (the observed joints projected on open -> power grasp, 0 open,
+    1 closed on nothing). The block is *lifted in the hand* when it is off the table (its centre 8 mm above
+    rest), within 10 cm of the grasp centre under the palm and ``c > 0.4``; it is *gripped* on the table when
+    ``c > 0.5`` (the fingers have closed on it) and it is within 4 cm of the grasp centre. Rules, first match:
 
-        return PhaseExpert(plan, self.config.max_dp, self.config.max_dr)
+    - in the container (inside the walls, centre below 6 cm): open, then once mostly open (closure < 0.4) rise (``release``,
+      ``retreat``);
+    - lifted: rise to the carry height, bring the block over the container (2 cm), lower it onto the floor
+      (``lift``, ``carry``, ``lower``);
+    - gripped: start lifting, slowly (``lift``);
+    - the palm at the grasp pose (1.2 cm, heading within 0.1 rad) and not closed on nothing: close
+      (``close``).
+
+    Low over the block and in contact the wrist's heading is corrected but not its tilt (:func:`yaw_only`).
+    - else open and go to the grasp pose down a funnel: the goal height over it shrinks with the horizontal
+      offset and stays 2 cm up until the hand is open (``descend`` within 1.2 cm, ``approach``); low and more
+      than 2 cm off, rise first.
+    """
+
+    def decide(self, s: Scene) -> Decision:
+        block, box = s["block_pos"], s["container_pos"]
+        c = closure(s.fingers, HAND_OPEN, HAND_CLOSED)
+        R = hand_palm_down(nearest_yaw(body_yaw(quat_to_mat(s["block_quat"])), finger_yaw(s.R), np.pi))
+        f = R[:, 2]
+        opened, closed = HAND_OPEN, HAND_CLOSED
+        centre = s.p + PALM_REACH * s.R[:, 2] + (PALM_DEPTH + BLOCK_HALF[2]) * s.R[:, 0]
+        off_box = block[:2] - box[:2]
+        if abs(off_box[0]) < CONTAINER_INNER[0] and abs(off_box[1]) < CONTAINER_INNER[1] and block[2] < 0.06:
+            if c > 0.4:
+                return Decision("release", s.p, R, opened)
+            return Decision("retreat", np.array([*s.p[:2], CARRY_Z]), R, opened, speed=0.5)
+        lifted = block[2] > BLOCK_HALF[2] + 0.008 and c > 0.4 and float(np.linalg.norm(block - centre)) < 0.1
+        if lifted:
+            if float(np.linalg.norm(off_box)) > 0.02:
+                if s.p[2] < CARRY_Z - 0.02:
+                    return Decision("lift", np.array([*s.p[:2], CARRY_Z]), R, closed)
+                return Decision("carry", np.array([*(s.p[:2] - off_box), CARRY_Z]), R, closed)
+            drop = s.p[2] - (block[2] - (FLOOR_Z + BLOCK_HALF[2])) - 0.005
+            return Decision("lower", np.array([*(s.p[:2] - off_box), drop]), R, closed)
+        soft = yaw_only(R, s.R, 2)
+        if c > GRIPPED and float(np.linalg.norm(block - centre)) < 0.04:
+            return Decision("lift", np.array([*s.p[:2], CARRY_Z]), soft, closed, speed=0.4)
+        grasp = np.array([*(block[:2] - PALM_REACH * f[:2]), GRASP_Z])
+        off = float(np.linalg.norm(grasp[:2] - s.p[:2]))
+        yaw_err = rot_error(soft, s.R)
+        if off < 0.012 and s.p[2] < GRASP_Z + 0.012 and yaw_err < 0.1 and c < 0.9:
+            return Decision("close", grasp + [0.0, 0.0, 0.002], soft, closed)
+        if off > 0.02 and s.p[2] < GRASP_Z + 0.02:
+            return Decision("approach", np.array([*s.p[:2], CLEAR_Z]), R, opened)
+        low = s.p[2] < GRASP_Z + 0.04
+        return Decision("descend" if off < 0.012 else "approach", funnel(grasp, off, c), soft if low else R, opened)
+
+
+def funnel(grasp: np.ndarray, off: float, closure: float) -> np.ndarray:
+    """Goal over ``grasp``: lower as the horizontal offset ``off`` [m] shrinks, held 2 cm up until the hand is open."""
+    up = float(np.clip(4.0 * (off - 0.006), 0.0, CLEAR_Z - GRASP_Z))
+    if closure > 0.15:
+        up = max(up, 0.02)
+    return np.array([grasp[0], grasp[1], grasp[2] + up])
