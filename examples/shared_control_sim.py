@@ -14,12 +14,11 @@ import argparse
 import numpy as np
 
 from dexshare.blend import AdaptiveRatio, DiffusionBlender, FixedRatio
-from dexshare.learn.human import SimulatedHuman
+from dexshare.learn.quick_agent import train_quick_agent
+from dexshare.operators.human import SimulatedHuman
 from dexshare.retarget.wrist import apply_delta
 from dexshare.sim import make
-from dexshare.teleop import task_objects
-from dexshare.teleop.quick_agent import train_quick_agent
-from dexshare.viz import ViewFrame
+from dexshare.viz import ViewFrame, task_objects
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--task", default="hand_pick_place")

@@ -9,9 +9,7 @@ import pytest
 from click.testing import CliRunner
 
 from dexshare.errors import CalibrationError, InvalidFieldError
-from dexshare.hand.estimator import HandFrame
-from dexshare.hand.synthetic import SyntheticHand, VisionNoise, pose_q, wrist_pose
-from dexshare.learn.calibration import (
+from dexshare.hand.calibration import (
     CALIBRATION_PATH,
     calibrate_video,
     calibrated_noise,
@@ -19,6 +17,8 @@ from dexshare.learn.calibration import (
     load_calibration,
     measure_frames,
 )
+from dexshare.hand.estimator import HandFrame
+from dexshare.hand.synthetic import SyntheticHand, VisionNoise, pose_q, wrist_pose
 
 
 def synthetic_frames(noise: VisionNoise, n: int = 600, fps: float = 30.0, seed: int = 1) -> list[HandFrame]:

@@ -7,6 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dexshare.datasets import lerobot_format as fmt
+from dexshare.datasets.lerobot_format import Feature, dexshare_features
+from dexshare.datasets.reader import DexshareDataset
+from dexshare.datasets.writer import DatasetWriter
 from dexshare.errors import (
     DatasetCorruptError,
     DatasetError,
@@ -21,8 +25,6 @@ from dexshare.errors import (
     UnknownChoiceError,
     UnknownFeatureError,
 )
-from dexshare.learn import lerobot_format as fmt
-from dexshare.learn.dataset import DatasetWriter, DexshareDataset, Feature, dexshare_features
 
 STATE, ACT = 9, 22
 

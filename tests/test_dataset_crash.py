@@ -8,14 +8,17 @@ import textwrap
 
 import numpy as np
 
-from dexshare.learn._atomic import JOURNAL, temp_files
-from dexshare.learn.dataset import DatasetWriter, DexshareDataset, dexshare_features
+from dexshare.datasets._atomic import JOURNAL, temp_files
+from dexshare.datasets.lerobot_format import dexshare_features
+from dexshare.datasets.reader import DexshareDataset
+from dexshare.datasets.writer import DatasetWriter
 
 RECORDER = textwrap.dedent(
     """
     import os, signal, sys, time
     import numpy as np
-    from dexshare.learn.dataset import DatasetWriter, dexshare_features
+    from dexshare.datasets.lerobot_format import dexshare_features
+    from dexshare.datasets.writer import DatasetWriter
 
     root, committed, where = sys.argv[1], int(sys.argv[2]), sys.argv[3]
     rng = np.random.default_rng(1)

@@ -13,7 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dexshare.learn.dataset import DatasetWriter, DexshareDataset, dexshare_features
+from dexshare.datasets.lerobot_format import dexshare_features
+from dexshare.datasets.reader import DexshareDataset
+from dexshare.datasets.writer import DatasetWriter
 
 ROOT = Path(__file__).resolve().parents[1]
 PYTHON = Path(os.environ.get("DEXSHARE_LEROBOT_PYTHON", ROOT / ".venv-lerobot" / "bin" / "python"))

@@ -19,7 +19,7 @@ def _json(result):
 
 def test_demo_quick_json(tmp_path):
     from dexshare.agents import load_agent
-    from dexshare.learn.dataset import DexshareDataset
+    from dexshare.datasets.reader import DexshareDataset
 
     out = tmp_path / "demo"
     args = ["demo", "--quick", "--json", "--quiet", "--operator", "noisy_expert", "--task", "gripper_drawer"]
@@ -46,7 +46,7 @@ def test_demo_retarget_only_keeps_the_retargeting_demo():
 
 
 def test_collect_then_train_then_collect_with_the_agent(tmp_path):
-    from dexshare.learn.dataset import DexshareDataset
+    from dexshare.datasets.reader import DexshareDataset
 
     ds_dir, ckpt = str(tmp_path / "ds"), str(tmp_path / "agent")
     base = ["--task", "gripper_drawer", "--operator", "noisy_expert", "--skill", "expert", "--out", ds_dir, "--json"]
@@ -104,7 +104,7 @@ def test_study_tiny(tmp_path):
 
 
 def test_downstream_tiny(tmp_path):
-    from dexshare.learn.dataset import DexshareDataset
+    from dexshare.datasets.reader import DexshareDataset
 
     args = [
         "downstream",

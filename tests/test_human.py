@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
+from dexshare.hand.calibration import CALIBRATION_PATH, calibrated_noise
 from dexshare.hand.synthetic import SyntheticHand, VisionNoise
-from dexshare.learn import make_operator
-from dexshare.learn.calibration import CALIBRATION_PATH, calibrated_noise
-from dexshare.learn.human import SKILL_LEVELS, T_WORLD_CAMERA, SimulatedHuman, SkillLevel, gripper_aperture_table
+from dexshare.operators import make_operator
+from dexshare.operators.human import SKILL_LEVELS, T_WORLD_CAMERA, SimulatedHuman, SkillLevel, gripper_aperture_table
 from dexshare.sim import list_tasks, make
 
 TASKS = list_tasks()

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from dexshare.errors import InvalidFieldError, ReplayError
-from dexshare.learn import BCProxyOperator, ReplayOperator, make_operator
-from dexshare.learn.human import SimulatedHuman
+from dexshare.operators import BCProxyOperator, ReplayOperator, make_operator
+from dexshare.operators.human import SimulatedHuman
 from dexshare.sim import make
 
 

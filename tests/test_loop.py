@@ -7,20 +7,14 @@ import pytest
 
 from dexshare.agents import load_agent
 from dexshare.blend import FixedRatio, IdentityBlender
+from dexshare.datasets.lerobot_format import dexshare_features
+from dexshare.datasets.reader import DexshareDataset
+from dexshare.datasets.writer import DatasetWriter
 from dexshare.errors import InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
-from dexshare.learn.dataset import DatasetWriter, DexshareDataset
-from dexshare.learn.lerobot_format import dexshare_features
-from dexshare.learn.loop import (
-    EVAL_SEED_OFFSET,
-    EpisodeRecord,
-    JointLearning,
-    JointLearningConfig,
-    build_operator,
-    collect_episodes,
-    collection_speed,
-    summarize,
-    valid_training_data,
-)
+from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes, valid_training_data
+from dexshare.learn.loop import JointLearning, JointLearningConfig
+from dexshare.learn.metrics import EpisodeRecord, collection_speed, summarize
+from dexshare.operators.registry import build_operator
 from dexshare.sim import make
 
 TASK = "gripper_drawer"
@@ -77,7 +71,7 @@ def test_gamma0_collection_records_the_operator_actions_exactly(tmp_path):
             2,
             writer=w,
             seed=5,
-            round=4,
+            round_index=4,
             operator_name="noisy",
             progress=False,
         )
@@ -224,7 +218,7 @@ def test_joint_learning_blends_by_measured_share(tmp_path):
 
 
 def test_agent_width_reaches_the_loop_agent(tmp_path):
-    from dexshare.learn.study import StudyConfig
+    from dexshare.experiments.study import StudyConfig
 
     with pytest.raises(InvalidFieldError, match="agent_hidden"):
         JointLearningConfig(agent_hidden=-1)

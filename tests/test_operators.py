@@ -3,17 +3,18 @@ import math
 import numpy as np
 import pytest
 
+from dexshare.datasets.lerobot_format import dexshare_features
+from dexshare.datasets.reader import DexshareDataset
+from dexshare.datasets.writer import DatasetWriter
 from dexshare.errors import InvalidFieldError, OperatorActionError, UnknownOperatorError
-from dexshare.learn.dataset import DatasetWriter, DexshareDataset, dexshare_features
-from dexshare.learn.operators import (
+from dexshare.operators.base import (
     ActionReplayOperator,
     LaggyPilot,
     NoisyPilot,
     Operator,
     OperatorAction,
-    list_operators,
-    make_operator,
 )
+from dexshare.operators.registry import list_operators, make_operator
 
 T, D = 2000, 7
 
@@ -142,7 +143,7 @@ def test_validation_names_what_is_valid():
 
     with pytest.raises(OperatorActionError, match=r"shape \(7,\)"):
         Broken(7).act({})
-    with pytest.raises(UnknownOperatorError, match="action_replay, laggy_pilot, noisy_pilot"):
+    with pytest.raises(UnknownOperatorError, match="action_replay, expert, laggy_pilot, noisy_expert, noisy_pilot"):
         make_operator("telepathy")
 
 

@@ -16,9 +16,10 @@ from click.testing import CliRunner
 
 from dexshare.blend import DiffusionBlender, IdentityBlender
 from dexshare.cli import main
+from dexshare.datasets import DatasetWriter, DexshareDataset
 from dexshare.errors import AgentRequiredError, GammaCommandError, InvalidGammaError, TeleopError
 from dexshare.hand.estimator import HandFrame
-from dexshare.learn import DatasetWriter, DexshareDataset
+from dexshare.learn.quick_agent import train_quick_agent
 from dexshare.retarget.pipeline import keypoint_frames
 from dexshare.sim.base import TaskConfig
 from dexshare.teleop import (
@@ -28,11 +29,10 @@ from dexshare.teleop import (
     TeleopSession,
     make_teleop_task,
     physics_dt_for,
-    task_objects,
     teleop_features,
 )
-from dexshare.teleop.quick_agent import train_quick_agent
 from dexshare.teleop.session import CLIPPED, TRACKING_LOST
+from dexshare.viz import task_objects
 
 ROOT = Path(__file__).resolve().parents[1]
 

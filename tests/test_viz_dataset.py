@@ -1,4 +1,4 @@
-"""`dexshare viz episode`: a real dataset written by dexshare.learn, rendered to a page."""
+"""`dexshare viz episode`: a real dataset written by dexshare.datasets, rendered to a page."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from dexshare.viz.dataset_view import integrate_wrist, load_episode
 
 @pytest.fixture
 def dataset(tmp_path):
-    from dexshare.learn import DatasetWriter, dexshare_features
+    from dexshare.datasets import DatasetWriter, dexshare_features
 
     robot = dexshare.load_robot("allegro_right")
     rng = np.random.default_rng(0)

@@ -54,7 +54,7 @@ COMMANDS: dict[str, str] = {
 BENCHMARKS: dict[str, str] = {
     "autonomy": "dexshare.cli.bench_autonomy:bench_autonomy",
     "experts": "dexshare.cli.tasks:bench_experts",
-    "dataset": "dexshare.learn.cli:bench_dataset",
+    "dataset": "dexshare.cli.bench_dataset:bench_dataset",
     "blend": "dexshare.cli.bench_blend:bench_blend",
     "fk": "dexshare.cli.bench:bench_fk",
     "influence": "dexshare.cli.bench_blend:bench_influence",

@@ -69,10 +69,12 @@ def bench_autonomy(
     """Autonomy (γ = 1) of the diffusion agent fitted on the operator's demonstrations, per state history."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
     from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender
+    from dexshare.datasets.lerobot_format import dexshare_features
+    from dexshare.datasets.reader import DexshareDataset
+    from dexshare.datasets.writer import DatasetWriter
     from dexshare.errors import InvalidFieldError
-    from dexshare.learn.dataset import DatasetWriter, DexshareDataset
-    from dexshare.learn.lerobot_format import dexshare_features
-    from dexshare.learn.loop import build_operator, collect_episodes, evaluate, valid_training_data
+    from dexshare.learn.collect import collect_episodes, evaluate, valid_training_data
+    from dexshare.operators.registry import build_operator
     from dexshare.sim import make
 
     horizons = _horizons(obs_horizons)

@@ -129,9 +129,10 @@ def bench_influence(
 
     from dexshare.agents import DiffusionAgent, DiffusionConfig, load_agent
     from dexshare.blend import DiffusionBlender, human_influence
+    from dexshare.datasets.reader import DexshareDataset
     from dexshare.errors import InvalidFieldError
-    from dexshare.learn.dataset import DexshareDataset
-    from dexshare.learn.loop import AGENT_OBS_HORIZON, valid_training_data
+    from dexshare.learn.collect import valid_training_data
+    from dexshare.learn.loop import AGENT_OBS_HORIZON
 
     try:
         gs = [float(g) for g in gammas.split(",") if g.strip()]

@@ -37,7 +37,7 @@ def calibrate(
     """Dropout rate, keypoint jitter, depth error and lag of MediaPipe on VIDEO, as a VisionNoise (one core)."""
     from pathlib import Path
 
-    from dexshare.learn.calibration import CALIBRATION_PATH, calibrate_video
+    from dexshare.hand.calibration import CALIBRATION_PATH, calibrate_video
 
     one_core()
     cal = calibrate_video(video, model_path=model_path, window=window, control_hz=control_hz, max_frames=max_frames)
@@ -102,7 +102,7 @@ def bench_operators(
 
     import numpy as np
 
-    from dexshare.learn.human import SimulatedHuman, SkillLevel
+    from dexshare.operators.human import SimulatedHuman, SkillLevel
     from dexshare.sim import list_tasks, make
 
     one_core()

@@ -155,8 +155,7 @@ def demo(
         retarget_demo(frames, as_json)
         return
     from dexshare.cli.learn import parse_gamma, single_core
-    from dexshare.learn.loop import JointLearning, JointLearningConfig
-    from dexshare.learn.report import (
+    from dexshare.experiments.report import (
         COMPARISON_HEADER,
         ROUND_HEADER,
         comparison_rows,
@@ -164,6 +163,7 @@ def demo(
         round_rows,
         write_report,
     )
+    from dexshare.learn.loop import JointLearning, JointLearningConfig
 
     single_core()
     t0 = time.perf_counter()

@@ -11,8 +11,9 @@ import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json
 from dexshare.learn.loop import AGENT_OBS_HORIZON, GAMMA_MAPS
+from dexshare.operators.registry import TASK_OPERATORS
 
-OPERATOR_CHOICES = ("expert", "noisy_expert", "simulated_human")
+OPERATOR_CHOICES = TASK_OPERATORS
 
 
 def parse_gamma(value: str, *, allow_zero: bool = True) -> float | str:
@@ -95,10 +96,12 @@ def collect(
     """
     from dexshare.agents import DiffusionAgent, load_agent
     from dexshare.blend import DiffusionBlender, IdentityBlender, LinearBlender
+    from dexshare.datasets.lerobot_format import dexshare_features
+    from dexshare.datasets.writer import DatasetWriter
     from dexshare.errors import InvalidFieldError
-    from dexshare.learn.dataset import DatasetWriter
-    from dexshare.learn.lerobot_format import dexshare_features
-    from dexshare.learn.loop import build_operator, collect_episodes, make_ratio, summarize
+    from dexshare.learn.collect import collect_episodes, make_ratio
+    from dexshare.learn.metrics import summarize
+    from dexshare.operators.registry import build_operator
     from dexshare.sim import make
 
     g = parse_gamma(gamma)
@@ -122,7 +125,7 @@ def collect(
     name = operator + (f":{skill}" if skill else "")
     with DatasetWriter(out, fps=round(spec.control_hz), features=features, robot_type=spec.robot) as writer:
         records = collect_episodes(
-            t, op, blender, ratio, episodes, writer=writer, round=rnd, seed=seed, operator_name=name
+            t, op, blender, ratio, episodes, writer=writer, round_index=rnd, seed=seed, operator_name=name
         )
     stats = summarize(records, spec.control_hz)
     result = {"task": task, "operator": name, "gamma": g, "dataset": out, **stats.to_dict()}
@@ -154,8 +157,8 @@ def collect(
 def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, as_json: bool) -> None:
     """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint."""
     from dexshare.agents import AGENTS, load_agent
-    from dexshare.learn.dataset import DexshareDataset
-    from dexshare.learn.loop import valid_training_data
+    from dexshare.datasets.reader import DexshareDataset
+    from dexshare.learn.collect import valid_training_data
 
     single_core()
     ds = DexshareDataset(dataset)
@@ -239,9 +242,9 @@ def study(
     after every round the operator is evaluated on the same held-out seeds at gamma 0, 0.25, 0.5, 0.75, 1.
     Writes OUT/<skill>/{dataset,agent}, OUT/report.html and OUT/study.json.
     """
-    from dexshare.learn.report import COMPARISON_HEADER, ROUND_HEADER, comparison_rows, round_rows, write_report
-    from dexshare.learn.report import joint_learning_figures as figures
-    from dexshare.learn.study import StudyConfig, run_study
+    from dexshare.experiments.report import COMPARISON_HEADER, ROUND_HEADER, comparison_rows, round_rows, write_report
+    from dexshare.experiments.report import joint_learning_figures as figures
+    from dexshare.experiments.study import StudyConfig, run_study
 
     single_core()
     cfg = StudyConfig(
@@ -334,7 +337,7 @@ def downstream(
 
     Episode counts are valid (successful) episodes; each policy acts alone on held-out seeds.
     """
-    from dexshare.learn.study import DownstreamConfig, run_downstream
+    from dexshare.experiments.study import DownstreamConfig, run_downstream
 
     single_core()
     cfg = DownstreamConfig(
@@ -387,9 +390,11 @@ def bench_loop(
 
     from dexshare.agents import DiffusionAgent, DiffusionConfig
     from dexshare.blend import DiffusionBlender, IdentityBlender
-    from dexshare.learn.dataset import DatasetWriter, DexshareDataset
-    from dexshare.learn.lerobot_format import dexshare_features
-    from dexshare.learn.loop import build_operator, valid_training_data
+    from dexshare.datasets.lerobot_format import dexshare_features
+    from dexshare.datasets.reader import DexshareDataset
+    from dexshare.datasets.writer import DatasetWriter
+    from dexshare.learn.collect import valid_training_data
+    from dexshare.operators.registry import build_operator
     from dexshare.sim import make
 
     single_core()

@@ -139,8 +139,8 @@ def teleop(
     Change γ while it runs by typing on stdin, one command per line: a number in [0, 1], '+' / '-' (0.1
     steps), 'auto' (adaptive), 'h' (γ = 0, the human alone), 'q' (stop and record the episode).
     """
+    from dexshare.datasets import DatasetWriter
     from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
-    from dexshare.learn import DatasetWriter
     from dexshare.robot import load_robot
     from dexshare.teleop.control import StdinCommands
     from dexshare.teleop.session import TeleopConfig, TeleopSession, make_teleop_task, teleop_features

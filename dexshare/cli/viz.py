@@ -157,7 +157,7 @@ def episode(dataset: Path, index: int, html_path: Path | None, robot_name: str |
     Wrist poses are the actions' dp, dr integrated from the identity; the dataset stores neither the
     start pose nor the task's objects, so those are not drawn.
     """
-    from dexshare.learn import DexshareDataset
+    from dexshare.datasets import DexshareDataset
     from dexshare.robot import load_robot
     from dexshare.viz.dataset_view import load_episode
     from dexshare.viz.episode import render_episode

@@ -1,7 +1,13 @@
-"""Operators, LeRobot v3.0 datasets and (later) the joint-learning loop.
+"""The joint-learning algorithm (the method's Algorithm 1).
 
-Names are resolved on first use so that importing this package stays light (pyarrow is imported only by
-the dataset code when it runs).
+Collect with assistance, keep the valid episodes, fine-tune, repeat.
+
+- :mod:`dexshare.learn.collect`: :func:`collect_episodes` (operator + blender on a task, recorded),
+  :func:`evaluate` on held-out seeds, :func:`valid_training_data` (the validity filter);
+- :mod:`dexshare.learn.metrics`: per-attempt records, success, horizon and collection speed;
+- :mod:`dexshare.learn.loop`: :class:`JointLearningConfig`, :class:`JointLearning`, the rounds.
+
+Names are resolved on first use so that importing this package stays light.
 """
 
 from __future__ import annotations
@@ -9,25 +15,23 @@ from __future__ import annotations
 from dexshare._lazy import lazy_exports
 
 _LAZY: dict[str, str] = {
-    "ActionReplayOperator": "dexshare.learn.operators",
-    "BCProxyOperator": "dexshare.learn.proxy",
-    "ReplayOperator": "dexshare.learn.proxy",
-    "SimulatedHuman": "dexshare.learn.human",
-    "SkillLevel": "dexshare.learn.human",
-    "calibrated_noise": "dexshare.learn.calibration",
-    "DatasetWriter": "dexshare.learn.dataset",
-    "DexshareDataset": "dexshare.learn.dataset",
-    "EpisodeInfo": "dexshare.learn.dataset",
-    "Feature": "dexshare.learn.lerobot_format",
-    "LaggyPilot": "dexshare.learn.operators",
-    "NoisyPilot": "dexshare.learn.operators",
-    "Operator": "dexshare.learn.operators",
-    "OperatorAction": "dexshare.learn.operators",
-    "OperatorWrapper": "dexshare.learn.operators",
-    "dexshare_features": "dexshare.learn.lerobot_format",
-    "list_operators": "dexshare.learn.operators",
-    "make_operator": "dexshare.learn.operators",
-    "register_operator": "dexshare.learn.operators",
+    "EVAL_SEED_OFFSET": "dexshare.learn.collect",
+    "collect_episodes": "dexshare.learn.collect",
+    "evaluate": "dexshare.learn.collect",
+    "make_ratio": "dexshare.learn.collect",
+    "valid_training_data": "dexshare.learn.collect",
+    "RESET_TIME_S": "dexshare.learn.metrics",
+    "CollectionStats": "dexshare.learn.metrics",
+    "EpisodeRecord": "dexshare.learn.metrics",
+    "collection_speed": "dexshare.learn.metrics",
+    "summarize": "dexshare.learn.metrics",
+    "AGENT_OBS_HORIZON": "dexshare.learn.loop",
+    "GAMMA_MAPS": "dexshare.learn.loop",
+    "JointLearning": "dexshare.learn.loop",
+    "JointLearningConfig": "dexshare.learn.loop",
+    "JointLearningResult": "dexshare.learn.loop",
+    "RoundResult": "dexshare.learn.loop",
+    "run_joint_learning": "dexshare.learn.loop",
 }
 
 __all__ = sorted(_LAZY)

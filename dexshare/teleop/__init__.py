@@ -13,7 +13,6 @@ _LAZY: dict[str, str] = {
     "CommandResult": "dexshare.teleop.control",
     "LiveRatio": "dexshare.teleop.control",
     "StdinCommands": "dexshare.teleop.control",
-    "TaskObjects": "dexshare.teleop.objects",
     "TeleopConfig": "dexshare.teleop.session",
     "TeleopResult": "dexshare.teleop.session",
     "TeleopSession": "dexshare.teleop.session",
@@ -21,7 +20,6 @@ _LAZY: dict[str, str] = {
     "AsyncView": "dexshare.teleop.viewer",
     "make_teleop_task": "dexshare.teleop.session",
     "physics_dt_for": "dexshare.teleop.session",
-    "task_objects": "dexshare.teleop.objects",
     "teleop_features": "dexshare.teleop.session",
 }
 

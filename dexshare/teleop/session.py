@@ -43,8 +43,8 @@ from dexshare.errors import InvalidFieldError, TeleopError
 
 if TYPE_CHECKING:
     from dexshare.blend import Blender, ControlRatio
+    from dexshare.datasets.writer import DatasetWriter, EpisodeInfo
     from dexshare.hand.estimator import HandFrame
-    from dexshare.learn.dataset import DatasetWriter, EpisodeInfo
     from dexshare.retarget.pipeline import PipelineStep, RetargetPipeline
     from dexshare.robot.model import RobotModel
     from dexshare.sim.base import Task
@@ -207,7 +207,7 @@ def teleop_features(task: Task) -> dict[str, Any]:
     dexshare's plus ``teleop.tracking_lost`` and ``teleop.clipped`` (1 on a frame whose hand was lost / whose
     action the task clipped, else 0).
     """
-    from dexshare.learn.lerobot_format import Feature, dexshare_features
+    from dexshare.datasets.lerobot_format import Feature, dexshare_features
 
     names = [f"{n}[{i}]" if s > 1 else n for n, s in task.spec.action_layout for i in range(s)]
     feats: dict[str, Any] = dexshare_features(task.obs_size, task.action_size, action_names=names)
@@ -361,7 +361,7 @@ class TeleopSession:
         self._T_human = apply_delta(self._T_human, a_h[:6])
         keypoints = None if st.keypoints is None else np.asarray(st.keypoints, dtype=float)
         if self.view is not None and self._n % self.config.view_every == 0:
-            from dexshare.teleop.objects import task_objects
+            from dexshare.viz.objects import task_objects
             from dexshare.viz.view import ViewFrame
 
             q_shared = np.asarray(tinfo["fingers_cmd"], dtype=float)

@@ -14,13 +14,15 @@ _LAZY: dict[str, str] = {
     "EpisodeRender": "dexshare.viz.episode",
     "HandView": "dexshare.viz.view",
     "MeshcatServer": "dexshare.viz.server",
-    "Recording": "dexshare.viz.view",
+    "Recording": "dexshare.viz.frames",
     "SceneObject": "dexshare.viz.config",
+    "TaskObjects": "dexshare.viz.objects",
     "ViewConfig": "dexshare.viz.config",
-    "ViewFrame": "dexshare.viz.view",
-    "ViewUpdate": "dexshare.viz.view",
+    "ViewFrame": "dexshare.viz.frames",
+    "ViewUpdate": "dexshare.viz.frames",
     "render_episode": "dexshare.viz.episode",
     "synthetic_grasp_episode": "dexshare.viz.demo",
+    "task_objects": "dexshare.viz.objects",
 }
 
 __all__ = sorted(_LAZY)

@@ -65,7 +65,7 @@ def load_episode(root: str | Path, episode: int, robot: RobotModel) -> EpisodeAr
         EpisodeNotFoundError: no such episode (the message gives the valid range).
 
     """
-    from dexshare.learn import DexshareDataset
+    from dexshare.datasets import DexshareDataset
 
     if robot.kind != "hand":
         raise InvalidViewInputError(

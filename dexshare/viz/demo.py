@@ -1,7 +1,7 @@
 """The episodes behind ``dexshare viz demo`` (both work on a fresh install, no recorded data).
 
 :func:`shared_control_episode` (the default of ``viz demo``) is a *real* shared-control episode of a MuJoCo task:
-a :class:`~dexshare.learn.human.SimulatedHuman` (the task's scripted expert performed by a simulated hand seen
+a :class:`~dexshare.operators.human.SimulatedHuman` (the task's scripted expert performed by a simulated hand seen
 through the camera noise measured on the real video) is the human, a diffusion agent trained on the spot on a few
 expert demonstrations shares control through the diffusion blender, and the frames show the human's action (white,
 with its keypoints) beside the executed one (cyan) with the task's objects.
@@ -126,11 +126,11 @@ def shared_control_episode(
 ) -> SharedControlEpisode:
     """A real shared-control episode of ``task_name`` in MuJoCo, for the view.
 
-    The human is a :class:`~dexshare.learn.human.SimulatedHuman` (``human="simulated"``: the task's scripted
+    The human is a :class:`~dexshare.operators.human.SimulatedHuman` (``human="simulated"``: the task's scripted
     expert's intent performed by a simulated hand, seen through the calibrated camera noise and retargeted by the
     SDK; its keypoints are drawn) or the scripted expert itself (``human="expert"``: no hand, no skeleton); the agent
     is a :class:`~dexshare.agents.DiffusionAgent` trained on the spot on ``demos`` expert demonstrations for
-    ``train_steps`` steps (:func:`dexshare.teleop.quick_agent.train_quick_agent`); the executed action is the
+    ``train_steps`` steps (:func:`dexshare.learn.quick_agent.train_quick_agent`); the executed action is the
     diffusion blend of a_h at ``gamma``. White: a_h's fingers at the wrist command a_h alone would give from the
     current one (the human closes its loop on the shared command); cyan: the simulated hand (commanded fingers,
     actual wrist) with the task's objects.
@@ -149,14 +149,14 @@ def shared_control_episode(
     from dexshare.blend import IdentityBlender
     from dexshare.retarget.wrist import apply_delta
     from dexshare.sim import make
-    from dexshare.teleop.objects import task_objects
+    from dexshare.viz.objects import task_objects
 
     task = make(task_name, horizon=n_frames)
     info: dict[str, object] = {"task": task.name, "seed": seed}
     blender: object
     try:
         from dexshare.blend import DiffusionBlender
-        from dexshare.teleop.quick_agent import train_quick_agent
+        from dexshare.learn.quick_agent import train_quick_agent
 
         demo_task = make(task_name)  # the task's own horizon: the demonstrations run to the end
         quick = train_quick_agent(demo_task, episodes=demos, steps=train_steps, seed=seed)
@@ -171,7 +171,7 @@ def shared_control_episode(
     expert.reset()
     operator = None
     if human == "simulated":
-        from dexshare.learn.human import SimulatedHuman
+        from dexshare.operators.human import SimulatedHuman
 
         operator = SimulatedHuman(task, skill="expert", noise="calibrated", seed=seed)
         operator.reset(1000 + seed)

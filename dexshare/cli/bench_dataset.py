@@ -20,7 +20,9 @@ from dexshare.cli._util import dexshare_errors, one_core, print_json
 @dexshare_errors
 def bench_dataset(episodes: int, frames: int, file_mb: int, as_json: bool) -> None:
     """Dataset writer/reader: atomic commit time per episode, read speed, files written (Allegro-sized frames)."""
-    from dexshare.learn.dataset import DatasetWriter, DexshareDataset, dexshare_features
+    from dexshare.datasets.lerobot_format import dexshare_features
+    from dexshare.datasets.reader import DexshareDataset
+    from dexshare.datasets.writer import DatasetWriter
 
     one_core()
     rng = np.random.default_rng(0)

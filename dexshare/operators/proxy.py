@@ -2,7 +2,7 @@
 
 - :class:`BCProxyOperator` wraps any agent with ``act(state)`` (a :class:`~dexshare.agents.BCAgent` trained on a
   few demonstrations is the method's proxy for a human operator). :meth:`BCProxyOperator.train` collects those
-  demonstrations with an operator (by default a :class:`~dexshare.learn.human.SimulatedHuman`), keeps the
+  demonstrations with an operator (by default a :class:`~dexshare.operators.human.SimulatedHuman`), keeps the
   successful ones and fits the agent on ``(obs, a_h)``.
 - :class:`ReplayOperator` replays a recorded stream of hand keypoints through the SDK's retargeter: a
   ``.npy`` array (N, 21, 3) / (N, 63) of canonical-wrist-frame keypoints (no wrist pose: ``dp = dr = 0``), or a
@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import InvalidFieldError, ReplayError
-from dexshare.learn.operators import Operator, OperatorAction
+from dexshare.operators.base import Operator, OperatorAction
 
 if TYPE_CHECKING:
     from dexshare.hand.keypoints import HandKeypoints
@@ -120,7 +120,7 @@ class BCProxyOperator(Operator):
         if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
             raise InvalidFieldError("episodes", episodes, "an integer >= 1")
         if operator is None:
-            from dexshare.learn.human import SimulatedHuman
+            from dexshare.operators.human import SimulatedHuman
 
             operator = SimulatedHuman(task, "expert", noise="calibrated", seed=seed)
         if agent is None:

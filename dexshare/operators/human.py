@@ -46,7 +46,7 @@ import numpy as np
 
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
 from dexshare.hand.synthetic import VisionNoise
-from dexshare.learn.operators import Operator, OperatorAction
+from dexshare.operators.base import Operator, OperatorAction
 
 if TYPE_CHECKING:
     from dexshare.retarget.base import Retargeter
@@ -256,7 +256,7 @@ class SimulatedHuman(Operator):
         if isinstance(noise, VisionNoise):
             return noise
         if noise == "calibrated":
-            from dexshare.learn.calibration import calibrated_noise
+            from dexshare.hand.calibration import calibrated_noise
 
             return calibrated_noise(self.control_hz)
         raise InvalidFieldError("noise", noise, "a VisionNoise, 'calibrated' or None (no vision noise)")

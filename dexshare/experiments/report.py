@@ -142,7 +142,7 @@ ROUND_HEADER = ("round", "γ", "attempts", "success", "horizon", "speed [ep/h]",
 
 
 def comparison_rows(assisted: Any, unassisted: Any) -> list[list[Any]]:
-    """Rows assisted vs unassisted (:class:`~dexshare.learn.loop.CollectionStats`) and their ratios."""
+    """Rows assisted vs unassisted (:class:`~dexshare.learn.metrics.CollectionStats`) and their ratios."""
 
     def ratio(a: float | None, b: float | None) -> float | None:
         return None if a is None or b is None or b == 0 else a / b

@@ -18,15 +18,14 @@ wrapper, and both say in ``info`` what they did at each step (never silently).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
-from dexshare.errors import InvalidFieldError, OperatorActionError, UnknownOperatorError
-from dexshare.registry import Registry
+from dexshare.errors import InvalidFieldError, OperatorActionError
 
 __all__ = [
     "ActionReplayOperator",
@@ -35,9 +34,6 @@ __all__ = [
     "Operator",
     "OperatorAction",
     "OperatorWrapper",
-    "list_operators",
-    "make_operator",
-    "register_operator",
 ]
 
 
@@ -285,46 +281,3 @@ class LaggyPilot(OperatorWrapper):
             result = OperatorAction(out.action, out.hand_keypoints, {**out.info, "repeated": False})
         self._previous = result
         return result
-
-
-# ---------------------------------------------------------------------------------------------- registry
-_REGISTRY: Registry[Callable[..., Operator]] = Registry("operator", UnknownOperatorError)
-_REGISTRY.register("action_replay", ActionReplayOperator)
-_REGISTRY.register("noisy_pilot", NoisyPilot)
-_REGISTRY.register("laggy_pilot", LaggyPilot)
-
-
-def _lazy(path: str) -> Callable[..., Operator]:
-    """A factory that imports ``module:Class`` when first called (those modules import this one)."""
-
-    def factory(**kwargs: Any) -> Operator:
-        import importlib
-
-        module, attr = path.split(":")
-        cls: Callable[..., Operator] = getattr(importlib.import_module(module), attr)
-        return cls(**kwargs)
-
-    return factory
-
-
-_REGISTRY.register("simulated_human", _lazy("dexshare.learn.human:SimulatedHuman"))
-_REGISTRY.register("proxy", _lazy("dexshare.learn.proxy:BCProxyOperator"))
-_REGISTRY.register("replay", _lazy("dexshare.learn.proxy:ReplayOperator"))
-
-
-def register_operator(name: str, factory: Callable[..., Operator]) -> Callable[..., Operator]:
-    """Register an operator class (or factory) under ``name`` (duplicates are rejected)."""
-    return _REGISTRY.register(name, factory)
-
-
-def list_operators() -> list[str]:
-    """Names of the registered operators."""
-    return _REGISTRY.names()
-
-
-def make_operator(name: str, **kwargs: Any) -> Operator:
-    """Build the operator registered under ``name`` with ``kwargs``."""
-    op = _REGISTRY.get(name)(**kwargs)
-    if not isinstance(op, Operator):
-        raise InvalidFieldError("operator factory", name, "a factory returning an Operator")
-    return op

@@ -23,21 +23,16 @@ from pathlib import Path
 from typing import Any
 
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
+from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes, valid_training_data
 from dexshare.learn.loop import (
     AGENT_OBS_HORIZON,
-    EVAL_SEED_OFFSET,
-    OPERATORS,
-    RESET_TIME_S,
     ROUND_SEED_STRIDE,
-    CollectionStats,
     JointLearning,
     JointLearningConfig,
     JointLearningResult,
-    build_operator,
-    collect_episodes,
-    summarize,
-    valid_training_data,
 )
+from dexshare.learn.metrics import RESET_TIME_S, CollectionStats, summarize
+from dexshare.operators.registry import TASK_OPERATORS, build_operator
 
 __all__ = [
     "DOWNSTREAM_AGENTS",
@@ -77,7 +72,7 @@ class StudyConfig:
 
     Attributes:
         task: the task's name.
-        operator: the simulated operator (:data:`~dexshare.learn.loop.OPERATORS`).
+        operator: the simulated operator (:data:`~dexshare.operators.registry.TASK_OPERATORS`).
         skills: the operator's skill levels (two in the issue).
         rounds: rounds of Algorithm 1, round 0 included (>= 3 for "success non-decreasing over 3 rounds").
         episodes: attempts per round.
@@ -110,8 +105,8 @@ class StudyConfig:
     gamma_map: str = "steps"
 
     def __post_init__(self) -> None:
-        if self.operator not in OPERATORS:
-            raise UnknownChoiceError("operator", self.operator, OPERATORS)
+        if self.operator not in TASK_OPERATORS:
+            raise UnknownChoiceError("operator", self.operator, TASK_OPERATORS)
         if not self.skills:
             raise InvalidFieldError("skills", self.skills, "at least one skill level")
         for name, lo in (("rounds", 1), ("episodes", 1), ("eval_episodes", 1), ("train_steps", 0)):
@@ -131,7 +126,7 @@ class StudyConfig:
         """The :class:`JointLearningConfig` of one skill level (the assisted γ is evaluated too)."""
         evals = self.gammas if isinstance(self.gamma, str) or self.gamma in self.gammas else (*self.gammas, self.gamma)
         if self.operator == "noisy_expert":
-            from dexshare.learn.loop import NOISY_EXPERT_SKILLS
+            from dexshare.operators.registry import NOISY_EXPERT_SKILLS
 
             if skill not in NOISY_EXPERT_SKILLS:
                 raise UnknownChoiceError("noisy_expert skill", skill, NOISY_EXPERT_SKILLS)
@@ -317,8 +312,8 @@ class DownstreamConfig:
     obs_horizon: int = AGENT_OBS_HORIZON
 
     def __post_init__(self) -> None:
-        if self.operator not in OPERATORS:
-            raise UnknownChoiceError("operator", self.operator, OPERATORS)
+        if self.operator not in TASK_OPERATORS:
+            raise UnknownChoiceError("operator", self.operator, TASK_OPERATORS)
         for name in ("human_episodes", "mixed_human", "eval_episodes", "max_attempts_factor", "obs_horizon"):
             _check_int(name, getattr(self, name), 1)
         for name in ("mixed_shared", "train_steps", "horizon", "seed"):
@@ -389,9 +384,11 @@ def run_downstream(
     """Collect the two datasets into ``out/40H`` and ``out/10H+30S``, train every agent kind on each, evaluate."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
     from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender, LinearBlender
-    from dexshare.learn.dataset import DatasetWriter, DexshareDataset
-    from dexshare.learn.lerobot_format import dexshare_features
-    from dexshare.learn.loop import ExpertOperator, make_ratio
+    from dexshare.datasets.lerobot_format import dexshare_features
+    from dexshare.datasets.reader import DexshareDataset
+    from dexshare.datasets.writer import DatasetWriter
+    from dexshare.learn.collect import make_ratio
+    from dexshare.operators.expert import ExpertOperator
     from dexshare.sim import make
 
     say = log or (lambda line: None)
@@ -417,7 +414,7 @@ def run_downstream(
             ratio,
             want * cfg.max_attempts_factor,
             writer=w,
-            round=rnd,
+            round_index=rnd,
             seed=seed,
             operator_name=op_name,
             until_successes=want,

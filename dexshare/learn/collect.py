@@ -1,0 +1,262 @@
+"""Collection with shared control: one seeded attempt after another, recorded into a dataset.
+
+One control step of :func:`collect_episodes`::
+
+    out  = operator.act(obs, info)                  # the human action a_h (+ hand keypoints)
+    γ    = ratio.gamma                              # the control-ratio policy (fixed, manual or adaptive)
+    a_s  = blender.blend(a_h, obs, γ).action        # the executed, shared action
+    obs, ..., info = task.step(a_s)
+    ratio.update(a_h, a_s)
+
+and every frame is recorded (``observation.state`` = the obs the action was chosen in, ``action`` = a_s,
+``action.human`` = a_h, ``gamma`` = the effective γ of the blend, ``observation.hand_keypoints``); each
+episode is committed atomically with ``success``, ``mode`` (``human``: the operator alone, γ = 0 at every
+step; ``shared`` otherwise), ``operator`` and ``round``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from dexshare.errors import InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
+from dexshare.learn.metrics import RESET_TIME_S, CollectionStats, EpisodeRecord, summarize
+from dexshare.operators.base import Operator
+
+if TYPE_CHECKING:
+    from dexshare.agents import DiffusionAgent
+    from dexshare.blend import Blender, ControlRatio
+    from dexshare.datasets.reader import DexshareDataset
+    from dexshare.datasets.writer import DatasetWriter
+    from dexshare.sim import Task
+
+__all__ = ["EVAL_SEED_OFFSET", "collect_episodes", "evaluate", "make_ratio", "valid_training_data"]
+
+EVAL_SEED_OFFSET = 1_000_000
+"""Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""
+
+
+def _progress(total: int, desc: str, enabled: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="ep", disable=not enabled, leave=False, dynamic_ncols=True)
+
+
+def collect_episodes(
+    task: Task,
+    operator: Operator,
+    blender: Blender,
+    ratio: ControlRatio,
+    n: int,
+    *,
+    writer: DatasetWriter | None = None,
+    mode: str | None = None,
+    round_index: int = 0,
+    seed: int = 0,
+    seeds: Sequence[int] | None = None,
+    reset_time_s: float = RESET_TIME_S,
+    operator_name: str | None = None,
+    task_description: str | None = None,
+    until_successes: int | None = None,
+    progress: bool = True,
+    desc: str = "collect",
+) -> list[EpisodeRecord]:
+    """Run ``n`` attempts of operator + blender on ``task``; record them into ``writer`` if given.
+
+    Args:
+        task: the simulated task.
+        operator: the source of a_h.
+        blender: mixes a_h with the agent's action (:class:`~dexshare.blend.IdentityBlender` for the human alone).
+        ratio: the control-ratio policy giving γ at every step (updated with (a_h, a_s) after each step).
+        n: attempts (with ``until_successes``: the most attempts).
+        writer: the dataset to commit every attempt to (successful or not; ``success`` says which).
+        mode: the episodes' mode; default ``human`` if γ was 0 at every step of the episode, else ``shared``.
+        round_index: the joint-learning round stored with each episode.
+        seed: attempt ``i`` uses task / operator seed ``seed + i`` (unless ``seeds`` is given).
+        seeds: explicit seeds, one per attempt (overrides ``seed``; ``n`` must not exceed its length).
+        reset_time_s: operator time charged per attempt for the reset [s].
+        operator_name: the name stored with each episode (default ``operator.name``).
+        task_description: the LeRobot task string (default the task's description).
+        until_successes: stop as soon as this many attempts have succeeded.
+        progress: a tqdm bar on stderr.
+        desc: the bar's label.
+
+    Returns:
+        One :class:`EpisodeRecord` per attempt, in order.
+
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        raise InvalidFieldError("n", n, "an integer >= 0 (attempts)")
+    if mode is not None and mode not in ("human", "shared"):
+        raise UnknownChoiceError("episode mode", mode, ("human", "shared"))
+    if seeds is not None:
+        if len(seeds) < n:
+            raise InvalidFieldError("seeds", f"{len(seeds)} seeds", f"at least n = {n} seeds")
+        seed_list = [int(s) for s in seeds[:n]]
+    else:
+        seed_list = [seed + i for i in range(n)]
+    if blender.action_dim is not None and blender.action_dim != task.action_size:
+        raise InvalidFieldError("blender", f"action_dim {blender.action_dim}", f"action_dim {task.action_size}")
+    if operator.action_dim != task.action_size:
+        raise InvalidFieldError("operator", f"action_dim {operator.action_dim}", f"action_dim {task.action_size}")
+    description = task_description or task.spec.description
+    name = operator_name or operator.name
+    records: list[EpisodeRecord] = []
+    wins = 0
+    bar = _progress(n if until_successes is None else until_successes, desc, progress)
+    try:
+        for s in seed_list:
+            if until_successes is not None and wins >= until_successes:
+                break
+            rec = _one_episode(
+                task, operator, blender, ratio, s, writer, mode, round_index, reset_time_s, name, description
+            )
+            records.append(rec)
+            wins += rec.success
+            bar.set_postfix(success=f"{wins}/{len(records)}", refresh=False)
+            if until_successes is None or rec.success:
+                bar.update(1)
+    finally:
+        bar.close()
+    return records
+
+
+def _one_episode(
+    task: Task,
+    operator: Operator,
+    blender: Blender,
+    ratio: ControlRatio,
+    seed: int,
+    writer: DatasetWriter | None,
+    mode: str | None,
+    rnd: int,
+    reset_time_s: float,
+    operator_name: str,
+    description: str,
+) -> EpisodeRecord:
+    t0 = time.perf_counter()
+    obs, info = task.reset(seed=seed)
+    operator.reset(seed)
+    blender.reset()
+    ratio.reset()
+    rng = np.random.default_rng([seed, 7])
+    gammas: list[float] = []
+    clipped = 0
+    steps = 0
+    while True:
+        out = operator.act(obs, info)
+        res = blender.blend(out.action, obs, ratio.gamma, rng=rng)
+        a_s = np.asarray(res.action, dtype=np.float64)
+        g = float(res.gamma)
+        if writer is not None:
+            writer.add_frame(
+                {
+                    "observation.state": obs,
+                    "action": a_s,
+                    "action.human": out.action,
+                    "gamma": g,
+                    "observation.hand_keypoints": out.hand_keypoints,
+                }
+            )
+        obs, _, terminated, truncated, info = task.step(a_s)
+        ratio.update(out.action, a_s)
+        gammas.append(g)
+        clipped += bool(info.get("clipped"))
+        steps += 1
+        if terminated or truncated:
+            break
+    success = bool(info["success"])
+    ep_mode = mode or ("human" if max(gammas) == 0.0 else "shared")
+    g_mean = float(np.mean(gammas))
+    index = None
+    if writer is not None:
+        rec = writer.end_episode(
+            task=description,
+            success=success,
+            mode=ep_mode,
+            operator=operator_name,
+            round=rnd,
+            extra={"seed": seed, "gamma_mean": g_mean, "clipped_steps": clipped, "blender": blender.name},
+        )
+        index = rec.index
+    return EpisodeRecord(
+        seed=seed,
+        success=success,
+        steps=steps,
+        gamma_mean=g_mean,
+        wall_s=time.perf_counter() - t0,
+        operator_time_s=steps / float(task.spec.control_hz) + reset_time_s,
+        mode=ep_mode,
+        round=rnd,
+        clipped_steps=clipped,
+        dataset_index=index,
+    )
+
+
+def make_ratio(gamma: float | str, agent: DiffusionAgent | None = None, action_dim: int | None = None) -> ControlRatio:
+    """A control-ratio policy: a number -> :class:`FixedRatio`; ``"auto"`` -> :class:`AdaptiveRatio`.
+
+    The adaptive policy measures the angle between a_h and a_s in units of the agent's action normaliser
+    (half-range per component), so metres, radians and joint angles weigh comparably.
+    """
+    from dexshare.blend import AdaptiveRatio, FixedRatio
+
+    if isinstance(gamma, str):
+        if gamma != "auto":
+            try:
+                return FixedRatio(float(gamma))
+            except ValueError:
+                raise UnknownChoiceError("gamma", gamma, ("a number in [0, 1]", "auto")) from None
+        scale = None
+        if agent is not None and agent.action_norm is not None:
+            scale = np.maximum(np.asarray(agent.action_norm.scale, dtype=np.float64).reshape(-1), 1e-6)
+        return AdaptiveRatio(0.5, smoothing=0.5, scale=scale)
+    return FixedRatio(float(gamma))
+
+
+def evaluate(
+    task: Task,
+    operator: Operator,
+    blender: Blender,
+    gamma: float | str,
+    n: int,
+    *,
+    agent: DiffusionAgent | None = None,
+    reset_time_s: float = RESET_TIME_S,
+    progress: bool = True,
+    desc: str = "eval",
+) -> CollectionStats:
+    """Success, horizon and collection speed of ``n`` unrecorded attempts on the held-out evaluation seeds."""
+    seeds = [EVAL_SEED_OFFSET + i for i in range(n)]
+    records = collect_episodes(
+        task,
+        operator,
+        blender,
+        make_ratio(gamma, agent),
+        n,
+        seeds=seeds,
+        reset_time_s=reset_time_s,
+        progress=progress,
+        desc=desc,
+    )
+    return summarize(records, task.spec.control_hz, reset_time_s)
+
+
+def valid_training_data(
+    dataset: DexshareDataset, episodes: Sequence[int] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    """(states (N, S), executed actions (N, D), episode_ends (E,), episode indices) of the successful episodes.
+
+    ``episodes`` restricts the choice to those indices (default: every episode). Raises
+    :class:`~dexshare.errors.NoValidEpisodesError` if none is successful.
+    """
+    chosen = set(range(dataset.num_episodes) if episodes is None else episodes)
+    valid = [i for i in dataset.select(success=True) if i in chosen]
+    if not valid:
+        raise NoValidEpisodesError(str(dataset.root), dataset.num_episodes)
+    data = dataset.frames(valid, ["observation.state", "action"])
+    lengths = [dataset.episodes[i].length for i in valid]
+    return data["observation.state"], data["action"], np.cumsum(lengths).astype(np.int64), valid
