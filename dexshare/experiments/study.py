@@ -54,8 +54,9 @@ GOALS: Mapping[str, float] = {
     "autonomy_hand": 0.8,
     "downstream_gap": 0.05,
 }
-"""The issue's goals: assisted success >= unassisted + 0.30, horizon <= 0.7x, speed >= 2x, γ = 1 autonomy >= 0.8
-on the hand tasks, downstream 10H+30S within 0.05 of 40H."""
+"""Thresholds the study's ``goals`` flags test, after the effects the method reports: assisted success >=
+unassisted + 0.30, horizon <= 0.7x, speed >= 2x, γ = 1 autonomy >= 0.8 on the hand tasks, downstream 10H+30S
+within 0.05 of 40H."""
 
 HAND_TASKS = ("hand_door", "hand_hammer", "hand_pick_place")
 DOWNSTREAM_AGENTS = ("bc", "bc_rnn", "diffusion")
@@ -68,12 +69,12 @@ def _check_int(name: str, value: Any, lo: int) -> None:
 
 @dataclass(frozen=True)
 class StudyConfig:
-    """Settings of :func:`run_study` (defaults: the issue's protocol).
+    """Settings of :func:`run_study` (defaults: the method's protocol).
 
     Attributes:
         task: the task's name.
         operator: the simulated operator (:data:`~dexshare.operators.registry.TASK_OPERATORS`).
-        skills: the operator's skill levels (two in the issue).
+        skills: the operator's skill levels.
         rounds: rounds of Algorithm 1, round 0 included (>= 3 for "success non-decreasing over 3 rounds").
         episodes: attempts per round.
         gamma: γ of the assisted rounds and of the "assisted" figure (a number in (0, 1] or ``"auto"``).
@@ -214,7 +215,7 @@ class SkillResult:
         )
 
     def goals(self, task: str) -> dict[str, bool | None]:
-        """Which of the issue's goals this skill level meets (None: not applicable / not measurable)."""
+        """Which :data:`GOALS` this skill level meets (None: not applicable / not measurable)."""
         rounds = self.success_per_round
         return {
             "success_gain": self.success_gain >= GOALS["success_gain"],
@@ -277,7 +278,7 @@ def run_study(
 # ---------------------------------------------------------------------------------------------- downstream
 @dataclass(frozen=True)
 class DownstreamConfig:
-    """Settings of :func:`run_downstream` (defaults: the issue's protocol).
+    """Settings of :func:`run_downstream` (defaults: the method's protocol).
 
     Attributes:
         task, operator, skill: the task and the simulated operator.
@@ -286,7 +287,7 @@ class DownstreamConfig:
         mixed_shared: valid shared-control episodes of the mixed dataset (30).
         gamma: γ of the shared-control collection (a number in (0, 1] or ``"auto"``).
         agents: agent kinds trained as policies.
-        eval_episodes: held-out attempts per trained policy (>= 50 in the issue).
+        eval_episodes: held-out attempts per trained policy.
         train_steps: optimisation steps of every fit (0: each agent's default, 10000).
         max_attempts_factor: at most this many attempts per valid episode asked for.
         horizon: the task's episode limit (0: the task's default).
