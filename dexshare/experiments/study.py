@@ -23,21 +23,16 @@ from pathlib import Path
 from typing import Any
 
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
+from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes, valid_training_data
 from dexshare.learn.loop import (
     AGENT_OBS_HORIZON,
-    EVAL_SEED_OFFSET,
-    OPERATORS,
-    RESET_TIME_S,
     ROUND_SEED_STRIDE,
-    CollectionStats,
     JointLearning,
     JointLearningConfig,
     JointLearningResult,
-    build_operator,
-    collect_episodes,
-    summarize,
-    valid_training_data,
 )
+from dexshare.learn.metrics import RESET_TIME_S, CollectionStats, summarize
+from dexshare.operators.registry import TASK_OPERATORS, build_operator
 
 __all__ = [
     "DOWNSTREAM_AGENTS",
@@ -59,8 +54,9 @@ GOALS: Mapping[str, float] = {
     "autonomy_hand": 0.8,
     "downstream_gap": 0.05,
 }
-"""The issue's goals: assisted success >= unassisted + 0.30, horizon <= 0.7x, speed >= 2x, γ = 1 autonomy >= 0.8
-on the hand tasks, downstream 10H+30S within 0.05 of 40H."""
+"""Thresholds the study's ``goals`` flags test, after the effects the method reports: assisted success >=
+unassisted + 0.30, horizon <= 0.7x, speed >= 2x, γ = 1 autonomy >= 0.8 on the hand tasks, downstream 10H+30S
+within 0.05 of 40H."""
 
 HAND_TASKS = ("hand_door", "hand_hammer", "hand_pick_place")
 DOWNSTREAM_AGENTS = ("bc", "bc_rnn", "diffusion")
@@ -73,12 +69,12 @@ def _check_int(name: str, value: Any, lo: int) -> None:
 
 @dataclass(frozen=True)
 class StudyConfig:
-    """Settings of :func:`run_study` (defaults: the issue's protocol).
+    """Settings of :func:`run_study` (defaults: the method's protocol).
 
     Attributes:
         task: the task's name.
-        operator: the simulated operator (:data:`~dexshare.learn.loop.OPERATORS`).
-        skills: the operator's skill levels (two in the issue).
+        operator: the simulated operator (:data:`~dexshare.operators.registry.TASK_OPERATORS`).
+        skills: the operator's skill levels.
         rounds: rounds of Algorithm 1, round 0 included (>= 3 for "success non-decreasing over 3 rounds").
         episodes: attempts per round.
         gamma: γ of the assisted rounds and of the "assisted" figure (a number in (0, 1] or ``"auto"``).
@@ -110,8 +106,8 @@ class StudyConfig:
     gamma_map: str = "steps"
 
     def __post_init__(self) -> None:
-        if self.operator not in OPERATORS:
-            raise UnknownChoiceError("operator", self.operator, OPERATORS)
+        if self.operator not in TASK_OPERATORS:
+            raise UnknownChoiceError("operator", self.operator, TASK_OPERATORS)
         if not self.skills:
             raise InvalidFieldError("skills", self.skills, "at least one skill level")
         for name, lo in (("rounds", 1), ("episodes", 1), ("eval_episodes", 1), ("train_steps", 0)):
@@ -131,7 +127,7 @@ class StudyConfig:
         """The :class:`JointLearningConfig` of one skill level (the assisted γ is evaluated too)."""
         evals = self.gammas if isinstance(self.gamma, str) or self.gamma in self.gammas else (*self.gammas, self.gamma)
         if self.operator == "noisy_expert":
-            from dexshare.learn.loop import NOISY_EXPERT_SKILLS
+            from dexshare.operators.registry import NOISY_EXPERT_SKILLS
 
             if skill not in NOISY_EXPERT_SKILLS:
                 raise UnknownChoiceError("noisy_expert skill", skill, NOISY_EXPERT_SKILLS)
@@ -219,7 +215,7 @@ class SkillResult:
         )
 
     def goals(self, task: str) -> dict[str, bool | None]:
-        """Which of the issue's goals this skill level meets (None: not applicable / not measurable)."""
+        """Which :data:`GOALS` this skill level meets (None: not applicable / not measurable)."""
         rounds = self.success_per_round
         return {
             "success_gain": self.success_gain >= GOALS["success_gain"],
@@ -282,7 +278,7 @@ def run_study(
 # ---------------------------------------------------------------------------------------------- downstream
 @dataclass(frozen=True)
 class DownstreamConfig:
-    """Settings of :func:`run_downstream` (defaults: the issue's protocol).
+    """Settings of :func:`run_downstream` (defaults: the method's protocol).
 
     Attributes:
         task, operator, skill: the task and the simulated operator.
@@ -291,7 +287,7 @@ class DownstreamConfig:
         mixed_shared: valid shared-control episodes of the mixed dataset (30).
         gamma: γ of the shared-control collection (a number in (0, 1] or ``"auto"``).
         agents: agent kinds trained as policies.
-        eval_episodes: held-out attempts per trained policy (>= 50 in the issue).
+        eval_episodes: held-out attempts per trained policy.
         train_steps: optimisation steps of every fit (0: each agent's default, 10000).
         max_attempts_factor: at most this many attempts per valid episode asked for.
         horizon: the task's episode limit (0: the task's default).
@@ -317,8 +313,8 @@ class DownstreamConfig:
     obs_horizon: int = AGENT_OBS_HORIZON
 
     def __post_init__(self) -> None:
-        if self.operator not in OPERATORS:
-            raise UnknownChoiceError("operator", self.operator, OPERATORS)
+        if self.operator not in TASK_OPERATORS:
+            raise UnknownChoiceError("operator", self.operator, TASK_OPERATORS)
         for name in ("human_episodes", "mixed_human", "eval_episodes", "max_attempts_factor", "obs_horizon"):
             _check_int(name, getattr(self, name), 1)
         for name in ("mixed_shared", "train_steps", "horizon", "seed"):
@@ -389,9 +385,11 @@ def run_downstream(
     """Collect the two datasets into ``out/40H`` and ``out/10H+30S``, train every agent kind on each, evaluate."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
     from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender, LinearBlender
-    from dexshare.learn.dataset import DatasetWriter, DexshareDataset
-    from dexshare.learn.lerobot_format import dexshare_features
-    from dexshare.learn.loop import ExpertOperator, make_ratio
+    from dexshare.datasets.lerobot_format import dexshare_features
+    from dexshare.datasets.reader import DexshareDataset
+    from dexshare.datasets.writer import DatasetWriter
+    from dexshare.learn.collect import make_ratio
+    from dexshare.operators.expert import ExpertOperator
     from dexshare.sim import make
 
     say = log or (lambda line: None)
@@ -417,7 +415,7 @@ def run_downstream(
             ratio,
             want * cfg.max_attempts_factor,
             writer=w,
-            round=rnd,
+            round_index=rnd,
             seed=seed,
             operator_name=op_name,
             until_successes=want,
