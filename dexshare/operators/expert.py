@@ -18,8 +18,8 @@ __all__ = ["ExpertOperator"]
 class ExpertOperator(Operator):
     """The task's scripted expert as an operator (a perfect, hand-less teleoperator; no keypoints).
 
-    It plans from the privileged state in ``info`` and closes the loop on the commanded wrist pose, so under
-    shared control it keeps pursuing the goal from wherever the shared action took the robot.
+    The expert is a policy of the observation (it decides from ``obs`` alone, moves measured from the observed
+    wrist), so under shared control it keeps pursuing the goal from wherever the shared action took the robot.
     """
 
     name = "expert"

@@ -2,16 +2,19 @@
 
 The operator produces a_h exactly as a real teleoperator reaches the SDK, so every layer is exercised:
 
-1. **Intent.** Each step the task's scripted expert (privileged state in ``info``) says what it would do next:
-   a wrist delta towards its next commanded pose and a finger command.
-2. **The operator's hand in the world.** The operator watches the robot: its belief of where the robot's
-   commanded wrist will be is ``info["T_world_wrist_cmd"]`` (the robot's actual command) advanced by the hand
-   motions it has already made that have not reached the robot yet (the vision lag and its own reaction delay:
-   an internal model of its own motions, a Smith predictor), seen through a per-episode *perceptual offset*.
-   The expert, asked from that belief, gives the motion the operator makes with its hand. So the loop is closed
-   on the robot's real command: vision noise, dropouts and clipping are corrected as a human would, by looking,
-   instead of integrating into drift. The hand pose also wanders by a smooth *motor drift* the operator does not
-   notice (an Ornstein-Uhlenbeck process), and every decision is carried out ``reaction_steps`` steps late.
+1. **Intent.** Each step the task's scripted expert, a policy of the observation, is applied to the scene as
+   the operator perceives it and says what it would do next: a wrist delta and a finger command.
+2. **The operator's hand in the world.** The operator watches the robot: it perceives the objects where they
+   are and the robot's wrist where it *is* (``obs``'s observed wrist pose, not the command), advanced by the
+   misjudged by a per-episode *perceptual offset*. The expert decides on that perceived scene
+   (:func:`~dexshare.sim.experts.with_wrist`) and measures its move from where the wrist will be once the hand
+   motions already made but not yet reached the robot have landed (the vision lag and its own reaction delay:
+   an internal model of its own motions, a Smith predictor); that move is the one the operator makes with its
+   hand. So whatever the shared command did, the operator goes
+   on from where the robot is: vision noise, dropouts, clipping and an assistant's corrections are taken in
+   as a human would, by looking, instead of integrating into drift. The hand pose also wanders by a smooth
+   *motor drift* the operator does not notice (an Ornstein-Uhlenbeck process), and every decision is carried
+   out ``reaction_steps`` steps late.
 3. **The hand shape.** Hand tasks: the expert's 16 Allegro finger targets are projected on the segment
    ``HAND_OPEN -> HAND_CLOSED`` to a closure ``c`` in [0, 1] and the ``human_hand`` is posed
    ``(1 - c) open + c power``. Gripper tasks: the expert's width is turned into the thumb-index aperture that the
@@ -168,9 +171,9 @@ class SimulatedHuman(Operator):
         blend_frames: frames over which the :class:`~dexshare.hand.filters.TrackingGuard` blends the fingers
             back after a dropout.
 
-    ``act(obs, info)`` needs the task's ``info`` (``T_world_wrist_cmd``, ``fingers_cmd`` and the privileged
-    ``state`` the expert plans from). ``info`` of the result: ``phase`` (the expert's), ``tracking_lost``,
-    ``lost_frames``, ``reacquiring``, ``intent`` (the expert's action from the operator's belief), ``closure``
+    ``act(obs, info)`` needs the task's ``obs`` (the expert decides from it) and ``info`` (``T_world_wrist_cmd``
+    and ``fingers_cmd``, where the operator's hand starts). ``info`` of the result: ``phase`` (the expert's), ``tracking_lost``,
+    ``lost_frames``, ``reacquiring``, ``intent`` (the expert's action on the perceived scene), ``closure``
     (hand tasks) or ``aperture_m`` and ``aperture_saturated`` (gripper tasks), ``perceptual_offset_m``,
     ``drift_m``, ``drift_rad``, ``retarget_error_m``, ``skill``, ``step``.
 
@@ -205,6 +208,7 @@ class SimulatedHuman(Operator):
             raise InvalidFieldError("seed", seed, "a non-negative integer")
         super().__init__(task.spec.action_size)
         self.task_name = task.spec.name
+        self._spec = task.spec
         self.control_hz = float(task.spec.control_hz)
         self.dt = 1.0 / self.control_hz
         self.skill = skill
@@ -330,11 +334,11 @@ class SimulatedHuman(Operator):
         T_world_hand = _pose(self.p_hand + self.drift_p, so3_exp(self.drift_r) @ self.R_hand)
         return self.T_camera_world @ T_world_hand
 
-    def _belief(self, T_cmd: np.ndarray) -> np.ndarray:
-        """Where the operator believes the robot's command will be once its motions in flight have arrived."""
+    def _belief(self, T_wrist: np.ndarray) -> np.ndarray:
+        """Where the operator believes the robot's wrist will be once its motions in flight have arrived."""
         from dexshare.sim.rotations import so3_exp
 
-        p, R = T_cmd[:3, 3] + self.offset, T_cmd[:3, :3]
+        p, R = T_wrist[:3, 3] + self.offset, T_wrist[:3, :3]
         for m in (*self._applied, *self._pending):
             p = p + m[:3]
             R = so3_exp(m[3:6]) @ R
@@ -343,14 +347,22 @@ class SimulatedHuman(Operator):
     def _act(self, obs: Any, info: Mapping[str, Any]) -> OperatorAction:
         from dexshare.sim.rotations import so3_exp
 
-        for key in ("T_world_wrist_cmd", "fingers_cmd", "state"):
+        for key in ("T_world_wrist_cmd", "fingers_cmd"):
             if key not in info:
                 raise InvalidFieldError("info", sorted(info), f"the task's step info with {key!r} (pass task info)")
         if not self._episode_ready:
             self._start(info)
-        # 1. intent, from the operator's belief of the robot's command
-        T_belief = self._belief(np.asarray(info["T_world_wrist_cmd"], dtype=float))
-        intent = np.asarray(self.expert.act(obs, {**info, "T_world_wrist_cmd": T_belief}), dtype=float)
+        # 1. intent: the expert applied to the perceived scene (the robot's wrist where it is, misjudged by the
+        #    perceptual offset); the move measured from where the wrist will be once the motions in flight land
+        from dexshare.sim.experts import ReactiveExpert, Scene, with_wrist
+
+        seen = Scene(np.asarray(obs, dtype=float).reshape(-1), self._spec)
+        perceived = with_wrist(obs, self._spec, seen.p + self.offset, seen.R)
+        T_ahead = self._belief(_pose(seen.p, seen.R))
+        if isinstance(self.expert, ReactiveExpert):
+            intent = np.asarray(self.expert.act(perceived, info, T_world_wrist=T_ahead), dtype=float)
+        else:
+            intent = np.asarray(self.expert.act(perceived, info), dtype=float)
         self._pending.append(intent)
         # 2. the hand carries out the decision of reaction_steps ago; the drift wanders on
         moved = np.zeros(6)

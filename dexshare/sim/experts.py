@@ -142,13 +142,26 @@ class ReactiveExpert(Expert):
     def decide(self, s: Scene) -> Decision:
         """The task's rule: the scene -> what to do now."""
 
-    def act(self, obs: Any, info: dict[str, Any] | None = None) -> np.ndarray:
-        """The next action (float64, the task's action size) from ``obs`` alone."""
+    def act(
+        self, obs: Any, info: dict[str, Any] | None = None, T_world_wrist: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The next action (float64, the task's action size) from ``obs`` alone.
+
+        ``T_world_wrist`` (4, 4), optional: the wrist pose the move is measured from instead of ``obs``'s (an
+        operator that accounts for its own motions still in flight decides from the scene it sees but moves
+        from where it expects the wrist to be). What to do is always decided from ``obs``.
+        """
         s = self.scene(obs)
         d = self.decide(s)
         self.phase = d.phase
-        dp = _limit_norm(self.gain * (np.asarray(d.p, dtype=float) - s.p), d.speed * self.max_dp)
-        dr = _limit_norm(self.gain * so3_log(np.asarray(d.R, dtype=float) @ s.R.T), d.speed * self.max_dr)
+        p, R = s.p, s.R
+        if T_world_wrist is not None:
+            T = np.asarray(T_world_wrist, dtype=float)
+            if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+                raise ExpertInputError(self.spec.name, f"T_world_wrist must be a finite (4, 4) pose, got {T.shape}")
+            p, R = T[:3, 3], T[:3, :3]
+        dp = _limit_norm(self.gain * (np.asarray(d.p, dtype=float) - p), d.speed * self.max_dp)
+        dr = _limit_norm(self.gain * so3_log(np.asarray(d.R, dtype=float) @ R.T), d.speed * self.max_dr)
         return np.concatenate([dp, dr, np.asarray(d.fingers, dtype=float).reshape(-1)])
 
 
@@ -207,22 +220,43 @@ def closure(q: np.ndarray, q_open: np.ndarray, q_closed: np.ndarray) -> float:
 def random_steps(task: Any, n: int, rng: np.random.Generator) -> tuple[np.ndarray, dict[str, Any], bool]:
     """Apply ``n`` random in-bound actions to a reset ``task`` (a perturbed start); returns ``(obs, info, done)``.
 
-    Each action: ``dp`` uniform in the per-axis bound, ``dr`` uniform per axis within ``max_dr / sqrt(3)``,
-    finger targets uniform within their limits. ``done`` says the episode ended (success or horizon) on the way.
+    Each action is uniform in :func:`~dexshare.sim.bounds.action_bounds` (``dp`` per axis within ``max_dp``,
+    ``dr`` per axis within ``max_dr / sqrt(3)``, finger targets within their limits). ``done`` says the episode ended (success or horizon) on the way.
     """
-    lo, hi = task.action_bounds()
+    from dexshare.sim.bounds import action_bounds
+
+    lo, hi = action_bounds(task)
     obs = info = None
     for _ in range(n):
-        a = np.concatenate(
-            [
-                rng.uniform(-task.config.max_dp, task.config.max_dp, 3),
-                rng.uniform(-1.0, 1.0, 3) * task.config.max_dr / np.sqrt(3.0),
-                rng.uniform(lo, hi),
-            ]
-        )
+        a = rng.uniform(lo, hi)
         obs, _, terminated, truncated, info = task.step(a)
         if terminated or truncated:
             return obs, info, True
     if obs is None:
         raise ExpertInputError(task.name, f"random_steps needs n >= 1 steps, got {n}")
     return obs, info, False
+
+
+def with_wrist(obs: Any, spec: TaskSpec, p: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """``obs`` as it would read with the wrist at ``(p, R)``: ``wrist_pos``, ``wrist_quat`` and every
+    ``<point>_from_wrist`` segment (point - wrist) replaced; the rest (objects, fingers) unchanged.
+
+    What an operator perceives when it sees the scene but misjudges where the robot's wrist is (a perceptual
+    offset, its own motions still in flight).
+    """
+    from dexshare.sim.rotations import mat_to_quat
+
+    o = np.array(obs, dtype=np.float64).reshape(-1)
+    if o.shape != (spec.obs_size,):
+        raise ExpertInputError(spec.name, f"obs of shape {o.shape}; expected ({spec.obs_size},)")
+    at: dict[str, slice] = {}
+    i = 0
+    for name, size in spec.obs_layout:
+        at[name] = slice(i, i + size)
+        i += size
+    o[at["wrist_pos"]] = p
+    o[at["wrist_quat"]] = mat_to_quat(R)
+    for name in at:
+        if name.endswith("_from_wrist") and name[: -len("_from_wrist")] in at:
+            o[at[name]] = o[at[name[: -len("_from_wrist")]]] - o[at["wrist_pos"]]
+    return o.astype(np.float32)

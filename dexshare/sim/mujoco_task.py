@@ -177,10 +177,6 @@ class MujocoTask(Task):
         """Actual world pose of the robot's wrist frame."""
         return self.data.xpos[self._root_body].copy(), self.data.xmat[self._root_body].reshape(3, 3).copy()
 
-    def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper bounds of the finger part of an action (hand: joint angles [rad]; gripper: width [m])."""
-        return self._lower.copy(), self._upper.copy()
-
     def finger_q(self) -> np.ndarray:
         """Actual finger joint values (hand: 16 angles [rad]; gripper: the width [m])."""
         q = self.data.qpos[self._finger_qadr].copy()

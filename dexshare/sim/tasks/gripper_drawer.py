@@ -80,9 +80,10 @@ class DrawerExpert(ReactiveExpert):
 
     - grasped: pull the bar 4 cm further out each step (slowly) until the drawer is 16.5 cm open, then hold
       (``pull``, ``hold``);
-    - the tool centre point at the bar (1 cm, 0.1 rad): close (``close``);
-    - in line in front of the bar (1 cm off the axis): advance with the fingers open, opening them first in
-      place (``advance``, ``open``);
+    - the tool centre point at the bar (1 cm, 0.1 rad), or already closing around it (width < 5 cm, 1.5 cm):
+      close (``close``);
+    - in line in front of the bar (1 cm off the axis): advance with the fingers open (width > 5 cm), opening them
+      first in place (``advance``, ``open``);
     - else: open and go to 8 cm in front of the bar on its axis (``pre_grasp``).
     """
 
@@ -107,10 +108,11 @@ class DrawerExpert(ReactiveExpert):
                 return Decision("pull", wrist_at(h - u * 0.04), R, closed, speed=0.4)
             return Decision("hold", wrist_at(grasp), R, closed)
         yaw_ok = rot_error(R, s.R) < 0.1
-        if float(np.linalg.norm(grasp - tcp)) < 0.01 and yaw_ok:
+        closing = width < 0.05 and float(np.linalg.norm(grasp - tcp)) < 0.015
+        if (float(np.linalg.norm(grasp - tcp)) < 0.01 and yaw_ok) or closing:
             return Decision("close", wrist_at(grasp), R, closed)
         if lateral < 0.01 and along > 0.0 and yaw_ok:
-            if width < 0.07:
+            if width < 0.05:
                 return Decision("open", s.p, R, opened)
             return Decision("advance", wrist_at(grasp), R, opened)
         return Decision("pre_grasp", wrist_at(h - u * 0.08), R, opened)

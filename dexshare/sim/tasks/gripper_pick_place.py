@@ -20,6 +20,8 @@ CARRY_Z = CONTAINER_WALL_TOP + 0.03 + 2 * CUBE_HALF + PANDA_TCP
 CLEAR_Z = 2 * CUBE_HALF + 0.04 + PANDA_TCP
 GRASP_Z = CUBE_HALF + PANDA_TCP - 0.005
 PLACE_Z = 0.008 + CUBE_HALF + PANDA_TCP + 0.015
+#: Gripper width [m] that counts as open: clear of the cube, and within what an operator's hand reaches.
+OPEN_ENOUGH = 0.055
 
 
 class GripperPickPlace(MujocoTask):
@@ -77,11 +79,12 @@ class PickPlaceExpert(ReactiveExpert):
     (between 3 and 4.8 cm) and the cube's centre is within 2 cm (xy) / 2.5 cm (z) of the tool centre point; it
     is *in the container* when its centre is inside the walls and below their top. Rules, first match:
 
-    - in the container: open; once open (width > 7 cm) rise over it (``release``, ``retreat``);
+    - in the container: open; once open (width > 5.5 cm) rise over it (``release``, ``retreat``);
     - held: rise to the carry height, move the cube over the container (1.5 cm), lower it (``lift``, ``carry``,
       ``lower``); the container rule then releases it;
     - not held: with the gripper over the cube (1 cm, 0.1 rad of the nearest face yaw) and the fingertips at
-      the cube's centre (1 cm), close (``close``); over it and open, descend (``descend``); else open and go
+      the cube's centre (1 cm), or already closing around it (width < 5.5 cm, cube within 1.5 cm), close
+      (``close``); over it and open, descend (``descend``); else open and go
       over the cube at a clearance height, rising first if low and more than 2 cm off (``approach``).
     """
 
@@ -95,7 +98,7 @@ class PickPlaceExpert(ReactiveExpert):
         opened, closed = np.array([PANDA_OPEN]), np.array([0.0])
         off_box = cube[:2] - box[:2]
         if np.all(np.abs(off_box) < CONTAINER_INNER) and cube[2] < CONTAINER_WALL_TOP:
-            if width < 0.07:
+            if width < OPEN_ENOUGH:
                 return Decision("release", s.p, R, opened)
             return Decision("retreat", np.array([*s.p[:2], CARRY_Z]), R, opened)
         held = 0.03 < width < 0.048 and float(np.linalg.norm(rel[:2])) < 0.02 and abs(float(rel[2])) < 0.025
@@ -108,9 +111,10 @@ class PickPlaceExpert(ReactiveExpert):
         off = float(np.linalg.norm(rel[:2]))
         aligned = off < 0.01 and rot_error(R, s.R) < 0.1
         over = np.array([*(s.p[:2] + rel[:2]), 0.0])
-        if aligned and abs(float(rel[2])) < 0.01:
+        closing = width < OPEN_ENOUGH and off < 0.015 and abs(float(rel[2])) < 0.015
+        if (aligned and abs(float(rel[2])) < 0.01) or closing:
             return Decision("close", over + [0, 0, GRASP_Z], R, closed)
-        if aligned and width > 0.07:
+        if aligned and width > OPEN_ENOUGH:
             return Decision("descend", over + [0, 0, GRASP_Z], R, opened)
         clear_z = CLEAR_Z if off > 0.01 else max(float(s.p[2]), GRASP_Z + 0.02)
         if off > 0.02 and tcp[2] < cube[2] + CUBE_HALF + 0.02:

@@ -66,10 +66,10 @@ class PushExpert(ReactiveExpert):
     """Stand behind the cube on the cube-target line, lower the finger pads, push; from ``obs`` alone.
 
     Each step the push direction is the observed cube-to-target direction. The fingertips are *low* when they
-    are within 1.5 cm of the pushing height (2 cm); *behind* the cube when they are on the far side of it from
+    are within 2.5 cm of the pushing height (2 cm); *behind* the cube when they are on the far side of it from
     the target, at most 6 cm off its face. Rules, first match:
 
-    - low: behind the cube, within 2 cm of the line and 0.15 rad of its heading, push through the cube towards
+    - low: behind the cube, within 3 cm of the line and 0.25 rad of its heading, push through the cube towards
       the target (slowly, re-aimed each step) (``push``); else rise (``lift``);
     - over the standing point (1 cm, 0.1 rad), 4 cm behind the cube on the line: descend (``descend``);
     - below the cube's top + 2 cm elsewhere: rise straight up (``lift``); else go over the standing point
@@ -92,8 +92,8 @@ class PushExpert(ReactiveExpert):
         def wrist(xy: np.ndarray, tcp_z: float) -> np.ndarray:
             return np.array([xy[0], xy[1], tcp_z + PANDA_TCP])
 
-        if tcp[2] < PUSH_TCP_Z + 0.015:
-            if -(standoff + 0.06) < along < -CUBE_HALF and lateral < 0.02 and yaw_err < 0.15:
+        if tcp[2] < PUSH_TCP_Z + 0.025:
+            if -(standoff + 0.06) < along < -CUBE_HALF and lateral < 0.03 and yaw_err < 0.25:
                 return Decision("push", wrist(cube[:2] - d * (standoff - 0.03), PUSH_TCP_Z), R, fingers, speed=0.35)
             return Decision("lift", wrist(s.p[:2], HOVER_TCP_Z), R, fingers)
         stand = cube[:2] - d * (standoff + 0.04)

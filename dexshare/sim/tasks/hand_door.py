@@ -6,10 +6,11 @@ from typing import Any
 
 import numpy as np
 
-from dexshare.sim.base import Expert
-from dexshare.sim._phase_legacy import Phase, PhaseExpert, const, fixed
+from dexshare.errors import SimError
+from dexshare.sim.base import Expert, TaskSpec
+from dexshare.sim.experts import Decision, ReactiveExpert, Scene, closure, rot_error, yaw_only
 from dexshare.sim.mujoco_task import MujocoTask
-from dexshare.sim.rotations import so3_exp
+from dexshare.sim.rotations import rot_y, rot_z, so3_exp
 from dexshare.sim.tasks._common import hand_palm_down, yaw_of
 
 OPEN_ANGLE = 0.4  # door angle [rad] that counts as open
@@ -72,32 +73,87 @@ class HandDoor(MujocoTask):
         return bool(self.data.joint("door").qpos[0] > OPEN_ANGLE)
 
     def make_expert(self) -> Expert:
-        """Hook the fingers over the lever, rotate the wrist about the handle axis, then about the door hinge."""
+        """A :class:`DoorExpert` for this task's observation (the door's geometry read from the model)."""
+        import mujoco
 
-        def plan(info: dict[str, Any]) -> list[Phase]:
-            st = info["state"]
-            Rf = st["frame_R"]
-            R0 = hand_palm_down(yaw_of(Rf))
-            p0 = st["lever_pos"] - FINGER_REACH * R0[:, 2] + np.array([0.0, 0.0, PALM_ABOVE])
-            handle_axis, hinge_axis = -Rf[:, 0], -Rf[:, 2]
-            hub, hinge = st["hub_pos"], st["hinge_pos"]
+        mujoco.mj_kinematics(self.model, self.data)
+        door, handle = self.model.body("door"), self.model.body("handle")
+        hub_in_door = np.array(handle.pos, dtype=float)  # the handle body sits unrotated in the door body
+        lever_in_handle = np.array(self.model.site("lever_mid").pos, dtype=float)
+        if np.any(np.abs(door.quat - [1, 0, 0, 0]) > 1e-9) or np.any(np.abs(handle.quat - [1, 0, 0, 0]) > 1e-9):
+            raise SimError("hand_door: the door and handle bodies must be unrotated in their parents")
+        return DoorExpert(self.spec, self.object_space, ("lever_pos",), hub_in_door, lever_in_handle)
 
-            def pose(theta: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
-                A, B = so3_exp(theta * handle_axis), so3_exp(phi * hinge_axis)
-                p = hub + A @ (p0 - hub)
-                return hinge + B @ (p - hinge), B @ A @ R0
 
-            opened, hooked = const(HOOK_OPEN), const(HOOK_CLOSED)
-            phases = [
-                Phase("approach", fixed(p0 + np.array([0.0, 0.0, 0.08]), R0), opened, tol=0.01),
-                Phase("descend", fixed(p0, R0), opened, tol=0.003),
-                Phase("hook", fixed(p0, R0), hooked, min_steps=12),
-            ]
-            for k, theta in enumerate((0.35, 0.7, 0.8)):
-                phases.append(Phase(f"turn_{k}", fixed(*pose(theta, 0.0)), hooked, tol=0.004, max_steps=30))
-            for k, phi in enumerate(np.linspace(0.1, 0.7, 7)):
-                goal = fixed(*pose(0.8, float(phi)))
-                phases.append(Phase(f"pull_{k}", goal, hooked, tol=0.006, speed=0.5, max_steps=40))
-            return phases
+class DoorExpert(ReactiveExpert):
+    """Hook the fingers over the lever, press it down about its axis, then swing the door about its hinge.
 
-        return PhaseExpert(plan, self.config.max_dp, self.config.max_dr)
+    Decides from ``obs`` alone: the lever's position, the handle and door angles and the frame's yaw give the
+    handle's pose, hence the *hook pose* (the wrist pose of a hook grasp on the lever in its current position,
+    fixed in the handle's frame). The grasp signal is the hook closure ``c`` (the finger joints projected on
+    open -> hook, 0 open, 1 curled on nothing). The lever is *hooked* when ``c > 0.4`` and the wrist is within
+    3.5 cm of the hook pose. Rules, first match:
+
+    - hooked, door still latched (angle < 0.12 rad) and handle above 0.75 rad to go: turn the hook pose 0.25 rad
+      further down about the handle axis (``turn``); else swing it 0.2 rad further open about the hinge, the
+      handle held down until the door is 0.25 rad open (``pull``);
+    - the wrist at the hook pose (1.2 cm, heading within 0.1 rad), fingers not curled on nothing: hook
+      (``hook``);
+    - else open the fingers and go to the hook pose down a funnel over it (lower as the horizontal offset
+      shrinks; 2 cm up until the fingers are open), rising first if low and more than 2 cm off (``descend``
+      within 1.2 cm, ``approach``).
+
+    Args:
+        hub_in_door: (3,) the handle's pivot in the door's frame [m]; lever_in_handle: (3,) the lever's
+            middle in the handle's frame [m].
+
+    """
+
+    def __init__(
+        self,
+        spec: TaskSpec,
+        workspace: tuple[tuple[float, float, float], tuple[float, float, float]],
+        points: tuple[str, ...],
+        hub_in_door: np.ndarray,
+        lever_in_handle: np.ndarray,
+    ) -> None:
+        super().__init__(spec, workspace, points)
+        self.hub_in_door = np.asarray(hub_in_door, dtype=float)
+        self.lever_in_handle = np.asarray(lever_in_handle, dtype=float)
+        #: the hook grasp's wrist position in the handle's frame [m]
+        self.wrist_in_handle = self.lever_in_handle + np.array([-FINGER_REACH, 0.0, PALM_ABOVE])
+
+    def decide(self, s: Scene) -> Decision:
+        psi, theta, phi = s.scalar("frame_yaw"), s.scalar("handle_angle"), s.scalar("door_angle")
+        Rf = rot_z(psi)
+
+        def handle_R(th: float, ph: float) -> np.ndarray:
+            return so3_exp(ph * -Rf[:, 2]) @ so3_exp(th * -Rf[:, 0]) @ Rf
+
+        hub = s["lever_pos"] - handle_R(theta, phi) @ self.lever_in_handle
+        hinge = hub - so3_exp(phi * -Rf[:, 2]) @ Rf @ self.hub_in_door
+
+        def hook(th: float, ph: float) -> tuple[np.ndarray, np.ndarray]:
+            Rh = handle_R(th, ph)
+            hub_now = hinge + so3_exp(ph * -Rf[:, 2]) @ Rf @ self.hub_in_door
+            return hub_now + Rh @ self.wrist_in_handle, Rh @ rot_y(np.pi / 2)
+
+        c = closure(s.fingers, HOOK_OPEN, HOOK_CLOSED)
+        p_hook, R_hook = hook(theta, phi)
+        dist = float(np.linalg.norm(s.p - p_hook))
+        if c > 0.4 and dist < 0.035:
+            if phi < 0.12 and theta < 0.75:
+                return Decision("turn", *hook(min(theta + 0.25, 0.85), phi), HOOK_CLOSED)
+            th = max(theta, 0.8) if phi < 0.25 else theta
+            return Decision("pull", *hook(th, phi + 0.2), HOOK_CLOSED, speed=0.5)
+        off = float(np.linalg.norm(s.p[:2] - p_hook[:2]))
+        soft = yaw_only(R_hook, s.R, 2)
+        if dist < 0.012 and rot_error(soft, s.R) < 0.1 and c < 0.9:
+            return Decision("hook", p_hook, soft, HOOK_CLOSED)
+        if off > 0.02 and s.p[2] < p_hook[2] + 0.02:
+            return Decision("approach", np.array([*s.p[:2], p_hook[2] + 0.08]), R_hook, HOOK_OPEN)
+        up = float(np.clip(4.0 * (off - 0.006), 0.0, 0.08))
+        if c > 0.15:
+            up = max(up, 0.02)
+        goal = p_hook + np.array([0.0, 0.0, up])
+        return Decision("descend" if off < 0.012 else "approach", goal, R_hook, HOOK_OPEN)

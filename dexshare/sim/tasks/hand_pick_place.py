@@ -84,8 +84,8 @@ class HandPickPlaceExpert(ReactiveExpert):
     - lifted: rise to the carry height, bring the block over the container (2 cm), lower it onto the floor
       (``lift``, ``carry``, ``lower``);
     - gripped: start lifting, slowly (``lift``);
-    - the palm at the grasp pose (1.2 cm, heading within 0.1 rad) and not closed on nothing: close
-      (``close``).
+    - the palm at the grasp pose (1.2 cm, heading within 0.1 rad) and not closed on nothing, or already
+      closing around it (``0.2 < c < 0.9``, block within 3 cm of the grasp centre): close (``close``).
 
     Low over the block and in contact the wrist's heading is corrected but not its tilt (:func:`yaw_only`).
     - else open and go to the grasp pose down a funnel: the goal height over it shrinks with the horizontal
@@ -119,7 +119,8 @@ class HandPickPlaceExpert(ReactiveExpert):
         grasp = np.array([*(block[:2] - PALM_REACH * f[:2]), GRASP_Z])
         off = float(np.linalg.norm(grasp[:2] - s.p[:2]))
         yaw_err = rot_error(soft, s.R)
-        if off < 0.012 and s.p[2] < GRASP_Z + 0.012 and yaw_err < 0.1 and c < 0.9:
+        closing = 0.2 < c < 0.9 and float(np.linalg.norm(block - centre)) < 0.03
+        if (off < 0.012 and s.p[2] < GRASP_Z + 0.012 and yaw_err < 0.1 and c < 0.9) or closing:
             return Decision("close", grasp + [0.0, 0.0, 0.002], soft, closed)
         if off > 0.02 and s.p[2] < GRASP_Z + 0.02:
             return Decision("approach", np.array([*s.p[:2], CLEAR_Z]), R, opened)
