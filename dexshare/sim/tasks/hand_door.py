@@ -97,10 +97,10 @@ class DoorExpert(ReactiveExpert):
     - hooked, door still latched (angle < 0.12 rad) and handle above 0.75 rad to go: turn the hook pose 0.25 rad
       further down about the handle axis (``turn``); else swing it 0.2 rad further open about the hinge, the
       handle held down until the door is 0.25 rad open (``pull``);
-    - the wrist at the hook pose (1.2 cm, heading within 0.1 rad), fingers not curled on nothing: hook
-      (``hook``);
+    - the wrist at the hook pose (1.2 cm, heading within 0.1 rad), fingers not curled on nothing, or the fingers
+      already curling there (``0.2 < c < 0.9``, 2.5 cm): hook (``hook``);
     - else open the fingers and go to the hook pose down a funnel over it (lower as the horizontal offset
-      shrinks; 2 cm up until the fingers are open), rising first if low and more than 2 cm off (``descend``
+      shrinks; 2 cm up until the fingers are open, ``c < 0.25``), rising first if low and more than 2 cm off (``descend``
       within 1.2 cm, ``approach``).
 
     Args:
@@ -148,12 +148,13 @@ class DoorExpert(ReactiveExpert):
             return Decision("pull", *hook(th, phi + 0.2), HOOK_CLOSED, speed=0.5)
         off = float(np.linalg.norm(s.p[:2] - p_hook[:2]))
         soft = yaw_only(R_hook, s.R, 2)
-        if dist < 0.012 and rot_error(soft, s.R) < 0.1 and c < 0.9:
+        closing = 0.2 < c < 0.9 and dist < 0.025
+        if (dist < 0.012 and rot_error(soft, s.R) < 0.1 and c < 0.9) or closing:
             return Decision("hook", p_hook, soft, HOOK_CLOSED)
         if off > 0.02 and s.p[2] < p_hook[2] + 0.02:
             return Decision("approach", np.array([*s.p[:2], p_hook[2] + 0.08]), R_hook, HOOK_OPEN)
         up = float(np.clip(4.0 * (off - 0.006), 0.0, 0.08))
-        if c > 0.15:
+        if c > 0.25:
             up = max(up, 0.02)
         goal = p_hook + np.array([0.0, 0.0, up])
         return Decision("descend" if off < 0.012 else "approach", goal, R_hook, HOOK_OPEN)

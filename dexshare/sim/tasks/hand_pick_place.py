@@ -20,6 +20,7 @@ FLOOR_Z = 0.008  # the container floor's top [m]
 GRASP_Z = 2 * BLOCK_HALF[2] + PALM_DEPTH
 CLEAR_Z = GRASP_Z + 0.05
 CARRY_Z = 0.2
+OPENED = 0.25  # finger closure below which the hand counts as open
 GRIPPED = 0.57  # finger closure of a power grasp that has squeezed the block
 
 
@@ -79,9 +80,9 @@ class HandPickPlaceExpert(ReactiveExpert):
     rest), within 10 cm of the grasp centre under the palm and ``c > 0.4``; it is *gripped* on the table when
     ``c > 0.5`` (the fingers have closed on it) and it is within 4 cm of the grasp centre. Rules, first match:
 
-    - in the container (inside the walls, centre below 6 cm): open, then once mostly open (closure < 0.4) rise (``release``,
+    - in the container (inside the walls, centre below 6 cm): open while rising very slowly, faster once the fingers are opening (closure < 0.6) (``release``,
       ``retreat``);
-    - lifted: rise to the carry height, bring the block over the container (2 cm), lower it onto the floor
+    - lifted: rise to the carry height, bring the block over the container (2 cm), lower it to 1 cm over the floor
       (``lift``, ``carry``, ``lower``);
     - gripped: start lifting, slowly (``lift``);
     - the palm at the grasp pose (1.2 cm, heading within 0.1 rad) and not closed on nothing, or already
@@ -102,16 +103,17 @@ class HandPickPlaceExpert(ReactiveExpert):
         centre = s.p + PALM_REACH * s.R[:, 2] + (PALM_DEPTH + BLOCK_HALF[2]) * s.R[:, 0]
         off_box = block[:2] - box[:2]
         if abs(off_box[0]) < CONTAINER_INNER[0] and abs(off_box[1]) < CONTAINER_INNER[1] and block[2] < 0.06:
-            if c > 0.4:
-                return Decision("release", s.p, R, opened)
-            return Decision("retreat", np.array([*s.p[:2], CARRY_Z]), R, opened, speed=0.5)
+            up = np.array([*s.p[:2], CARRY_Z])
+            if c > 0.6:  # rising slowly frees fingers pinned between the block and the floor
+                return Decision("release", up, R, opened, speed=0.15)
+            return Decision("retreat", up, R, opened, speed=0.4)
         lifted = block[2] > BLOCK_HALF[2] + 0.008 and c > 0.4 and float(np.linalg.norm(block - centre)) < 0.1
         if lifted:
             if float(np.linalg.norm(off_box)) > 0.02:
                 if s.p[2] < CARRY_Z - 0.02:
                     return Decision("lift", np.array([*s.p[:2], CARRY_Z]), R, closed)
                 return Decision("carry", np.array([*(s.p[:2] - off_box), CARRY_Z]), R, closed)
-            drop = s.p[2] - (block[2] - (FLOOR_Z + BLOCK_HALF[2])) - 0.005
+            drop = s.p[2] - (block[2] - (FLOOR_Z + BLOCK_HALF[2] + 0.01))
             return Decision("lower", np.array([*(s.p[:2] - off_box), drop]), R, closed)
         soft = yaw_only(R, s.R, 2)
         if c > GRIPPED and float(np.linalg.norm(block - centre)) < 0.04:
@@ -131,6 +133,6 @@ class HandPickPlaceExpert(ReactiveExpert):
 def funnel(grasp: np.ndarray, off: float, closure: float) -> np.ndarray:
     """Goal over ``grasp``: lower as the horizontal offset ``off`` [m] shrinks, held 2 cm up until the hand is open."""
     up = float(np.clip(4.0 * (off - 0.006), 0.0, CLEAR_Z - GRASP_Z))
-    if closure > 0.15:
+    if closure > OPENED:
         up = max(up, 0.02)
     return np.array([grasp[0], grasp[1], grasp[2] + up])
