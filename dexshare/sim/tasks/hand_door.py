@@ -97,7 +97,8 @@ class DoorExpert(ReactiveExpert):
     - hooked, door still latched (angle < 0.12 rad) and handle above 0.75 rad to go: turn the hook pose 0.25 rad
       further down about the handle axis (``turn``); else swing it 0.2 rad further open about the hinge, the
       handle held down until the door is 0.25 rad open (``pull``);
-    - the wrist at the hook pose (1.2 cm, heading within 0.1 rad), fingers not curled on nothing, or the fingers
+    - (the hook pose of the lever up, where its spring holds it when nothing presses it) the wrist at the hook
+      pose (1.2 cm, heading within 0.1 rad), fingers not curled on nothing, or the fingers
       already curling there (``0.2 < c < 0.9``, 2.5 cm): hook (``hook``);
     - else open the fingers and go to the hook pose down a funnel over it (lower as the horizontal offset
       shrinks; 2 cm up until the fingers are open, ``c < 0.25``), rising first if low and more than 2 cm off (``descend``
@@ -146,6 +147,10 @@ class DoorExpert(ReactiveExpert):
                 return Decision("turn", *hook(min(theta + 0.25, 0.85), phi), HOOK_CLOSED)
             th = max(theta, 0.8) if phi < 0.25 else theta
             return Decision("pull", *hook(th, phi + 0.2), HOOK_CLOSED, speed=0.5)
+        # Not hooked: go for the lever where its spring holds it (up), so that a hand pressing on it does not
+        # chase it down.
+        p_hook, R_hook = hook(0.0, phi)
+        dist = float(np.linalg.norm(s.p - p_hook))
         off = float(np.linalg.norm(s.p[:2] - p_hook[:2]))
         soft = yaw_only(R_hook, s.R, 2)
         closing = 0.2 < c < 0.9 and dist < 0.025
