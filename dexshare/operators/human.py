@@ -357,7 +357,7 @@ class SimulatedHuman(Operator):
         from dexshare.sim.experts import ReactiveExpert, Scene, with_wrist
 
         seen = Scene(np.asarray(obs, dtype=float).reshape(-1), self._spec)
-        perceived = with_wrist(obs, self._spec, seen.p + self.offset, seen.R)
+        perceived = with_wrist(obs, self._spec, seen.p + self.offset)
         T_ahead = self._belief(_pose(seen.p, seen.R))
         if isinstance(self.expert, ReactiveExpert):
             intent = np.asarray(self.expert.act(perceived, info, T_world_wrist=T_ahead), dtype=float)

@@ -237,15 +237,13 @@ def random_steps(task: Any, n: int, rng: np.random.Generator) -> tuple[np.ndarra
     return obs, info, False
 
 
-def with_wrist(obs: Any, spec: TaskSpec, p: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """``obs`` as it would read with the wrist at ``(p, R)``: ``wrist_pos``, ``wrist_quat`` and every
-    ``<point>_from_wrist`` segment (point - wrist) replaced; the rest (objects, fingers) unchanged.
+def with_wrist(obs: Any, spec: TaskSpec, p: np.ndarray, R: np.ndarray | None = None) -> np.ndarray:
+    """``obs`` as it would read with the wrist at ``p`` (and ``R``, if given): ``wrist_pos``, ``wrist_quat`` and
+    every ``<point>_from_wrist`` segment (point - wrist) replaced; the rest (objects, fingers) unchanged.
 
     What an operator perceives when it sees the scene but misjudges where the robot's wrist is (a perceptual
-    offset, its own motions still in flight).
+    offset). A wrist position equal to the observed one leaves ``obs`` bit-for-bit unchanged.
     """
-    from dexshare.sim.rotations import mat_to_quat
-
     o = np.array(obs, dtype=np.float64).reshape(-1)
     if o.shape != (spec.obs_size,):
         raise ExpertInputError(spec.name, f"obs of shape {o.shape}; expected ({spec.obs_size},)")
@@ -254,9 +252,17 @@ def with_wrist(obs: Any, spec: TaskSpec, p: np.ndarray, R: np.ndarray) -> np.nda
     for name, size in spec.obs_layout:
         at[name] = slice(i, i + size)
         i += size
-    o[at["wrist_pos"]] = p
-    o[at["wrist_quat"]] = mat_to_quat(R)
+    out = np.array(obs, dtype=np.float32).reshape(-1)
+    p = np.asarray(p, dtype=np.float64)
+    if R is not None:
+        from dexshare.sim.rotations import mat_to_quat
+
+        out[at["wrist_quat"]] = mat_to_quat(np.asarray(R, dtype=np.float64))
+    if np.array_equal(p.astype(np.float32), out[at["wrist_pos"]]):
+        return out
+    out[at["wrist_pos"]] = p
     for name in at:
-        if name.endswith("_from_wrist") and name[: -len("_from_wrist")] in at:
-            o[at[name]] = o[at[name[: -len("_from_wrist")]]] - o[at["wrist_pos"]]
-    return o.astype(np.float32)
+        point = name[: -len("_from_wrist")]
+        if name.endswith("_from_wrist") and point in at:
+            out[at[name]] = o[at[point]] - p
+    return out

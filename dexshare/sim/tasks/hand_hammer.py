@@ -7,13 +7,17 @@ from typing import Any
 import numpy as np
 
 from dexshare.sim.base import Expert
-from dexshare.sim._phase_legacy import Phase, PhaseExpert, const
+from dexshare.sim.experts import Decision, ReactiveExpert, Scene, closure, nearest_yaw, rot_error, yaw_only
 from dexshare.sim.mujoco_task import MujocoTask
-from dexshare.sim.tasks._common import body_yaw, hand_palm_down
+from dexshare.sim.rotations import quat_to_mat
+from dexshare.sim.tasks._common import body_yaw, finger_yaw, hand_palm_down
 from dexshare.sim.tasks.hand_grasp import HAND_CLOSED, HAND_OPEN, PALM_DEPTH, PALM_REACH
 
 DRIVEN = -0.025  # nail joint position [m] that counts as driven in
 HANDLE_TOP = 0.06  # height of the handle's top when the hammer lies on the table [m]
+GRIPPED = 0.55  # finger closure of a power grasp wrapped around the handle
+HANDLE_HALF = 0.015  # half the handle's thickness [m]
+HAMMER_REST_Z = HANDLE_TOP - HANDLE_HALF  # the hammer's origin (handle centre) lying on the table [m]
 HOVER = 0.2
 
 
@@ -68,32 +72,60 @@ class HandHammer(MujocoTask):
         return bool(self.data.joint("nail").qpos[0] < DRIVEN)
 
     def make_expert(self) -> Expert:
-        """Power grasp on the handle, lift, bring the head over the nail, then strike repeatedly."""
-        grasp_z = HANDLE_TOP + PALM_DEPTH
+        """A :class:`HammerExpert` for this task's observation."""
+        return HammerExpert(self.spec, self.object_space, ("hammer_pos", "face_pos", "nail_top"))
 
-        def plan(info: dict[str, Any]) -> list[Phase]:
-            st = info["state"]
-            R = hand_palm_down(body_yaw(st["hammer_R"]))
-            f = R[:, 2]
-            grip = st["hammer_pos"][:2] - PALM_REACH * f[:2]
-            opened, closed = const(HAND_OPEN), const(HAND_CLOSED)
 
-            def over_nail(height: float):
-                def goal(i: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-                    s = i["state"]
-                    p = i["T_world_wrist_cmd"][:3, 3] + (s["nail_top"] - s["face_pos"])
-                    p[2] = i["T_world_wrist"][2, 3] + (s["nail_top"][2] + height - s["face_pos"][2])
-                    return p, R
+class HammerExpert(ReactiveExpert):
+    """Power grasp on the handle, lift, bring the head's face over the nail, drive it down; from ``obs`` alone.
 
-                return goal
+    The grasp signal is the finger closure ``c`` (as in :class:`~dexshare.sim.tasks.hand_pick_place.
+    HandPickPlaceExpert`). The hammer is *lifted in the hand* when it is off the table (its centre 8 mm above
+    rest), ``c > 0.4`` and the handle is within 10 cm of the grasp centre under the palm; *gripped* on the table
+    when ``c > 0.55`` (the fingers have wrapped under the handle) and the handle is within 10 cm of it. Rules, first match:
 
-            return [
-                Phase("approach", lambda i: (np.array([*grip, HOVER]), R), opened, tol=0.01),
-                Phase("descend", lambda i: (np.array([*grip, grasp_z]), R), opened, tol=0.003),
-                Phase("close", lambda i: (np.array([*grip, grasp_z]), R), closed, min_steps=15),
-                Phase("lift", lambda i: (np.array([*grip, HOVER]), R), closed, tol=0.01),
-                Phase("align", over_nail(0.06), closed, tol=0.004, max_steps=40),
-                Phase("strike", over_nail(-0.04), closed, speed=1.0, max_steps=6, on_fail=4),
-            ]
+    - lifted (the palm kept level at its current heading): the face within 2 cm (xy) of the nail and less than 8 cm above it: drive the face 4 cm below the
+      nail's top, at full speed (``strike``; pressing on until the nail is in); the face elsewhere and low (less
+      than 2 cm over the nail top): rise (``lift``); else carry the face over the nail, 5 cm above it
+      (``align``);
+    - gripped: start lifting, slowly (``lift``);
+    - the palm at the grasp pose over the handle (1.2 cm, heading within 0.1 rad) and not closed on nothing, or
+      the fingers already closing around the handle (``0.2 < c < 0.9``, 3 cm): close (``close``);
+    - else open and go to the grasp pose down a funnel (as the pick-and-place expert) (``descend``,
+      ``approach``).
+    """
 
-        return PhaseExpert(plan, self.config.max_dp, self.config.max_dr)
+    def decide(self, s: Scene) -> Decision:
+        hammer, face, nail = s["hammer_pos"], s["face_pos"], s["nail_top"]
+        c = closure(s.fingers, HAND_OPEN, HAND_CLOSED)
+        R = hand_palm_down(nearest_yaw(body_yaw(quat_to_mat(s["hammer_quat"])), finger_yaw(s.R), np.pi))
+        f = R[:, 2]
+        opened, closed = HAND_OPEN, HAND_CLOSED
+        centre = s.p + PALM_REACH * s.R[:, 2] + (PALM_DEPTH + HANDLE_HALF) * s.R[:, 0]
+        near = float(np.linalg.norm(hammer - centre))
+        if hammer[2] > HAMMER_REST_Z + 0.008 and c > 0.4 and near < 0.1:
+            R = hand_palm_down(finger_yaw(s.R))  # in the hand the object turns with it: keep the heading
+            off = nail[:2] - face[:2]
+            if float(np.linalg.norm(off)) < 0.02 and face[2] < nail[2] + 0.08:
+                goal = s.p + np.array([off[0], off[1], (nail[2] - 0.04) - face[2]])
+                return Decision("strike", goal, R, closed, speed=1.0)
+            if face[2] < nail[2] + 0.02:
+                return Decision("lift", s.p + np.array([0.0, 0.0, nail[2] + 0.05 - face[2]]), R, closed)
+            goal = s.p + np.array([off[0], off[1], nail[2] + 0.05 - face[2]])
+            return Decision("align", goal, R, closed)
+        soft = yaw_only(R, s.R, 2)
+        if c > GRIPPED and near < 0.1:
+            return Decision("lift", np.array([*s.p[:2], HOVER]), R, closed, speed=0.25)
+        grasp_z = hammer[2] + HANDLE_HALF + PALM_DEPTH
+        grasp = np.array([*(hammer[:2] - PALM_REACH * f[:2]), grasp_z])
+        off = float(np.linalg.norm(grasp[:2] - s.p[:2]))
+        at_grasp = off < 0.012 and s.p[2] < grasp_z + 0.012 and rot_error(soft, s.R) < 0.1 and c < 0.9
+        if at_grasp or (0.2 < c < 0.9 and near < 0.03):
+            return Decision("close", np.array([*grasp[:2], max(float(s.p[2]), grasp_z)]), R, closed)
+        if off > 0.02 and s.p[2] < grasp_z + 0.02:
+            return Decision("approach", np.array([*s.p[:2], grasp_z + 0.05]), R, opened)
+        up = float(np.clip(4.0 * (off - 0.006), 0.0, 0.05))
+        if c > 0.25:
+            up = max(up, 0.02)
+        low = s.p[2] < grasp_z + 0.04
+        return Decision("descend" if off < 0.012 else "approach", grasp + [0.0, 0.0, up], soft if low else R, opened)

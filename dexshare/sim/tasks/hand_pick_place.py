@@ -82,7 +82,7 @@ class HandPickPlaceExpert(ReactiveExpert):
 
     - in the container (inside the walls, centre below 6 cm): open while rising very slowly, faster once the fingers are opening (closure < 0.6) (``release``,
       ``retreat``);
-    - lifted: rise to the carry height, bring the block over the container (2 cm), lower it to 1 cm over the floor
+    - lifted (the palm kept level at its current heading): rise to the carry height, bring the block over the container (2 cm), lower it to 1 cm over the floor
       (``lift``, ``carry``, ``lower``);
     - gripped: start lifting, slowly (``lift``);
     - the palm at the grasp pose (1.2 cm, heading within 0.1 rad) and not closed on nothing, or already
@@ -109,6 +109,7 @@ class HandPickPlaceExpert(ReactiveExpert):
             return Decision("retreat", up, R, opened, speed=0.4)
         lifted = block[2] > BLOCK_HALF[2] + 0.008 and c > 0.4 and float(np.linalg.norm(block - centre)) < 0.1
         if lifted:
+            R = hand_palm_down(finger_yaw(s.R))  # in the hand the object turns with it: keep the heading
             if float(np.linalg.norm(off_box)) > 0.02:
                 if s.p[2] < CARRY_Z - 0.02:
                     return Decision("lift", np.array([*s.p[:2], CARRY_Z]), R, closed)

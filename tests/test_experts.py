@@ -1,0 +1,111 @@
+"""The scripted experts are policies of the observation (real MuJoCo physics on every registered task)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from dexshare.errors import DexshareError, ExpertInputError
+from dexshare.sim import list_tasks, make
+from dexshare.sim.experts import ReactiveExpert, random_steps, with_wrist
+
+TASKS = list_tasks()
+
+
+@pytest.fixture(scope="module")
+def built() -> dict:
+    return {}
+
+
+def get(built: dict, name: str):
+    if name not in built:
+        built[name] = make(name)
+    return built[name]
+
+
+def rollout(task, expert, seed: int, perturb: int = 0, steps: int | None = None):
+    """(obs, info) pairs along an expert episode, after ``perturb`` random steps; the final info."""
+    obs, info = task.reset(seed)
+    expert.reset()
+    seen = []
+    done = False
+    if perturb:
+        obs, info, done = random_steps(task, perturb, np.random.default_rng([seed, 7]))
+    for _ in range(steps or task.horizon):
+        if done:
+            break
+        seen.append(obs)
+        obs, _, terminated, truncated, info = task.step(expert.act(obs, info))
+        done = terminated or truncated
+    return seen, info
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_the_expert_is_a_function_of_the_observation(name, built):
+    # The Markov test: along rollouts (from the task's start and from a perturbed start) the expert's action
+    # equals that of a fresh expert given the same observation and no info at all.
+    task = get(built, name)
+    expert = task.make_expert()
+    assert isinstance(expert, ReactiveExpert)
+    for seed, perturb in ((0, 0), (1, 12)):
+        seen, _ = rollout(task, expert, seed, perturb, steps=80)
+        assert len(seen) > 10
+        for obs in seen[::3]:
+            a = expert.act(obs, {"state": "ignored"})
+            fresh = task.make_expert()
+            np.testing.assert_array_equal(fresh.act(obs), a)
+        # and the history does not matter either: the same expert asked again, in another order
+        np.testing.assert_array_equal(expert.act(seen[0]), task.make_expert().act(seen[0]))
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_the_expert_recovers_from_a_perturbed_start(name, built):
+    task = get(built, name)
+    expert = task.make_expert()
+    rng = np.random.default_rng(3)
+    wins = 0
+    seeds = (10, 11, 12)
+    for seed in seeds:
+        _, info = rollout(task, expert, seed, perturb=int(rng.integers(5, 21)))
+        wins += bool(info["success"])
+    assert wins >= len(seeds) - 1, (name, wins)
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_bad_observations_raise_a_named_error(name, built):
+    task = get(built, name)
+    expert = task.make_expert()
+    obs, _ = task.reset(0)
+    bad = obs.copy()
+    bad[0] = np.nan
+    with pytest.raises(ExpertInputError, match="wrist_pos") as err:
+        expert.act(bad)
+    assert isinstance(err.value, DexshareError) and isinstance(err.value, ValueError)
+    point = expert.points[0]
+    names = [n for n, _ in task.spec.obs_layout]
+    at = sum(k for n, k in task.spec.obs_layout[: names.index(point)])
+    far = obs.copy()
+    far[at] = 5.0
+    with pytest.raises(ExpertInputError, match=f"{point}.*workspace box.*valid"):
+        expert.act(far)
+    with pytest.raises(ExpertInputError, match="shape"):
+        expert.act(obs[:-1])
+    with pytest.raises(ExpertInputError, match="numbers"):
+        expert.act("abc")
+
+
+def test_with_wrist_moves_the_wrist_and_its_relative_points():
+    task = make("gripper_pick_place")
+    obs, _ = task.reset(0)
+    assert np.array_equal(with_wrist(obs, task.spec, obs[:3].astype(float)), obs)
+    moved = with_wrist(obs, task.spec, obs[:3] + np.array([0.01, 0.0, -0.02]))
+    names = [n for n, _ in task.spec.obs_layout]
+    ends = np.cumsum([k for _, k in task.spec.obs_layout])
+    seg = {n: slice(e - k, e) for n, (_, k), e in zip(names, task.spec.obs_layout, ends, strict=True)}
+    np.testing.assert_allclose(moved[seg["wrist_pos"]], obs[seg["wrist_pos"]] + [0.01, 0.0, -0.02], atol=1e-6)
+    np.testing.assert_allclose(moved[seg["cube_pos_from_wrist"]], moved[seg["cube_pos"]] - moved[seg["wrist_pos"]], atol=1e-6)
+    assert np.array_equal(moved[seg["cube_pos"]], obs[seg["cube_pos"]])
