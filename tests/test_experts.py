@@ -107,5 +107,7 @@ def test_with_wrist_moves_the_wrist_and_its_relative_points():
     ends = np.cumsum([k for _, k in task.spec.obs_layout])
     seg = {n: slice(e - k, e) for n, (_, k), e in zip(names, task.spec.obs_layout, ends, strict=True)}
     np.testing.assert_allclose(moved[seg["wrist_pos"]], obs[seg["wrist_pos"]] + [0.01, 0.0, -0.02], atol=1e-6)
-    np.testing.assert_allclose(moved[seg["cube_pos_from_wrist"]], moved[seg["cube_pos"]] - moved[seg["wrist_pos"]], atol=1e-6)
+    np.testing.assert_allclose(
+        moved[seg["cube_pos_from_wrist"]], moved[seg["cube_pos"]] - moved[seg["wrist_pos"]], atol=1e-6
+    )
     assert np.array_equal(moved[seg["cube_pos"]], obs[seg["cube_pos"]])

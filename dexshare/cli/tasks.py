@@ -118,7 +118,7 @@ def bench_experts(episodes: int, task_names: tuple[str, ...], perturb_steps: str
             "failed_phases": failed,
         }
         if perturb is not None:
-            pwins, pfailed = 0, {}
+            pwins, pfailed = 0, dict[str, int]()
             for seed in range(episodes):
                 ok, _, _, warn, phase = _episode(task, expert, seed, perturb)
                 pwins += ok

@@ -172,7 +172,8 @@ class SimulatedHuman(Operator):
             back after a dropout.
 
     ``act(obs, info)`` needs the task's ``obs`` (the expert decides from it) and ``info`` (``T_world_wrist_cmd``
-    and ``fingers_cmd``, where the operator's hand starts). ``info`` of the result: ``phase`` (the expert's), ``tracking_lost``,
+    and ``fingers_cmd``, where the operator's hand starts). ``info`` of the result: ``phase`` (the expert's),
+    ``tracking_lost``,
     ``lost_frames``, ``reacquiring``, ``intent`` (the expert's action on the perceived scene), ``closure``
     (hand tasks) or ``aperture_m`` and ``aperture_saturated`` (gripper tasks), ``perceptual_offset_m``,
     ``drift_m``, ``drift_rad``, ``retarget_error_m``, ``skill``, ``step``.
@@ -356,13 +357,13 @@ class SimulatedHuman(Operator):
         #    perceptual offset); the move measured from where the wrist will be once the motions in flight land
         from dexshare.sim.experts import ReactiveExpert, Scene, with_wrist
 
-        seen = Scene(np.asarray(obs, dtype=float).reshape(-1), self._spec)
-        perceived = with_wrist(obs, self._spec, seen.p + self.offset)
-        T_ahead = self._belief(_pose(seen.p, seen.R))
+        now = Scene(np.asarray(obs, dtype=np.float64).reshape(-1), self._spec)
+        perceived = with_wrist(obs, self._spec, now.p + self.offset)
+        T_ahead = self._belief(_pose(now.p, now.R))
         if isinstance(self.expert, ReactiveExpert):
-            intent = np.asarray(self.expert.act(perceived, info, T_world_wrist=T_ahead), dtype=float)
+            intent = np.asarray(self.expert.act(perceived, dict(info), T_world_wrist=T_ahead), dtype=np.float64)
         else:
-            intent = np.asarray(self.expert.act(perceived, info), dtype=float)
+            intent = np.asarray(self.expert.act(perceived, dict(info)), dtype=np.float64)
         self._pending.append(intent)
         # 2. the hand carries out the decision of reaction_steps ago; the drift wanders on
         moved = np.zeros(6)

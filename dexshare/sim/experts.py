@@ -88,6 +88,7 @@ class ReactiveExpert(Expert):
     ``act(obs, info=None)`` reads ``obs`` only; ``info`` is accepted for the :class:`Expert` interface and ignored.
     The expert keeps no state between calls: :meth:`reset` does nothing, and ``phase`` only reports the last
     decision.
+
     """
 
     def __init__(
@@ -120,10 +121,14 @@ class ReactiveExpert(Expert):
             raise ExpertInputError(self.spec.name, f"obs must be numbers, got {type(obs).__name__}") from None
         layout = ", ".join(f"{n} ({k})" for n, k in self.spec.obs_layout)
         if o.shape != (self.spec.obs_size,):
-            raise ExpertInputError(self.spec.name, f"obs of shape {o.shape}; expected ({self.spec.obs_size},) = [{layout}]")
+            raise ExpertInputError(
+                self.spec.name, f"obs of shape {o.shape}; expected ({self.spec.obs_size},) = [{layout}]"
+            )
         bad = [n for n, k in self.spec.obs_layout if not np.all(np.isfinite(_segment(o, self.spec, n)))]
         if bad:
-            raise ExpertInputError(self.spec.name, f"non-finite values in {bad}; every segment of [{layout}] must be finite")
+            raise ExpertInputError(
+                self.spec.name, f"non-finite values in {bad}; every segment of [{layout}] must be finite"
+            )
         q = _segment(o, self.spec, "wrist_quat")
         if abs(float(np.linalg.norm(q)) - 1.0) > 0.05:
             raise ExpertInputError(self.spec.name, f"wrist_quat {q.round(3).tolist()} is not a unit quaternion")
@@ -142,9 +147,7 @@ class ReactiveExpert(Expert):
     def decide(self, s: Scene) -> Decision:
         """The task's rule: the scene -> what to do now."""
 
-    def act(
-        self, obs: Any, info: dict[str, Any] | None = None, T_world_wrist: np.ndarray | None = None
-    ) -> np.ndarray:
+    def act(self, obs: Any, info: dict[str, Any] | None = None, T_world_wrist: np.ndarray | None = None) -> np.ndarray:
         """The next action (float64, the task's action size) from ``obs`` alone.
 
         ``T_world_wrist`` (4, 4), optional: the wrist pose the move is measured from instead of ``obs``'s (an
@@ -221,12 +224,14 @@ def random_steps(task: Any, n: int, rng: np.random.Generator) -> tuple[np.ndarra
     """Apply ``n`` random in-bound actions to a reset ``task`` (a perturbed start); returns ``(obs, info, done)``.
 
     Each action is uniform in :func:`~dexshare.sim.bounds.action_bounds` (``dp`` per axis within ``max_dp``,
-    ``dr`` per axis within ``max_dr / sqrt(3)``, finger targets within their limits). ``done`` says the episode ended (success or horizon) on the way.
+    ``dr`` per axis within ``max_dr / sqrt(3)``, finger targets within their limits). ``done`` says the episode
+    ended (success or horizon) on the way.
     """
     from dexshare.sim.bounds import action_bounds
 
     lo, hi = action_bounds(task)
-    obs = info = None
+    obs: np.ndarray | None = None
+    info: dict[str, Any] = {}
     for _ in range(n):
         a = rng.uniform(lo, hi)
         obs, _, terminated, truncated, info = task.step(a)
@@ -238,8 +243,10 @@ def random_steps(task: Any, n: int, rng: np.random.Generator) -> tuple[np.ndarra
 
 
 def with_wrist(obs: Any, spec: TaskSpec, p: np.ndarray, R: np.ndarray | None = None) -> np.ndarray:
-    """``obs`` as it would read with the wrist at ``p`` (and ``R``, if given): ``wrist_pos``, ``wrist_quat`` and
-    every ``<point>_from_wrist`` segment (point - wrist) replaced; the rest (objects, fingers) unchanged.
+    """``obs`` as it would read with the wrist at ``p`` (and ``R``, if given).
+
+    ``wrist_pos``, ``wrist_quat`` and every ``<point>_from_wrist`` segment (point - wrist) are replaced; the rest
+    (objects, fingers) is unchanged.
 
     What an operator perceives when it sees the scene but misjudges where the robot's wrist is (a perceptual
     offset). A wrist position equal to the observed one leaves ``obs`` bit-for-bit unchanged.

@@ -88,6 +88,7 @@ class DrawerExpert(ReactiveExpert):
     """
 
     def decide(self, s: Scene) -> Decision:
+        """The rules above, applied to the scene ``s``."""
         h = s["handle_pos"]
         psi = s.scalar("cabinet_yaw")
         u = np.array([np.cos(psi), np.sin(psi), 0.0])  # into the cabinet

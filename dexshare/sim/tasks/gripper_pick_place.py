@@ -89,6 +89,7 @@ class PickPlaceExpert(ReactiveExpert):
     """
 
     def decide(self, s: Scene) -> Decision:
+        """The rules above, applied to the scene ``s``."""
         cube, box = s["cube_pos"], s["container_pos"]
         yaw = nearest_yaw(up_face_yaw(quat_to_mat(s["cube_quat"])), yaw_of(s.R), np.pi / 2)
         R = gripper_down(yaw)
@@ -113,10 +114,10 @@ class PickPlaceExpert(ReactiveExpert):
         over = np.array([*(s.p[:2] + rel[:2]), 0.0])
         closing = width < OPEN_ENOUGH and off < 0.015 and abs(float(rel[2])) < 0.015
         if (aligned and abs(float(rel[2])) < 0.01) or closing:
-            return Decision("close", over + [0, 0, GRASP_Z], R, closed)
+            return Decision("close", over + np.array([0.0, 0.0, GRASP_Z]), R, closed)
         if aligned and width > OPEN_ENOUGH:
-            return Decision("descend", over + [0, 0, GRASP_Z], R, opened)
+            return Decision("descend", over + np.array([0.0, 0.0, GRASP_Z]), R, opened)
         clear_z = CLEAR_Z if off > 0.01 else max(float(s.p[2]), GRASP_Z + 0.02)
         if off > 0.02 and tcp[2] < cube[2] + CUBE_HALF + 0.02:
             return Decision("approach", np.array([*s.p[:2], CLEAR_Z]), R, opened)
-        return Decision("approach", over + [0, 0, clear_z], R, opened)
+        return Decision("approach", over + np.array([0.0, 0.0, clear_z]), R, opened)

@@ -77,6 +77,7 @@ class PushExpert(ReactiveExpert):
     """
 
     def decide(self, s: Scene) -> Decision:
+        """The rules above, applied to the scene ``s``."""
         cube, target = s["cube_pos"], s["target_xy"]
         d = target - cube[:2]
         d = d / max(float(np.linalg.norm(d)), 1e-9)

@@ -101,8 +101,8 @@ class DoorExpert(ReactiveExpert):
       pose (1.2 cm, heading within 0.1 rad), fingers not curled on nothing, or the fingers
       already curling there (``0.2 < c < 0.9``, 2.5 cm): hook (``hook``);
     - else open the fingers and go to the hook pose down a funnel over it (lower as the horizontal offset
-      shrinks; 2 cm up until the fingers are open, ``c < 0.25``), rising first if low and more than 2 cm off (``descend``
-      within 1.2 cm, ``approach``).
+      shrinks; 2 cm up until the fingers are open, ``c < 0.25``), rising first if low and more than 2 cm off
+      (``descend`` within 1.2 cm, ``approach``).
 
     Args:
         hub_in_door: (3,) the handle's pivot in the door's frame [m]; lever_in_handle: (3,) the lever's
@@ -125,6 +125,7 @@ class DoorExpert(ReactiveExpert):
         self.wrist_in_handle = self.lever_in_handle + np.array([-FINGER_REACH, 0.0, PALM_ABOVE])
 
     def decide(self, s: Scene) -> Decision:
+        """The rules above, applied to the scene ``s``."""
         psi, theta, phi = s.scalar("frame_yaw"), s.scalar("handle_angle"), s.scalar("door_angle")
         Rf = rot_z(psi)
 

@@ -82,12 +82,13 @@ class HammerExpert(ReactiveExpert):
     The grasp signal is the finger closure ``c`` (as in :class:`~dexshare.sim.tasks.hand_pick_place.
     HandPickPlaceExpert`). The hammer is *lifted in the hand* when it is off the table (its centre 8 mm above
     rest), ``c > 0.4`` and the handle is within 10 cm of the grasp centre under the palm; *gripped* on the table
-    when ``c > 0.55`` (the fingers have wrapped under the handle) and the handle is within 10 cm of it. Rules, first match:
+    when ``c > 0.55`` (the fingers have wrapped under the handle) and the handle is within 10 cm of it. Rules,
+    first match:
 
-    - lifted (the palm kept level at its current heading): the face within 2 cm (xy) of the nail and less than 8 cm above it: drive the face 4 cm below the
-      nail's top, at full speed (``strike``; pressing on until the nail is in); the face elsewhere and low (less
-      than 2 cm over the nail top): rise (``lift``); else carry the face over the nail, 5 cm above it
-      (``align``);
+    - lifted (the palm kept level at its current heading): the face within 2 cm (xy) of the nail and less than
+      8 cm above it: drive the face 4 cm below the nail's top, at full speed (``strike``; pressing on until the
+      nail is in); the face elsewhere and low (less than 2 cm over the nail top): rise (``lift``); else carry
+      the face over the nail, 5 cm above it (``align``);
     - gripped: start lifting, slowly (``lift``);
     - the palm at the grasp pose over the handle (1.2 cm, heading within 0.1 rad) and not closed on nothing, or
       the fingers already closing around the handle (``0.2 < c < 0.9``, 3 cm): close (``close``);
@@ -96,6 +97,7 @@ class HammerExpert(ReactiveExpert):
     """
 
     def decide(self, s: Scene) -> Decision:
+        """The rules above, applied to the scene ``s``."""
         hammer, face, nail = s["hammer_pos"], s["face_pos"], s["nail_top"]
         c = closure(s.fingers, HAND_OPEN, HAND_CLOSED)
         R = hand_palm_down(nearest_yaw(body_yaw(quat_to_mat(s["hammer_quat"])), finger_yaw(s.R), np.pi))
@@ -128,4 +130,5 @@ class HammerExpert(ReactiveExpert):
         if c > 0.25:
             up = max(up, 0.02)
         low = s.p[2] < grasp_z + 0.04
-        return Decision("descend" if off < 0.012 else "approach", grasp + [0.0, 0.0, up], soft if low else R, opened)
+        phase = "descend" if off < 0.012 else "approach"
+        return Decision(phase, grasp + np.array([0.0, 0.0, up]), soft if low else R, opened)

@@ -80,10 +80,10 @@ class HandPickPlaceExpert(ReactiveExpert):
     rest), within 10 cm of the grasp centre under the palm and ``c > 0.4``; it is *gripped* on the table when
     ``c > 0.5`` (the fingers have closed on it) and it is within 4 cm of the grasp centre. Rules, first match:
 
-    - in the container (inside the walls, centre below 6 cm): open while rising very slowly, faster once the fingers are opening (closure < 0.6) (``release``,
-      ``retreat``);
-    - lifted (the palm kept level at its current heading): rise to the carry height, bring the block over the container (2 cm), lower it to 1 cm over the floor
-      (``lift``, ``carry``, ``lower``);
+    - in the container (inside the walls, centre below 6 cm): open while rising very slowly, faster once the
+      fingers are opening (closure < 0.6) (``release``, ``retreat``);
+    - lifted (the palm kept level at its current heading): rise to the carry height, bring the block over the
+      container (2 cm), lower it to 1 cm over the floor (``lift``, ``carry``, ``lower``);
     - gripped: start lifting, slowly (``lift``);
     - the palm at the grasp pose (1.2 cm, heading within 0.1 rad) and not closed on nothing, or already
       closing around it (``0.2 < c < 0.9``, block within 3 cm of the grasp centre): close (``close``).
@@ -95,6 +95,7 @@ class HandPickPlaceExpert(ReactiveExpert):
     """
 
     def decide(self, s: Scene) -> Decision:
+        """The rules above, applied to the scene ``s``."""
         block, box = s["block_pos"], s["container_pos"]
         c = closure(s.fingers, HAND_OPEN, HAND_CLOSED)
         R = hand_palm_down(nearest_yaw(body_yaw(quat_to_mat(s["block_quat"])), finger_yaw(s.R), np.pi))
@@ -124,7 +125,7 @@ class HandPickPlaceExpert(ReactiveExpert):
         yaw_err = rot_error(soft, s.R)
         closing = 0.2 < c < 0.9 and float(np.linalg.norm(block - centre)) < 0.03
         if (off < 0.012 and s.p[2] < GRASP_Z + 0.012 and yaw_err < 0.1 and c < 0.9) or closing:
-            return Decision("close", grasp + [0.0, 0.0, 0.002], soft, closed)
+            return Decision("close", grasp + np.array([0.0, 0.0, 0.002]), soft, closed)
         if off > 0.02 and s.p[2] < GRASP_Z + 0.02:
             return Decision("approach", np.array([*s.p[:2], CLEAR_Z]), R, opened)
         low = s.p[2] < GRASP_Z + 0.04
