@@ -62,8 +62,14 @@ def _episode(task, expert, seed: int, perturb: tuple[int, int] | None) -> tuple[
         k = int(rng.integers(perturb[0], perturb[1] + 1))
         obs, info, done = random_steps(task, k, rng)
         n = k
+    from dexshare.errors import ExpertInputError
+
     while not done:
-        obs, _, terminated, truncated, info = task.step(expert.act(obs, info))
+        try:
+            action = expert.act(obs, info)
+        except ExpertInputError:  # the scene left the task (e.g. an object off the table): a failed episode
+            return False, n, time.perf_counter() - t0, sum(info["sim_warnings"].values()), "left_the_task"
+        obs, _, terminated, truncated, info = task.step(action)
         n += 1
         done = terminated or truncated
     return bool(info["success"]), n, time.perf_counter() - t0, sum(info["sim_warnings"].values()), expert.phase
@@ -84,7 +90,8 @@ def bench_experts(episodes: int, task_names: tuple[str, ...], perturb_steps: str
 
     ``horizon`` is the task's episode limit; ``mean_steps`` the mean control steps until success or the limit;
     ``episode_s_max`` the slowest episode's wall time on one core; ``failed_phases`` the expert's last phase on
-    each failed seed. With ``--perturb-steps A-B`` every seed is also run after a uniformly drawn number of
+    each failed seed (``left_the_task`` when the scene left the task, e.g. an object fell off the table, and the
+    expert refused it). With ``--perturb-steps A-B`` every seed is also run after a uniformly drawn number of
     random in-bound actions (``dexshare.sim.experts.random_steps``, seeded by the episode seed) and
     ``success_perturbed`` / ``failed_phases_perturbed`` report those runs (the random steps count in the horizon).
     """

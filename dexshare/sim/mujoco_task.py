@@ -54,10 +54,11 @@ class MujocoTask(Task):
     workspace: ClassVar[tuple[tuple[float, float, float], tuple[float, float, float]]]
     task_obs_layout: ClassVar[tuple[tuple[str, int], ...]]
     relative_points: ClassVar[tuple[str, ...]] = ()
-    #: ``(low, high)`` box [m] of the tracked object and fixture positions an expert accepts as a task state.
+    #: ``(low, high)`` box [m] of the tracked object and fixture positions an expert accepts as a task state:
+    #: on or above the table, within reach of the wrist's workspace (an object held at arm's length included).
     object_space: ClassVar[tuple[tuple[float, float, float], tuple[float, float, float]]] = (
-        (-0.6, -0.6, -0.02),
-        (0.6, 0.6, 0.6),
+        (-0.8, -0.8, -0.02),
+        (0.8, 0.8, 0.8),
     )
     settle_steps: ClassVar[int] = 50
 

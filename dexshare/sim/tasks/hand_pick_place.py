@@ -21,7 +21,7 @@ GRASP_Z = 2 * BLOCK_HALF[2] + PALM_DEPTH
 CLEAR_Z = GRASP_Z + 0.05
 CARRY_Z = 0.2
 OPENED = 0.25  # finger closure below which the hand counts as open
-GRIPPED = 0.57  # finger closure of a power grasp that has squeezed the block
+GRIPPED = 0.53  # finger closure of a power grasp that has closed on the block
 
 
 class HandPickPlace(MujocoTask):
@@ -78,7 +78,7 @@ class HandPickPlaceExpert(ReactiveExpert):
     The grasp signal is the finger closure ``c`` (the observed joints projected on open -> power grasp, 0 open,
     1 closed on nothing). The block is *lifted in the hand* when it is off the table (its centre 8 mm above
     rest), within 10 cm of the grasp centre under the palm and ``c > 0.4``; it is *gripped* on the table when
-    ``c > 0.5`` (the fingers have closed on it) and it is within 4 cm of the grasp centre. Rules, first match:
+    ``c > 0.53`` (the fingers have closed on it) and it is within 8 cm of the grasp centre. Rules, first match:
 
     - in the container (inside the walls, centre below 6 cm): open while rising very slowly, faster once the
       fingers are opening (closure < 0.6) (``release``, ``retreat``);
@@ -118,8 +118,8 @@ class HandPickPlaceExpert(ReactiveExpert):
             drop = s.p[2] - (block[2] - (FLOOR_Z + BLOCK_HALF[2] + 0.01))
             return Decision("lower", np.array([*(s.p[:2] - off_box), drop]), R, closed)
         soft = yaw_only(R, s.R, 2)
-        if c > GRIPPED and float(np.linalg.norm(block - centre)) < 0.04:
-            return Decision("lift", np.array([*s.p[:2], CARRY_Z]), soft, closed, speed=0.4)
+        if c > GRIPPED and float(np.linalg.norm(block - centre)) < 0.08:
+            return Decision("lift", np.array([*s.p[:2], CARRY_Z]), soft, closed, speed=0.25)
         grasp = np.array([*(block[:2] - PALM_REACH * f[:2]), GRASP_Z])
         off = float(np.linalg.norm(grasp[:2] - s.p[:2]))
         yaw_err = rot_error(soft, s.R)
