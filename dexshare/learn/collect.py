@@ -11,7 +11,9 @@ One control step of :func:`collect_episodes`::
 and every frame is recorded (``observation.state`` = the obs the action was chosen in, ``action`` = a_s,
 ``action.human`` = a_h, ``gamma`` = the effective γ of the blend, ``observation.hand_keypoints``); each
 episode is committed atomically with ``success``, ``mode`` (``human``: the operator alone, γ = 0 at every
-step; ``shared`` otherwise), ``operator`` and ``round``.
+step; ``shared`` otherwise), ``operator`` and ``round``. An operator that refuses the scene as outside its task
+(:class:`~dexshare.errors.ExpertInputError`, e.g. the object fell off the table) ends the attempt as a failure
+(``extra["left_the_task"]``); on the very first step the error propagates.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexshare.errors import InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
+from dexshare.errors import ExpertInputError, InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
 from dexshare.learn.metrics import RESET_TIME_S, CollectionStats, EpisodeRecord, summarize
 from dexshare.operators.base import Operator
 
@@ -146,8 +148,15 @@ def _one_episode(
     gammas: list[float] = []
     clipped = 0
     steps = 0
+    left = False
     while True:
-        out = operator.act(obs, info)
+        try:
+            out = operator.act(obs, info)
+        except ExpertInputError:
+            if steps == 0:
+                raise
+            left = True  # the scene left the task (e.g. an object fell off the table): the attempt failed
+            break
         res = blender.blend(out.action, obs, ratio.gamma, rng=rng)
         a_s = np.asarray(res.action, dtype=np.float64)
         g = float(res.gamma)
@@ -168,7 +177,7 @@ def _one_episode(
         steps += 1
         if terminated or truncated:
             break
-    success = bool(info["success"])
+    success = bool(info["success"]) and not left
     ep_mode = mode or ("human" if max(gammas) == 0.0 else "shared")
     g_mean = float(np.mean(gammas))
     index = None
@@ -179,7 +188,13 @@ def _one_episode(
             mode=ep_mode,
             operator=operator_name,
             round=rnd,
-            extra={"seed": seed, "gamma_mean": g_mean, "clipped_steps": clipped, "blender": blender.name},
+            extra={
+                "seed": seed,
+                "gamma_mean": g_mean,
+                "clipped_steps": clipped,
+                "blender": blender.name,
+                "left_the_task": left,
+            },
         )
         index = rec.index
     return EpisodeRecord(
