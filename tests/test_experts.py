@@ -39,7 +39,11 @@ def rollout(task, expert, seed: int, perturb: int = 0, steps: int | None = None)
         if done:
             break
         seen.append(obs)
-        obs, _, terminated, truncated, info = task.step(expert.act(obs, info))
+        try:
+            action = expert.act(obs, info)
+        except ExpertInputError:  # the scene left the task (an object off the table): a failed episode
+            return seen, {**info, "success": False}
+        obs, _, terminated, truncated, info = task.step(action)
         done = terminated or truncated
     return seen, info
 

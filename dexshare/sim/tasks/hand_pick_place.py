@@ -86,12 +86,12 @@ class HandPickPlaceExpert(ReactiveExpert):
       container (2 cm), lower it to 1 cm over the floor (``lift``, ``carry``, ``lower``);
     - gripped: start lifting, slowly (``lift``);
     - the palm at the grasp pose (1.2 cm, heading within 0.1 rad) and not closed on nothing, or already
-      closing around it (``0.2 < c < 0.9``, block within 3 cm of the grasp centre): close (``close``).
+      closing around it (``0.2 < c < 0.9``, block within 3 cm of the grasp centre): close (``close``);
+    - else open and go to the grasp pose down a funnel: the goal height over it shrinks with the horizontal
+      offset and stays 2 cm up until the hand is open (``descend`` within 1.2 cm, ``approach``); more than
+      1 cm under the clearance height and more than 2 cm off, rise first.
 
     Low over the block and in contact the wrist's heading is corrected but not its tilt (:func:`yaw_only`).
-    - else open and go to the grasp pose down a funnel: the goal height over it shrinks with the horizontal
-      offset and stays 2 cm up until the hand is open (``descend`` within 1.2 cm, ``approach``); low and more
-      than 2 cm off, rise first.
     """
 
     def decide(self, s: Scene) -> Decision:
@@ -126,7 +126,7 @@ class HandPickPlaceExpert(ReactiveExpert):
         closing = 0.2 < c < 0.9 and float(np.linalg.norm(block - centre)) < 0.03
         if (off < 0.012 and s.p[2] < GRASP_Z + 0.012 and yaw_err < 0.1 and c < 0.9) or closing:
             return Decision("close", grasp + np.array([0.0, 0.0, 0.002]), soft, closed)
-        if off > 0.02 and s.p[2] < GRASP_Z + 0.02:
+        if off > 0.02 and s.p[2] < CLEAR_Z - 0.01:
             return Decision("approach", np.array([*s.p[:2], CLEAR_Z]), R, opened)
         low = s.p[2] < GRASP_Z + 0.04
         return Decision("descend" if off < 0.012 else "approach", funnel(grasp, off, c), soft if low else R, opened)
