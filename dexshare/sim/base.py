@@ -3,7 +3,8 @@
 A task is built by :func:`dexshare.sim.make`; ``reset(seed) -> (obs, info)`` and
 ``step(action) -> (obs, reward, terminated, truncated, info)``. ``obs`` is a flat float32 vector laid out as
 :attr:`TaskSpec.obs_layout`; ``info`` carries ``success`` (judged from physical state only), ``clipped``
-(which action parts were clipped to their bounds), and the privileged state scripted experts use.
+(which action parts were clipped to their bounds), and the privileged simulator state (``info["state"]``,
+for diagnostics: the built-in experts decide from ``obs`` alone).
 """
 
 from __future__ import annotations
@@ -121,10 +122,11 @@ class TaskSpec:
 
 
 class Expert(abc.ABC):
-    """A scripted expert: privileged state in ``info`` -> an action in the task's action space.
+    """A scripted expert: an observation -> an action in the task's action space.
 
-    ``expert = task.make_expert(); a = expert.act(obs, info)``; :attr:`phase` names what it is doing.
-    Call :meth:`reset` at the start of every episode (``Task.reset`` does not know its experts).
+    ``expert = task.make_expert(); a = expert.act(obs, info)``; :attr:`phase` names what it is doing. The
+    built-in experts (:class:`~dexshare.sim.experts.ReactiveExpert`) are policies of ``obs`` alone and keep no
+    state; call :meth:`reset` at the start of every episode for experts that do.
     """
 
     phase: str = "idle"
