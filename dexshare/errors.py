@@ -3,7 +3,37 @@
 Every error the SDK raises on bad input is a :class:`DexshareError`. Messages say what was given and, where
 there is a finite set of valid choices, list them. Errors carry the data needed to debug them as attributes.
 
-Layers add their own subclasses here, under the section of their layer, so that the whole tree is in one place.
+Each layer has one base class, so that a caller catches one layer's errors with one ``except``; a registry miss
+(``UnknownRobotError``...) is both an :class:`UnknownNameError` (a ``LookupError``) and a class of its layer.
+The generic classes are raised by every layer. Each class also keeps a builtin base (``ValueError``,
+``LookupError``, ``FileNotFoundError``...), so ``except ValueError`` works too.
+
+Layers add their own subclasses here, under the section and the base of their layer, so that the whole tree is in
+one place. The list below is generated (``python tests/test_errors.py`` prints it; a test checks it):
+
+- generic, raised by every layer: DexshareError, UnknownNameError, DuplicateNameError, UnknownChoiceError,
+  MissingDependencyError
+- ``ConfigError`` (configuration files and dataclasses, any layer): ConfigError, MissingFieldError,
+  UnknownFieldError, InvalidFieldError
+- ``RobotError`` (dexshare.robot): RobotError, UnknownRobotError, UrdfNotFoundError, FrameNotFoundError,
+  JointNotFoundError, InvalidJointsError
+- ``HandError`` (dexshare.hand): HandError, InvalidKeypointsError, HandednessError, HandModelNotFoundError,
+  ModelDownloadError, ResultTakenError, VideoSourceError, CalibrationError
+- ``RetargetError`` (dexshare.retarget): RetargetError
+- ``SharedControlError`` (dexshare.agents and dexshare.blend: AgentError, BlendError, and what both raise):
+  SharedControlError, ShapeMismatchError
+- ``AgentError`` (dexshare.agents): AgentError, StateDimensionError, NonFiniteError, NotFittedError,
+  CheckpointError, CheckpointMismatchError, DistributedTrainingError, UnknownAgentError
+- ``BlendError`` (dexshare.blend): BlendError, InvalidGammaError, IncompatibleAgentError, UnknownBlenderError
+- ``SimError`` (dexshare.sim): SimError, UnknownTaskError, InvalidActionError, TaskNotResetError
+- ``DatasetError`` (dexshare.datasets): DatasetError, DatasetNotFoundError, DatasetCorruptError, DatasetLockedError,
+  DatasetMismatchError, UnknownFeatureError, MissingFeatureError, InvalidFrameError, EpisodeStateError,
+  EpisodeNotFoundError
+- ``OperatorError`` (dexshare.operators): OperatorError, UnknownOperatorError, OperatorActionError, ReplayError
+- ``LoopError`` (dexshare.learn): LoopError, NoValidEpisodesError
+- ``ExperimentError`` (dexshare.experiments): ExperimentError
+- ``VizError`` (dexshare.viz): VizError, InvalidViewInputError, ViewerServerError, BrowserError
+- ``TeleopError`` (dexshare.teleop): TeleopError, GammaCommandError, AgentRequiredError
 """
 
 from __future__ import annotations
@@ -88,22 +118,27 @@ class UnknownChoiceError(DexshareError, ValueError):
 
 
 class MissingDependencyError(DexshareError, ImportError):
-    """An optional dependency is not installed; the message says what to install."""
+    """An optional dependency is not installed; the message says what to install.
 
-    def __init__(self, module: str, hint: str) -> None:
+    ``extra`` is the ``pip install 'dexshare[EXTRA]'`` extra that brings it, where one does (see
+    :mod:`dexshare.extras`).
+    """
+
+    def __init__(self, module: str, hint: str, *, extra: str | None = None) -> None:
         self.module = module
+        self.extra = extra
         super().__init__(f"{module} is required for this feature but is not importable: {hint}")
 
 
 # ---------------------------------------------------------------------------------------------------- robots
-class UnknownRobotError(UnknownNameError):
-    """No robot of that name is registered."""
+class RobotError(DexshareError):
+    """Base of the robot layer (``dexshare.robot``): a robot description (URDF + robot.yaml) cannot be used."""
+
+
+class UnknownRobotError(UnknownNameError, RobotError):
+    """No robot of that name is registered (also an :class:`UnknownNameError`, a ``LookupError``)."""
 
     kind = "robot"
-
-
-class RobotError(DexshareError):
-    """A robot description (URDF + robot.yaml) cannot be used."""
 
 
 class UrdfNotFoundError(RobotError, FileNotFoundError):
@@ -139,14 +174,14 @@ class InvalidJointsError(RobotError, ValueError):
 
 
 # ------------------------------------------------------------------------------------------------------- sim
-class UnknownTaskError(UnknownNameError):
-    """No simulated task of that name is registered."""
+class SimError(DexshareError):
+    """Base of the simulation layer (``dexshare.sim``): a simulated task cannot do what was asked."""
+
+
+class UnknownTaskError(UnknownNameError, SimError):
+    """No simulated task of that name is registered (also an :class:`UnknownNameError`, a ``LookupError``)."""
 
     kind = "task"
-
-
-class SimError(DexshareError):
-    """A simulated task cannot do what was asked."""
 
 
 class InvalidActionError(SimError, ValueError):
@@ -164,7 +199,7 @@ class TaskNotResetError(SimError, RuntimeError):
 
 # ------------------------------------------------------------------------------------ hand and retargeting
 class HandError(DexshareError):
-    """Hand keypoints, estimators or filters cannot work with what they were given."""
+    """Base of the hand layer (``dexshare.hand``): keypoints, estimators, filters or the calibration failed."""
 
 
 class InvalidKeypointsError(HandError, ValueError):
@@ -212,12 +247,23 @@ class VideoSourceError(HandError, OSError):
 
 
 class RetargetError(DexshareError):
-    """A retargeter cannot be built or run for this robot."""
+    """Base of the retargeting layer (``dexshare.retarget``): a retargeter cannot be built or run for this robot."""
 
 
 # ------------------------------------------------------------------------------ shared control: agents, blenders
 class SharedControlError(DexshareError):
-    """Root of the errors of the shared-control layer (``dexshare.blend``, ``dexshare.agents``)."""
+    """Base of the shared-control layers, agents (:class:`AgentError`) and blend (:class:`BlendError`).
+
+    :class:`ShapeMismatchError` sits directly under it: both layers raise it.
+    """
+
+
+class AgentError(SharedControlError):
+    """Base of the agents layer (``dexshare.agents``): an agent cannot be fitted, run, saved or loaded."""
+
+
+class BlendError(SharedControlError):
+    """Base of the blend layer (``dexshare.blend``): a blender or a control ratio cannot work as asked."""
 
 
 class ShapeMismatchError(SharedControlError, ValueError):
@@ -230,11 +276,11 @@ class ShapeMismatchError(SharedControlError, ValueError):
         super().__init__(f"{name} has shape {self.shape}; valid shapes: {', '.join(self.expected)}")
 
 
-class StateDimensionError(ShapeMismatchError):
+class StateDimensionError(ShapeMismatchError, AgentError):
     """A state's last dimension is not the state dimension the agent was fitted on."""
 
 
-class NonFiniteError(SharedControlError, ValueError):
+class NonFiniteError(AgentError, ValueError):
     """An input array holds NaN or infinite values (nothing is silently replaced)."""
 
     def __init__(self, name: str, count: int) -> None:
@@ -243,7 +289,7 @@ class NonFiniteError(SharedControlError, ValueError):
         super().__init__(f"{name} holds {count} non-finite value(s) (NaN or inf); valid: finite numbers only")
 
 
-class InvalidGammaError(SharedControlError, ValueError):
+class InvalidGammaError(BlendError, ValueError):
     """A control ratio γ (the agent's share) is outside [0, 1] or not a number; it is never clipped."""
 
     def __init__(self, value: object, *, expected: str = "a finite number in [0, 1] (0 = human alone, 1 = agent)"):
@@ -251,15 +297,15 @@ class InvalidGammaError(SharedControlError, ValueError):
         super().__init__(f"control ratio gamma = {value!r} is invalid: expected {expected}")
 
 
-class NotFittedError(SharedControlError, RuntimeError):
+class NotFittedError(AgentError, RuntimeError):
     """An agent was asked to act, sample or save before ``fit`` (or ``load``)."""
 
 
-class IncompatibleAgentError(SharedControlError, TypeError):
+class IncompatibleAgentError(BlendError, TypeError):
     """A blender was given an agent it cannot use (the message says which agents or settings are valid)."""
 
 
-class CheckpointError(SharedControlError):
+class CheckpointError(AgentError):
     """An agent checkpoint folder (``config.json`` + ``model.safetensors``) cannot be read."""
 
     def __init__(self, message: str, *, path: str = "") -> None:
@@ -271,25 +317,25 @@ class CheckpointMismatchError(CheckpointError):
     """A checkpoint does not match what was expected: agent kind, config fields or tensor shapes."""
 
 
-class DistributedTrainingError(SharedControlError, RuntimeError):
+class DistributedTrainingError(AgentError, RuntimeError):
     """Data-parallel training cannot run as configured (e.g. a batch not divisible by the world size)."""
 
 
-class UnknownAgentError(UnknownNameError):
-    """No agent of that kind is registered."""
+class UnknownAgentError(UnknownNameError, AgentError):
+    """No agent of that kind is registered (also an :class:`UnknownNameError`, a ``LookupError``)."""
 
     kind = "agent"
 
 
-class UnknownBlenderError(UnknownNameError):
-    """No blender of that name is registered."""
+class UnknownBlenderError(UnknownNameError, BlendError):
+    """No blender of that name is registered (also an :class:`UnknownNameError`, a ``LookupError``)."""
 
     kind = "blender"
 
 
 # ------------------------------------------------------------------------------------------------------- viz
 class VizError(DexshareError):
-    """A view cannot draw what it was given, or its viewer cannot be reached."""
+    """Base of the viz layer (``dexshare.viz``): a view cannot draw what it was given, or its viewer is unreachable."""
 
 
 class InvalidViewInputError(VizError, ValueError):
@@ -313,7 +359,7 @@ class BrowserError(VizError, RuntimeError):
 
 # ---------------------------------------------------------------------------------------------------- teleop
 class TeleopError(DexshareError):
-    """The live teleoperation loop (``dexshare.teleop``) cannot run as asked."""
+    """Base of the teleop layer (``dexshare.teleop``): the live teleoperation loop cannot run as asked."""
 
 
 class GammaCommandError(TeleopError, ValueError):
@@ -337,9 +383,9 @@ class AgentRequiredError(TeleopError, ValueError):
         )
 
 
-# ------------------------------------------------------------------------------- learn: datasets, operators
+# -------------------------------------------------------------------------------------------------- datasets
 class DatasetError(DexshareError):
-    """A dexshare / LeRobot v3.0 dataset cannot be written or read."""
+    """Base of the datasets layer (``dexshare.datasets``): a LeRobot v3.0 dataset cannot be written or read."""
 
 
 class DatasetNotFoundError(DatasetError, FileNotFoundError):
@@ -423,13 +469,18 @@ class EpisodeNotFoundError(DatasetError, IndexError):
         super().__init__(f"episode {index!r} does not exist; valid episode indices: {valid}")
 
 
-class UnknownOperatorError(UnknownNameError):
-    """No operator of that name is registered."""
+# ------------------------------------------------------------------------------------------------- operators
+class OperatorError(DexshareError):
+    """Base of the operators layer (``dexshare.operators``): an operator cannot be built or cannot act."""
+
+
+class UnknownOperatorError(UnknownNameError, OperatorError):
+    """No operator of that name is registered (also an :class:`UnknownNameError`, a ``LookupError``)."""
 
     kind = "operator"
 
 
-class OperatorActionError(DexshareError, ValueError):
+class OperatorActionError(OperatorError, ValueError):
     """An operator produced (or was given) an action or keypoints of the wrong shape, or non-finite values."""
 
     def __init__(self, what: str, value: object, expected: str) -> None:
@@ -439,9 +490,9 @@ class OperatorActionError(DexshareError, ValueError):
         super().__init__(f"{what}: got {value}; expected {expected}")
 
 
-# ---------------------------------------------------------------------- learn: joint-learning loop, study
+# ------------------------------------------------------------------------------- learn: joint-learning loop
 class LoopError(DexshareError):
-    """The collection loop, Algorithm 1, the study or the downstream comparison cannot run as asked."""
+    """Base of the learn layer (``dexshare.learn``): the collection loop or Algorithm 1 cannot run as asked."""
 
 
 class NoValidEpisodesError(LoopError, ValueError):
@@ -456,10 +507,15 @@ class NoValidEpisodesError(LoopError, ValueError):
         )
 
 
-# ----------------------------------------------------------------- learn: simulated operators, calibration
-class CalibrationError(DexshareError, ValueError):
+# --------------------------------------------------------------------------------------------- experiments
+class ExperimentError(DexshareError):
+    """Base of the experiments layer (``dexshare.experiments``): a study, comparison or report cannot run."""
+
+
+# ------------------------------------------------------------------ hand calibration, operator replay
+class CalibrationError(HandError, ValueError):
     """A vision-noise calibration cannot be measured or read (the message says how to make one)."""
 
 
-class ReplayError(DexshareError, ValueError):
+class ReplayError(OperatorError, ValueError):
     """A recorded keypoint stream cannot be replayed (wrong shape, too short, asked past its end)."""
