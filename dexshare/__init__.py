@@ -1,18 +1,25 @@
 """dexshare: teleoperated demonstration collection with a learned assistant sharing control.
 
-The public API is the handful of names in ``__all__``; heavy backends (pinocchio, torch, mediapipe, mujoco,
-meshcat) are imported only when a name that needs them is first used, so ``import dexshare`` stays fast.
+The public API is the handful of names in ``__all__``, one or a few per layer; everything else is imported from
+its layer package (``from dexshare.blend import ManualRatio``). Heavy backends (pinocchio, torch, mediapipe,
+mujoco, meshcat) are imported only when a name that needs them is first used, so ``import dexshare`` stays fast.
 
-Layers, data flowing one way (one sub-package each):
+Layers, data flowing one way (one sub-package each; ``pip install 'dexshare[EXTRA]'`` where a layer needs an
+extra, see :mod:`dexshare.extras`):
 
 - ``dexshare.robot``: the robot registry (URDF + ``robots/<name>/robot.yaml``).
-- ``dexshare.hand``: hand keypoints, estimators, filters.
+- ``dexshare.hand``: hand keypoints, estimators (MediaPipe: ``[vision]``), filters, the vision calibration.
 - ``dexshare.retarget``: keypoints -> robot joints.
-- ``dexshare.blend``: shared control (human action + agent -> executed action).
 - ``dexshare.agents``: the diffusion assistive agent and baselines.
-- ``dexshare.sim``: MuJoCo tasks.
-- ``dexshare.learn``: operators, datasets, the joint-learning loop.
-- ``dexshare.viz``: meshcat views.
+- ``dexshare.blend``: shared control (human action + agent -> executed action) and control ratios.
+- ``dexshare.sim``: MuJoCo tasks (``[sim]``).
+- ``dexshare.datasets``: the LeRobot v3.0 writer and reader (``[datasets]``).
+- ``dexshare.operators``: simulated and replayed operators, one registry.
+- ``dexshare.learn``: collection and the joint-learning loop (Algorithm 1).
+- ``dexshare.experiments``: the study, downstream comparison and reports.
+- ``dexshare.viz``: meshcat views (``[viz]``).
+- ``dexshare.teleop``: the live teleoperation loop.
+- ``dexshare.errors``: the exception tree, one base per layer under :class:`DexshareError`.
 """
 
 from __future__ import annotations
@@ -22,59 +29,31 @@ from dexshare.errors import DexshareError
 
 __version__ = "0.1.0"
 
-# name -> module that defines it; resolved on first attribute access (PEP 562).
+# public name -> module that defines it ("module:attribute" where the names differ); resolved on first
+# attribute access (PEP 562). Grouped by layer, lowest first.
 _LAZY: dict[str, str] = {
-    "ActionReplayOperator": "dexshare.operators.base",
-    "DatasetWriter": "dexshare.datasets.writer",
-    "DexshareDataset": "dexshare.datasets.reader",
-    "JointLearning": "dexshare.learn.loop",
-    "JointLearningConfig": "dexshare.learn.loop",
-    "collect_episodes": "dexshare.learn.loop",
-    "run_joint_learning": "dexshare.learn.loop",
-    "StudyConfig": "dexshare.experiments.study",
-    "run_study": "dexshare.experiments.study",
-    "DownstreamConfig": "dexshare.experiments.study",
-    "run_downstream": "dexshare.experiments.study",
-    "LaggyPilot": "dexshare.operators.base",
-    "NoisyPilot": "dexshare.operators.base",
-    "Operator": "dexshare.operators.base",
-    "OperatorAction": "dexshare.operators.base",
-    "dexshare_features": "dexshare.datasets.lerobot_format",
-    "SimulatedHuman": "dexshare.operators.human",
-    "BCProxyOperator": "dexshare.operators.proxy",
-    "ReplayOperator": "dexshare.operators.proxy",
-    "RobotConfig": "dexshare.robot",
-    "RobotModel": "dexshare.robot.model",
-    "list_robots": "dexshare.robot",
     "load_robot": "dexshare.robot",
-    "register_robot": "dexshare.robot",
-    "Task": "dexshare.sim",
-    "list_tasks": "dexshare.sim",
     "HandKeypoints": "dexshare.hand",
-    "SyntheticHand": "dexshare.hand.synthetic",
+    "MediaPipeHandEstimator": "dexshare.hand",
     "load_retargeter": "dexshare.retarget",
-    "MediaPipeHandEstimator": "dexshare.hand.mediapipe_estimator",
-    "RetargetPipeline": "dexshare.retarget.pipeline",
-    "HandView": "dexshare.viz",
-    "SceneObject": "dexshare.viz",
-    "ViewConfig": "dexshare.viz",
-    "render_episode": "dexshare.viz",
-    "LiveRatio": "dexshare.teleop",
-    "TeleopConfig": "dexshare.teleop",
-    "TeleopSession": "dexshare.teleop",
-    "Agent": "dexshare.agents",
-    "BCAgent": "dexshare.agents",
-    "BCRNNAgent": "dexshare.agents",
+    "RetargetPipeline": "dexshare.retarget",
     "DiffusionAgent": "dexshare.agents",
-    "DiffusionConfig": "dexshare.agents",
     "load_agent": "dexshare.agents",
     "AdaptiveRatio": "dexshare.blend",
-    "Blender": "dexshare.blend",
     "DiffusionBlender": "dexshare.blend",
     "FixedRatio": "dexshare.blend",
-    "IdentityBlender": "dexshare.blend",
     "LinearBlender": "dexshare.blend",
-    "ManualRatio": "dexshare.blend",
+    "list_tasks": "dexshare.sim",
+    "make_task": "dexshare.sim:make",
+    "DatasetWriter": "dexshare.datasets",
+    "DexshareDataset": "dexshare.datasets",
+    "SimulatedHuman": "dexshare.operators",
+    "make_operator": "dexshare.operators",
+    "collect_episodes": "dexshare.learn",
+    "JointLearning": "dexshare.learn",
+    "JointLearningConfig": "dexshare.learn",
+    "HandView": "dexshare.viz",
+    "TeleopSession": "dexshare.teleop",
 }
 
 __all__ = ["DexshareError", "__version__", *sorted(_LAZY)]

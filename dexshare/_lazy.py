@@ -14,16 +14,18 @@ def lazy_exports(
 
     Args:
         package: the package's ``__name__`` (for error messages).
-        names: public name -> module that defines it.
+        names: public name -> module that defines it, or ``"module:attribute"`` where the public name differs
+            from the attribute's name there.
         namespace: the package's ``globals()``; a resolved name is cached there.
 
     """
 
     def __getattr__(name: str) -> Any:
-        module = names.get(name)
-        if module is None:
+        target = names.get(name)
+        if target is None:
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
-        value = getattr(importlib.import_module(module), name)
+        module, _, attr = target.partition(":")
+        value = getattr(importlib.import_module(module), attr or name)
         namespace[name] = value
         return value
 

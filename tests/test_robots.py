@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 import dexshare
+import dexshare.robot
 from dexshare.errors import (
     DexshareError,
     FrameNotFoundError,
@@ -23,7 +24,7 @@ from dexshare.errors import (
 from dexshare.paths import robots_dir
 
 REQUIRED = {"allegro_right", "allegro_left", "panda_gripper", "panda_arm", "human_hand"}
-ROBOTS = dexshare.list_robots()
+ROBOTS = dexshare.robot.list_robots()
 
 
 def test_required_robots_registered():
@@ -117,11 +118,11 @@ def test_user_robot_from_yaml_path(tmp_path):
 
 def test_register_user_robot(tmp_path):
     path = _write_variant(tmp_path, "registered_hand", lambda d: d.update(name="registered_hand"))
-    dexshare.register_robot(path)
-    assert "registered_hand" in dexshare.list_robots()
+    dexshare.robot.register_robot(path)
+    assert "registered_hand" in dexshare.robot.list_robots()
     assert dexshare.load_robot("registered_hand").nq == 20
     with pytest.raises(DexshareError, match="already registered"):
-        dexshare.register_robot(path)
+        dexshare.robot.register_robot(path)
 
 
 @pytest.mark.parametrize(

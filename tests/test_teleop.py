@@ -302,7 +302,7 @@ def test_public_names_exist():
 
     for name in teleop.__all__:
         assert getattr(teleop, name) is not None, name
-    assert dexshare.TeleopSession is TeleopSession and dexshare.LiveRatio is LiveRatio
+    assert dexshare.TeleopSession is TeleopSession and teleop.LiveRatio is LiveRatio
 
 
 def test_auto_gamma_follows_the_adaptive_ratio(human_keypoints_file, quick_agent):

@@ -70,7 +70,7 @@ ROOT = "/meshcat/dexshare"
 def test_public_names_exist():
     for name in dexshare.viz.__all__:
         assert getattr(dexshare.viz, name) is not None, name
-    assert dexshare.HandView is HandView and dexshare.render_episode is render_episode
+    assert dexshare.HandView is HandView and dexshare.viz.render_episode is render_episode
 
 
 def test_view_config_rejects_bad_values_listing_choices():
