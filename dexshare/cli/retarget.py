@@ -30,6 +30,7 @@ import click
 import numpy as np
 
 from dexshare.cli._util import dexshare_errors, print_json
+from dexshare.extras import require
 
 
 def _columns() -> dict[str, list[Any]]:
@@ -37,7 +38,7 @@ def _columns() -> dict[str, list[Any]]:
 
 
 def _schema(metadata: dict[str, str]) -> Any:
-    import pyarrow as pa
+    pa = require("pyarrow", extra="datasets")
 
     return pa.schema(
         [
@@ -79,7 +80,7 @@ def open_frames(
     kind, location = classify_source(input_)
     total: int | None = None
     if kind == "video":
-        import cv2
+        cv2 = require("cv2", extra="vision")
 
         cap = cv2.VideoCapture(str(location))
         total = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) or None

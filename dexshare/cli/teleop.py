@@ -10,6 +10,7 @@ from typing import Any
 import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json
+from dexshare.extras import require
 
 DEFAULT_VIDEO = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "human_hand_video.mp4"
 WARMUP_FRAMES = 10  # excluded from the benchmark's steady-state rate (first-call imports and solver set-up)
@@ -22,7 +23,7 @@ def _source_fps(source: str) -> float:
     kind, location = classify_source(source)
     if kind != "video":
         return 30.0
-    import cv2
+    cv2 = require("cv2", extra="vision")
 
     cap = cv2.VideoCapture(str(location))
     try:

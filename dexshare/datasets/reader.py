@@ -27,6 +27,7 @@ from dexshare.errors import (
     UnknownChoiceError,
     UnknownFeatureError,
 )
+from dexshare.extras import require
 
 __all__ = ["DexshareDataset"]
 
@@ -52,7 +53,7 @@ class DexshareDataset:
         self._load()
 
     def _load(self) -> None:
-        import pyarrow.parquet as pq
+        pq = require("pyarrow.parquet", extra="datasets")
 
         root = str(self.root)
         info = _read_info(self.root)

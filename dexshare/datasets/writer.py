@@ -59,6 +59,7 @@ from dexshare.errors import (
     UnknownChoiceError,
     UnknownFeatureError,
 )
+from dexshare.extras import require
 
 __all__ = ["DatasetWriter"]
 
@@ -92,6 +93,7 @@ class DatasetWriter:
         data_files_size_mb: int = fmt.DEFAULT_DATA_FILE_SIZE_MB,
         chunks_size: int = fmt.DEFAULT_CHUNK_SIZE,
     ) -> None:
+        require("pyarrow", extra="datasets")
         self.root = Path(root)
         if fps is not None and (isinstance(fps, bool) or not isinstance(fps, int) or fps < 1):
             raise InvalidFieldError("fps", fps, "a positive integer [Hz]")

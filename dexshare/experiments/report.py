@@ -14,6 +14,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from dexshare.extras import require
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -35,7 +37,7 @@ pre { background: #f6f6f6; padding: 0.8em; overflow-x: auto; font-size: 0.85em; 
 
 
 def _figure_module() -> Any:
-    import matplotlib
+    matplotlib = require("matplotlib", extra="viz")
 
     matplotlib.use("Agg", force=False)
     from matplotlib.figure import Figure

@@ -59,6 +59,7 @@ from typing import Any
 import numpy as np
 
 from dexshare.errors import CalibrationError, InvalidFieldError
+from dexshare.extras import require
 from dexshare.hand.estimator import HandFrame
 from dexshare.hand.synthetic import FINGER_ONLY, VisionNoise
 
@@ -415,7 +416,7 @@ def calibrate_video(
         CalibrationError: too few frames with a hand.
 
     """
-    import cv2
+    cv2 = require("cv2", extra="vision")
 
     from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
 
@@ -432,7 +433,7 @@ def calibrate_video(
     finally:
         est.close()
     cal = measure_frames(frames, fps, window=window, control_hz=control_hz, detect_s_per_frame=detect_s)
-    import mediapipe
+    mediapipe = require("mediapipe", extra="vision")
 
     source = {
         "video": path.name,

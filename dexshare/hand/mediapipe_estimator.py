@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from dexshare.errors import InvalidFieldError, ResultTakenError, UnknownChoiceError, VideoSourceError
+from dexshare.extras import require
 from dexshare.hand._threads import Prefetch
 from dexshare.hand.estimator import HandEstimator, HandFrame
 from dexshare.hand.keypoints import HandKeypoints
@@ -148,7 +149,7 @@ def read_video(
             count of its header (truncated: the message names the first missing frame).
 
     """
-    import cv2
+    cv2 = require("cv2", extra="vision")
 
     name = os.fspath(path)
     cap = cv2.VideoCapture(name)
@@ -185,7 +186,7 @@ def read_camera(index: int) -> Iterator[tuple[int, float, np.ndarray]]:
         VideoSourceError: the camera does not open, or delivers no frame.
 
     """
-    import cv2
+    cv2 = require("cv2", extra="vision")
 
     cap = cv2.VideoCapture(int(index))
     try:
@@ -214,7 +215,7 @@ def read_images(folder: str | os.PathLike[str], fps: float = 30.0) -> Iterator[t
         VideoSourceError: the folder holds no image (the message lists the suffixes), or an image is unreadable.
 
     """
-    import cv2
+    cv2 = require("cv2", extra="vision")
 
     root = Path(folder)
     files = sorted(p for p in root.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
@@ -229,7 +230,7 @@ def read_images(folder: str | os.PathLike[str], fps: float = 30.0) -> Iterator[t
 
 def _with_image(it: Iterator[tuple[int, float, np.ndarray]]) -> Iterator[tuple[int, float, np.ndarray, Any]]:
     """Add MediaPipe's ``mp.Image`` to every frame (built in the reader thread: it copies the pixels)."""
-    import mediapipe as mp
+    mp = require("mediapipe", extra="vision")
 
     for index, t, rgb in it:
         yield index, t, rgb, mp.Image(image_format=mp.ImageFormat.SRGB, data=np.ascontiguousarray(rgb))
@@ -298,6 +299,7 @@ class MediaPipeHandEstimator(HandEstimator):
         from dexshare.errors import UnknownFieldError
         from dexshare.hand.model_bundle import find_hand_model
 
+        require("mediapipe", extra="vision")
         names = [f.name for f in fields(MediaPipeConfig)]
         for key in options:
             if key not in names:

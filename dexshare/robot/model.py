@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import FrameNotFoundError, InvalidJointsError, JointNotFoundError, RobotError
+from dexshare.extras import require
 from dexshare.robot.config import RobotConfig
 from dexshare.robot.urdf import Mimic, load_urdf_xml, read_mimics, resolve_urdf_path
 
@@ -196,7 +197,7 @@ class RobotModel:
         """A yourdfpy handle of the same URDF (meshes, scene graph, an independent FK)."""
         import io
 
-        import yourdfpy
+        yourdfpy = require("yourdfpy", extra="viz")
 
         return yourdfpy.URDF.load(
             io.StringIO(self.urdf_xml),

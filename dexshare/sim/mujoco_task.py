@@ -20,6 +20,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from dexshare.errors import InvalidActionError, TaskNotResetError, UnknownChoiceError
+from dexshare.extras import require
 from dexshare.paths import assets_dir
 from dexshare.sim.base import Task, TaskConfig, TaskSpec
 from dexshare.sim.rotations import mat_to_quat, so3_exp
@@ -57,7 +58,7 @@ class MujocoTask(Task):
     settle_steps: ClassVar[int] = 50
 
     def __init__(self, config: TaskConfig | None = None) -> None:
-        import mujoco
+        mujoco = require("mujoco", extra="sim")
 
         self.config = config if config is not None else TaskConfig()
         spec, robot = build_spec(assets_dir() / self.scene, self.robot_name)

@@ -16,16 +16,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from dexshare.errors import MissingDependencyError
+from dexshare.extras import require
 
 
 @functools.lru_cache(maxsize=1)
 def meshcat_viewer_js() -> str:
     """The meshcat viewer bundle (three.js included) shipped with the meshcat package."""
-    try:
-        import meshcat
-    except ImportError:  # pragma: no cover - meshcat is a pinned dependency
-        raise MissingDependencyError("meshcat", "pip install meshcat==0.3.2") from None
-    path = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+    meshcat = require("meshcat", extra="viz")
+    path = Path(str(meshcat.__file__)).parent / "viewer" / "dist" / "main.min.js"
     if not path.is_file():
         raise MissingDependencyError("meshcat viewer", f"{path} is missing; reinstall meshcat==0.3.2")
     return path.read_text(encoding="utf-8")

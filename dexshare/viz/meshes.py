@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import RobotError
+from dexshare.extras import require
 
 if TYPE_CHECKING:
     import trimesh
@@ -32,7 +33,7 @@ class LinkMesh:
 
 
 def _visual_mesh(visual: object, source: str) -> trimesh.Trimesh | None:
-    import trimesh
+    trimesh = require("trimesh", extra="viz")
 
     geometry = getattr(visual, "geometry", None)
     if geometry is None:

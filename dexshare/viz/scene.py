@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from dexshare.errors import ViewerServerError, VizError
+from dexshare.extras import require
 
 _COMMANDS = ("set_object", "set_transform", "set_property", "set_animation", "delete")
 # msgpack of {"type": "set_transform", "path": ..., "matrix": [16 float64]}, as umsgpack.packb writes it.
@@ -62,7 +63,7 @@ class SceneSink(ABC):
 
     def send(self, command: Any) -> None:
         """Pack a meshcat command (``meshcat.commands.*``), keep its effect on the scene, and deliver it."""
-        import umsgpack
+        umsgpack = require("umsgpack", extra="viz")
 
         data = command.lower()
         kind = data["type"]

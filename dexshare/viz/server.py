@@ -19,12 +19,14 @@ from pathlib import Path
 from typing import Any
 
 from dexshare.errors import ViewerServerError
+from dexshare.extras import require
 
 LOOPBACK = "127.0.0.1"
 
 
 def _loopback_bridge(**kwargs: Any) -> Any:
     """A meshcat ``ZMQWebSocketBridge`` whose web server and ZeroMQ socket listen on 127.0.0.1 only."""
+    require("meshcat", extra="viz")  # tornado comes with meshcat
     import tornado.web
     from meshcat.servers import zmqserver
 

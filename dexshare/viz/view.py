@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import InvalidJointsError, InvalidViewInputError
+from dexshare.extras import require
 from dexshare.viz.config import HAND_BONES, SceneObject, ViewConfig
 from dexshare.viz.meshes import LinkMesh, hand_extent, link_meshes
 from dexshare.viz.scene import MeshcatScene, OfflineScene, SceneSink
@@ -81,6 +82,7 @@ class HandView:
         server: MeshcatServer | None = None,
         sink: SceneSink | None = None,
     ) -> None:
+        require("meshcat", extra="viz")
         self.robot = robot
         self.config = config or ViewConfig()
         self._owned_server: MeshcatServer | None = None
