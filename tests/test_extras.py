@@ -163,13 +163,17 @@ BASE_LAYERS_CHECK = textwrap.dedent(
 
 @pytest.mark.slow
 def test_base_install_in_a_fresh_venv(tmp_path):
-    """``pip install -c requirements.lock .`` (no extra) in a new venv imports and runs the base layers."""
+    """``pip install -c requirements.lock .`` (no extra) in a new venv imports and runs the base layers.
+
+    Slow: about 130 s on the 2-core machine, most of it installing torch, pinocchio and placo.
+    """
     env_dir = tmp_path / "venv"
     venv.create(env_dir, with_pip=True)
     python = env_dir / "bin" / "python"
     pip = [str(python), "-m", "pip", "install", "--quiet", "-c", str(ROOT / "requirements.lock")]
-    subprocess.run([*pip, str(ROOT)], check=True, timeout=1200, cwd=tmp_path)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the installed copy, not the checkout
+    subprocess.run([*pip, str(ROOT)], check=True, timeout=1200, cwd=tmp_path, env=env)
     out = subprocess.run(
-        [str(python), "-c", BASE_LAYERS_CHECK], capture_output=True, text=True, timeout=600, cwd=tmp_path
+        [str(python), "-c", BASE_LAYERS_CHECK], capture_output=True, text=True, timeout=600, cwd=tmp_path, env=env
     )
     assert out.returncode == 0 and out.stdout.startswith("ok"), out.stderr[-3000:]
