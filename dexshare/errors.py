@@ -507,11 +507,6 @@ class NoValidEpisodesError(LoopError, ValueError):
         )
 
 
-# --------------------------------------------------------------------------------------------- experiments
-class ExperimentError(DexshareError):
-    """Base of the experiments layer (``dexshare.experiments``): a study, comparison or report cannot run."""
-
-
 # ------------------------------------------------------------------ hand calibration, operator replay
 class CalibrationError(HandError, ValueError):
     """A vision-noise calibration cannot be measured or read (the message says how to make one)."""
@@ -519,3 +514,8 @@ class CalibrationError(HandError, ValueError):
 
 class ReplayError(OperatorError, ValueError):
     """A recorded keypoint stream cannot be replayed (wrong shape, too short, asked past its end)."""
+
+
+# ------------------------------------------------------------------------------------------------ experiments
+class ExperimentError(DexshareError):
+    """Base of the experiments layer's errors (result files, the generated results page)."""
