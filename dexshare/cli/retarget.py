@@ -30,7 +30,6 @@ import click
 import numpy as np
 
 from dexshare.cli._util import dexshare_errors, print_json
-from dexshare.extras import require
 
 
 def _columns() -> dict[str, list[Any]]:
@@ -38,6 +37,8 @@ def _columns() -> dict[str, list[Any]]:
 
 
 def _schema(metadata: dict[str, str]) -> Any:
+    from dexshare.extras import require
+
     pa = require("pyarrow", extra="datasets")
 
     return pa.schema(
@@ -80,6 +81,8 @@ def open_frames(
     kind, location = classify_source(input_)
     total: int | None = None
     if kind == "video":
+        from dexshare.extras import require
+
         cv2 = require("cv2", extra="vision")
 
         cap = cv2.VideoCapture(str(location))

@@ -44,6 +44,7 @@ class DexshareDataset:
     """
 
     def __init__(self, root: str | Path, *, _recover: bool = True) -> None:
+        require("pyarrow", extra="datasets")
         self.root = Path(root)
         self.recovery = _atomic.Recovery()
         if _recover:
@@ -53,7 +54,7 @@ class DexshareDataset:
         self._load()
 
     def _load(self) -> None:
-        pq = require("pyarrow.parquet", extra="datasets")
+        import pyarrow.parquet as pq
 
         root = str(self.root)
         info = _read_info(self.root)
