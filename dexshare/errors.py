@@ -463,3 +463,35 @@ class CalibrationError(DexshareError, ValueError):
 
 class ReplayError(DexshareError, ValueError):
     """A recorded keypoint stream cannot be replayed (wrong shape, too short, asked past its end)."""
+
+
+# ------------------------------------------------------------------------------------------------ experiments
+class ExperimentError(DexshareError):
+    """Base of the experiments layer's errors (result files, the generated results page)."""
+
+
+class ResultFileError(ExperimentError, ValueError):
+    """A result file (``results/NAME.json``) cannot be read or is malformed."""
+
+    def __init__(self, path: str, message: str) -> None:
+        self.path = path
+        super().__init__(f"{path}: {message}")
+
+
+class ResultWithoutCommandError(ResultFileError):
+    """A result file names no command: a figure that no command produced is not published."""
+
+    def __init__(self, path: str) -> None:
+        super().__init__(
+            path,
+            "names no command; a result file must hold the dexshare command that produced it "
+            "(write it with `dexshare results run --name NAME -- <command>`)",
+        )
+
+
+class ResultCommandError(ExperimentError, RuntimeError):
+    """The command of ``dexshare results run`` failed or printed no JSON line."""
+
+    def __init__(self, command: list[str], message: str) -> None:
+        self.command = list(command)
+        super().__init__(f"`dexshare {' '.join(command)}`: {message}")

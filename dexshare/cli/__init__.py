@@ -42,6 +42,7 @@ COMMANDS: dict[str, str] = {
     "downstream": "dexshare.cli.learn:downstream",
     "models": "dexshare.cli.retarget:models",
     "robots": "dexshare.cli.robots:robots",
+    "results": "dexshare.cli.results:results",
     "retarget": "dexshare.cli.retarget:retarget",
     "study": "dexshare.cli.learn:study",
     "tasks": "dexshare.cli.tasks:tasks",
