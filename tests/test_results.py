@@ -159,3 +159,9 @@ def test_committed_results_copy_renders_the_same(tmp_path):
     """The page does not depend on where the result files are."""
     shutil.copytree(RESULTS, tmp_path / "r")
     assert R.render(tmp_path / "r") == R.render(RESULTS)
+
+
+def test_a_list_of_objects_is_a_table(tmp_path):
+    _write(tmp_path, _result(records=[{"cpus": 1, "results": [{"robot": "a", "ms": 0.1}, {"robot": "b", "ms": 0.2}]}]))
+    page = R.render(tmp_path)
+    assert "| robot | ms |" in page and "| a | 0.1 |" in page and "| b | 0.2 |" in page

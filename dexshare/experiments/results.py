@@ -215,15 +215,17 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
     return lines
 
 
-def _flatten(record: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Mapping[str, Any]]]:
-    """Scalar fields (nested objects of scalars as ``a.b``) and sub-tables (objects whose values are objects)."""
+def _flatten(record: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Scalar fields (nested objects of scalars as ``a.b``) and sub-tables (objects of objects, lists of objects)."""
     flat: dict[str, Any] = {}
-    tables: dict[str, Mapping[str, Any]] = {}
+    tables: dict[str, Any] = {}
 
     def walk(prefix: str, obj: Mapping[str, Any]) -> None:
         for key, value in obj.items():
             name = f"{prefix}{key}"
             if isinstance(value, dict) and value and all(isinstance(v, dict) for v in value.values()):
+                tables[name] = value
+            elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
                 tables[name] = value
             elif isinstance(value, dict) and value:
                 walk(f"{name}.", value)
@@ -261,9 +263,14 @@ def render_result(result: Result) -> str:
     for i, tables in enumerate(subtables):
         for name, table in tables.items():
             label = name if len(subtables) == 1 else f"{name} (line {i + 1})"
-            inner = _keys(list(table.values()))
-            rows = [[key, *[table[key].get(k, "") for k in inner]] for key in table]
-            lines += [f"`{label}`:", "", *_table([name.split(".")[-1], *inner], rows), ""]
+            if isinstance(table, list):  # a list of objects: one row each
+                inner = _keys(table)
+                body = _table(inner, [[row.get(k, "") for k in inner] for row in table])
+            else:  # an object of objects: one row per key
+                inner = _keys(list(table.values()))
+                rows = [[key, *[table[key].get(k, "") for k in inner]] for key in table]
+                body = _table([name.split(".")[-1], *inner], rows)
+            lines += [f"`{label}`:", "", *body, ""]
     return "\n".join(lines)
 
 
