@@ -165,3 +165,23 @@ def test_a_list_of_objects_is_a_table(tmp_path):
     _write(tmp_path, _result(records=[{"cpus": 1, "results": [{"robot": "a", "ms": 0.1}, {"robot": "b", "ms": 0.2}]}]))
     page = R.render(tmp_path)
     assert "| robot | ms |" in page and "| a | 0.1 |" in page and "| b | 0.2 |" in page
+
+
+def test_git_state_counts_code_changes_only(tmp_path):
+    def git(*args: str) -> None:
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / "code.py").write_text("x = 1\n")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    head, dirty = R.git_state(tmp_path)
+    assert len(head) == 40 and not dirty
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "a.json").write_text("{}")
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "results.md").write_text("")
+    (tmp_path / "README.md").write_text("")
+    assert R.git_state(tmp_path) == (head, False)
+    (tmp_path / "code.py").write_text("x = 2\n")
+    assert R.git_state(tmp_path) == (head, True)
