@@ -8,8 +8,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
-from dexshare.retarget import SolverConfig, load_retargeter
+from dexshare.retarget import RetargetConfig, SolverConfig, load_retargeter
 from dexshare.retarget.chains import FrameKinematics
+from dexshare.retarget.solver import LevenbergMarquardtSolver
 from dexshare.robot import list_robots, load_robot
 
 ROBOTS = list_robots()
@@ -203,15 +204,31 @@ def test_bench_retarget_command(tmp_path, human_keypoints_file, monkeypatch):
     path = tmp_path / "kp.npy"
     np.save(path, np.load(human_keypoints_file)[:30])
     args = ["--keypoints", str(path), "--roundtrip-samples", "3", "--hold", "3", "--json"]
-    out = CliRunner().invoke(bench_retarget, [*args, "--solvers", "gn,gn-numpy"])
+    out = CliRunner().invoke(bench_retarget, [*args, "--solvers", "lm,lm-numpy"])
     assert out.exit_code == 0, out.output
     row = json.loads(out.output)
     assert row["frames"] == 30 and row["backend"] == "numba"
-    gn, ref = row["solvers"]["gn"], row["solvers"]["gn-numpy"]
-    assert gn["joint_limit_violations"] == ref["joint_limit_violations"] == 0
-    assert gn["mean_iterations"] == ref["mean_iterations"] and gn["roundtrip_mean_mm"] < 0.5
-    bad = CliRunner().invoke(bench_retarget, [*args, "--solvers", "gn,fast"])
-    assert bad.exit_code != 0 and "gn-numpy" in bad.output and "placo" in bad.output
+    lm, ref = row["solvers"]["lm"], row["solvers"]["lm-numpy"]
+    assert lm["joint_limit_violations"] == ref["joint_limit_violations"] == 0
+    assert lm["mean_iterations"] == ref["mean_iterations"] and lm["roundtrip_mean_mm"] < 0.5
+    bad = CliRunner().invoke(bench_retarget, [*args, "--solvers", "lm,fast"])
+    assert bad.exit_code != 0 and "lm-numpy" in bad.output and "placo" in bad.output
+    old = CliRunner().invoke(bench_retarget, [*args, "--solvers", "gn"])  # the deprecated name still runs
+    assert old.exit_code == 0 and set(json.loads(old.output)["solvers"]) == {"gn"}, old.output
+
+
+def test_gn_is_a_deprecated_alias_of_lm(human_keypoints_file):
+    """Configs written with the old name ``gn`` still load, as the ``lm`` solver, with a DeprecationWarning."""
+    with pytest.warns(DeprecationWarning, match="'lm'"):
+        config = RetargetConfig(solver="gn")
+    assert config.solver == "lm" and config == RetargetConfig(solver="lm")
+    with pytest.warns(DeprecationWarning):
+        old = load_retargeter("allegro_right", solver="gn")
+    new = load_retargeter("allegro_right", solver="lm")
+    assert isinstance(old.solver, LevenbergMarquardtSolver)
+    for k in np.load(human_keypoints_file)[:5]:
+        a, b = old.retarget(k), new.retarget(k)
+        assert np.array_equal(a.q, b.q) and a.info == b.info and a.info["solver"] == "lm"
 
 
 @pytest.mark.parametrize("backend", ["numba", "numpy"])

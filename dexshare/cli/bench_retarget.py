@@ -65,9 +65,10 @@ def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> di
 )
 @click.option(
     "--solvers",
-    default="gn,gn-numpy,placo",
+    default="lm,lm-numpy,placo",
     show_default=True,
-    help="Comma-separated solvers to compare: gn (compiled loop), gn-numpy (the same solver in numpy), placo.",
+    help="Comma-separated solvers to compare: lm (compiled loop), lm-numpy (the same solver in numpy), placo; "
+    "gn and gn-numpy are deprecated aliases of lm and lm-numpy (their rows keep the name given).",
 )
 @click.option("--roundtrip-samples", default=100, show_default=True, help="Random in-limit q for the round trip.")
 @click.option("--hold", default=8, show_default=True, help="Frames each round-trip pose is held.")
@@ -86,13 +87,14 @@ def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_sample
     one_core()
     data = np.load(keypoints_file)
     rows = {}
-    variants = {"gn": ("gn", "auto"), "gn-numpy": ("gn", "numpy"), "placo": ("placo", "auto")}
+    variants = {"lm": ("lm", "auto"), "lm-numpy": ("lm", "numpy"), "placo": ("placo", "auto")}
+    aliases = {"gn": "lm", "gn-numpy": "lm-numpy"}  # deprecated names
     for solver in solvers.split(","):
-        if solver not in variants:
+        if aliases.get(solver, solver) not in variants:
             from dexshare.errors import UnknownChoiceError
 
             raise UnknownChoiceError("bench solver", solver, variants)
-        name, backend = variants[solver]
+        name, backend = variants[aliases.get(solver, solver)]
         options = {"solver": name, "solver_config": SolverConfig(backend=backend)}
         t0 = time.perf_counter()
         load_retargeter(robot_name, method, **options).retarget(data[0])  # compiles (or loads) the numba kernel

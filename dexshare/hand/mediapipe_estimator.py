@@ -511,7 +511,7 @@ class DirectDetect:
     10 ms alone took 36 ms beside one busy Python thread. Through this class, with the same C function, arguments
     and result conversion, it took 14.6 ms (one GIL re-acquisition is left, after the C call returns).
 
-    Same results bit for bit: ``tests/test_mediapipe.py`` compares it with the public ``detect_for_video``. It relies on
+    Same results bit for bit: ``tests/test_hand_mediapipe.py`` checks it against the public ``detect_for_video``. Uses
     three private names of mediapipe 1.2.3 (pinned in ``pyproject.toml``): ``HandLandmarker._lib._lib`` (the
     ``ctypes.CDLL``), ``HandLandmarker._handle`` and ``hand_landmarker.MpHandLandmarkerResultC``. :meth:`attach`
     returns ``None`` when any of them is missing, and the estimator then uses the public methods.

@@ -1,11 +1,11 @@
-"""The ``gn`` solver's per-frame loop compiled with numba: the same algorithm as ``GaussNewtonSolver._solve_numpy``.
+"""The ``lm`` solver's loop compiled with numba: the same algorithm as ``LevenbergMarquardtSolver._solve_numpy``.
 
 Pure numpy spends ~1 us of interpreter and dispatch overhead per array operation, and one Levenberg-Marquardt
 iteration needs ~60 of them on arrays of 16 joints; compiled, an iteration is a few hundred nanoseconds. The
 kernel does exactly what the numpy path does (forward kinematics level by level, Jacobian columns
 ``z_j x (p_k - o_j)``, term residuals (two frames per term), per-group damping, active set, trust region, stopping
 tests), so ``tests/test_retarget_solver.py`` can compare the two. Collision penalties (rows that come and go)
-stay on the numpy path. Imported only when a ``gn`` solver is built (numba is not imported by
+stay on the numpy path. Imported only when an ``lm`` solver is built (numba is not imported by
 ``import dexshare``); compiled once per machine and cached (``cache=True``).
 """
 

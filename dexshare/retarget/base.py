@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import abc
+import warnings
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -10,7 +11,7 @@ import numpy as np
 
 from dexshare.errors import HandednessError, InvalidFieldError, UnknownChoiceError
 from dexshare.hand.keypoints import HandKeypoints
-from dexshare.retarget.solver import SOLVERS, SolverConfig
+from dexshare.retarget.solver import SOLVER_ALIASES, SOLVERS, SolverConfig
 
 if TYPE_CHECKING:
     from dexshare.robot.model import RobotModel
@@ -25,7 +26,8 @@ class RetargetConfig:
     Attributes:
         method: ``vector``, ``position``, ``dexpilot`` (dexterous hands), ``gripper`` (parallel grippers),
             ``arm`` (an arm with a gripper: wrist delta -> end-effector target -> arm IK),
-        solver: ``gn`` (pinocchio Gauss-Newton, default) or ``placo``.
+        solver: ``lm`` (batched Levenberg-Marquardt on the robot's chains, default) or ``placo``; ``gn``, a
+            deprecated alias of ``lm``, is accepted and stored as ``lm``.
         mirror: mirror keypoints of the other hand instead of raising :class:`HandednessError`.
         scaling: robot length / human length; ``None`` takes ``robot.yaml``'s ``scaling``.
         solver_config: iterations, tolerance, smoothness and self-collision weights.
@@ -41,7 +43,7 @@ class RetargetConfig:
     """
 
     method: str = "vector"
-    solver: str = "gn"
+    solver: str = "lm"
     mirror: bool = False
     scaling: float | None = None
     solver_config: SolverConfig = field(default_factory=SolverConfig)
@@ -56,6 +58,10 @@ class RetargetConfig:
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise UnknownChoiceError("retargeting method", self.method, METHODS)
+        if self.solver in SOLVER_ALIASES:
+            new = SOLVER_ALIASES[self.solver]
+            warnings.warn(f"solver={self.solver!r} is deprecated; use solver={new!r}", DeprecationWarning, stacklevel=3)
+            object.__setattr__(self, "solver", new)
         if self.solver not in SOLVERS:
             raise UnknownChoiceError("solver", self.solver, SOLVERS)
         if self.scaling is not None and not (np.isfinite(self.scaling) and self.scaling > 0):

@@ -9,17 +9,18 @@ and ``p_b`` another frame or a constant point, ``v_t`` the target vector from th
 ``q_prev`` the previous frame's answer (the temporal smoothness term is part of the objective, so it trades
 off against tracking instead of being a filter applied afterwards).
 
-``GaussNewtonSolver`` (``solver="gn"``): Levenberg-Marquardt-damped Gauss-Newton, warm-started at the previous
-answer, on analytic Jacobians from :class:`dexshare.retarget.chains.FrameKinematics` (the robot's chains
-extracted from pinocchio once, then forward kinematics and Jacobians of all fingers in a few batched numpy
-operations). Joint limits are enforced by an active-set projection (joints at a bound whose gradient pushes
-outwards are frozen, the step is solved on the others and the result projected on the box), so every iterate
-is inside the limits. The joints fall into independent *groups* (for a hand: one per finger, unless coupling
-terms such as DexPilot's thumb-finger vectors or collision pairs join them); each group has its own damping,
-accepts or rejects its own step (a step that raises the group's cost is rejected and its damping increased)
-and stops on its own: when the cost decrease that the Gauss-Newton model predicts for its next step, or that
-its last step achieved, is below ``rtol`` times the group's cost (+ ``atol``). Stopping per group matters: an
-unreachable thumb target dominates the hand's total cost and would otherwise hide the other fingers' progress.
+``LevenbergMarquardtSolver`` (``solver="lm"``; ``"gn"`` is a deprecated alias of it): Gauss-Newton steps with
+Marquardt damping, warm-started at the previous answer, on analytic Jacobians from
+:class:`dexshare.retarget.chains.FrameKinematics` (the robot's chains extracted from pinocchio once, then forward
+kinematics and Jacobians of all fingers in a few batched numpy operations). Joint limits are enforced by an
+active-set projection (joints at a bound whose gradient pushes outwards are frozen, the step is solved on the others
+and the result projected on the box), so every iterate is inside the limits. The joints fall into independent
+*groups* (for a hand: one per finger, unless coupling terms such as DexPilot's thumb-finger vectors or collision
+pairs join them); each group has its own damping, accepts or rejects its own step (a step that raises the group's
+cost is rejected and its damping increased) and stops on its own: when the cost decrease that the Gauss-Newton model
+predicts for its next step, or that its last step achieved, is below ``rtol`` times the group's cost (+ ``atol``).
+Stopping per group matters: an unreachable thumb target dominates the hand's total cost and would otherwise hide the
+other fingers' progress.
 
 ``PlacoSolver`` (``solver="placo"``): the same tasks as placo position / relative-position tasks, joint limits
 as placo hard constraints, the smoothness term as a soft joints task; one QP per iteration.
@@ -40,7 +41,9 @@ from dexshare.errors import InvalidFieldError, MissingDependencyError, RetargetE
 if TYPE_CHECKING:
     from dexshare.robot.model import RobotModel
 
-SOLVERS = ("gn", "placo")
+SOLVERS = ("lm", "placo")
+#: Deprecated solver names still accepted, and the solver each one names.
+SOLVER_ALIASES = {"gn": "lm"}
 BACKENDS = ("auto", "numba", "numpy")
 
 
@@ -49,18 +52,18 @@ class SolverConfig:
     """Options of a retargeting solver.
 
     Attributes:
-        max_iters: Gauss-Newton (or placo QP) iterations per frame at most.
+        max_iters: Levenberg-Marquardt (or placo QP) iterations per frame at most.
         tol: stop when the largest joint step is below this [rad].
-        rtol, atol: (``gn``) stop when the cost decrease of an accepted step, or the one the Gauss-Newton model
+        rtol, atol: (``lm``) stop when the cost decrease of an accepted step, or the one the Gauss-Newton model
             predicts for the next step, is below ``rtol * cost + atol`` [m^2].
         smooth_weight: weight of ``||q - q_prev||^2`` [m^2/rad^2] (temporal smoothness, part of the objective).
         damping: constant Levenberg-Marquardt damping [m^2/rad^2] added to the normal equations (> 0).
         collision_weight: weight of the finger self-collision penalty (0 turns it off).
         collision_margin: minimum distance [m] kept between the fingertip frames of different fingers.
-        max_step: largest joint step [rad] of one Gauss-Newton iteration (a trust region).
-        mu0, mu_min, mu_up, mu_down: (``gn``) Marquardt damping: initial value, floor, factor on a rejected step,
+        max_step: largest joint step [rad] of one Levenberg-Marquardt iteration (a trust region).
+        mu0, mu_min, mu_up, mu_down: (``lm``) Marquardt damping: initial value, floor, factor on a rejected step,
             factor on an accepted one (the damping is carried from frame to frame).
-        backend: (``gn``) ``numba`` (the per-frame loop compiled, :mod:`dexshare.retarget._lm_kernel`), ``numpy``
+        backend: (``lm``) ``numba`` (the per-frame loop compiled, :mod:`dexshare.retarget._lm_kernel`), ``numpy``
             (the same algorithm in batched numpy), or ``auto``: numba where it is importable and no collision
             penalty is on, numpy otherwise. Both give the same answers to round-off.
 
@@ -83,7 +86,7 @@ class SolverConfig:
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
-            raise UnknownChoiceError("gn solver backend", self.backend, BACKENDS)
+            raise UnknownChoiceError("lm solver backend", self.backend, BACKENDS)
         if not (isinstance(self.max_iters, int) and self.max_iters >= 1):
             raise InvalidFieldError("max_iters", self.max_iters, "an integer >= 1")
         if not (np.isfinite(self.damping) and self.damping > 0):
@@ -162,7 +165,7 @@ class Solver(abc.ABC):
         """Solve from ``q0`` for ``targets`` (T, 3) [m]; ``weights`` (T,) override the terms' weights."""
 
     def reset(self) -> None:  # noqa: B027 - a no-op unless the solver carries state between frames
-        """Forget what the solver carries from frame to frame (the damping of :class:`GaussNewtonSolver`)."""
+        """Forget what the solver carries from frame to frame (the damping of :class:`LevenbergMarquardtSolver`)."""
 
     @abc.abstractmethod
     def points(self, q: np.ndarray) -> np.ndarray:
@@ -176,7 +179,7 @@ class Solver(abc.ABC):
         return P[t.a] - base
 
 
-class GaussNewtonSolver(Solver):
+class LevenbergMarquardtSolver(Solver):
     """Levenberg-Marquardt with box constraints on batched numpy kinematics (see the module docstring).
 
     The kinematics (:class:`dexshare.retarget.chains.FrameKinematics`) give all frame positions and Jacobians in
@@ -218,7 +221,7 @@ class GaussNewtonSolver(Solver):
         if wanted == "numpy" or (wanted == "auto" and self._collide):
             return "numpy"
         if wanted == "numba" and self._collide:
-            raise UnknownChoiceError("gn backend with collision penalties", wanted, ("auto", "numpy"))
+            raise UnknownChoiceError("lm backend with collision penalties", wanted, ("auto", "numpy"))
         try:
             from dexshare.retarget import _lm_kernel  # noqa: F401 - imports numba, sets up its on-disk cache
         except (ImportError, RuntimeError) as exc:  # numba missing, or no writable cache location
@@ -374,7 +377,7 @@ class GaussNewtonSolver(Solver):
             P,
         )
         if not np.all(np.isfinite(q)):  # cannot happen with finite targets; never hand out a non-finite command
-            raise RetargetError(f"gn solver: non-finite joints {q} from targets {np.asarray(targets).tolist()}")
+            raise RetargetError(f"lm solver: non-finite joints {q} from targets {np.asarray(targets).tolist()}")
         self._last = (q.tobytes(), P)
         return q, SolveStats(int(it), float(cost), bool(converged), int(evals))
 
@@ -549,9 +552,14 @@ class PlacoSolver(Solver):
 
 
 def make_solver(name: str, robot: RobotModel, terms: Terms, config: SolverConfig) -> Solver:
-    """A solver by name: ``gn`` (batched Levenberg-Marquardt) or ``placo``."""
-    if name == "gn":
-        return GaussNewtonSolver(robot, terms, config)
+    """A solver by name: ``lm`` (batched Levenberg-Marquardt; ``gn`` is a deprecated alias) or ``placo``."""
+    name = SOLVER_ALIASES.get(name, name)
+    if name == "lm":
+        return LevenbergMarquardtSolver(robot, terms, config)
     if name == "placo":
         return PlacoSolver(robot, terms, config)
     raise UnknownChoiceError("solver", name, SOLVERS)
+
+
+#: Deprecated name of :class:`LevenbergMarquardtSolver`.
+GaussNewtonSolver = LevenbergMarquardtSolver
