@@ -215,6 +215,12 @@ class RetargetError(DexshareError):
     """A retargeter cannot be built or run for this robot."""
 
 
+class UnknownRetargetMethodError(UnknownNameError, RetargetError):
+    """No hand retargeting method (objective) of that name is registered."""
+
+    kind = "hand retargeting method"
+
+
 # ------------------------------------------------------------------------------ shared control: agents, blenders
 class SharedControlError(DexshareError):
     """Root of the errors of the shared-control layer (``dexshare.blend``, ``dexshare.agents``)."""

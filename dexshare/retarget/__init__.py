@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from dexshare.retarget.base import METHODS, RetargetConfig, Retargeter, RetargetResult
+from dexshare.retarget.objectives import hand_methods
 from dexshare.retarget.pipeline import PipelineConfig, PipelineStep, RetargetPipeline
 from dexshare.retarget.solver import SOLVERS, SolverConfig
 
@@ -28,7 +29,7 @@ __all__ = [
 ]
 
 _DEFAULT_METHOD = {"hand": "vector", "gripper": "gripper", "arm": "arm"}
-_KIND_METHODS = {"hand": ("vector", "position", "dexpilot"), "gripper": ("gripper",), "arm": ("arm",)}
+_KIND_METHODS = {"gripper": ("gripper",), "arm": ("arm",)}  # a hand: the registered hand methods
 
 
 def default_method(kind: str) -> str:
@@ -41,7 +42,8 @@ def load_retargeter(robot: Any, method: str | None = None, **options: Any) -> Re
 
     Args:
         robot: which robot.
-        method: ``vector``, ``position``, ``dexpilot`` (hands), ``gripper``, ``arm``; default by robot kind.
+        method: ``vector``, ``position``, ``dexpilot`` (hands; or a method registered in
+            :data:`~dexshare.retarget.objectives.HAND_OBJECTIVES`), ``gripper``, ``arm``; default by robot kind.
         options: fields of :class:`RetargetConfig` (``solver="placo"``, ``mirror=True``, ``scaling=...``,
             ``self_collision=True``, ``solver_config=SolverConfig(...)``...).
 
@@ -56,7 +58,7 @@ def load_retargeter(robot: Any, method: str | None = None, **options: Any) -> Re
     from dexshare.robot.model import RobotModel
 
     model = robot if isinstance(robot, RobotModel) else load_robot(robot)
-    valid = _KIND_METHODS[model.kind]
+    valid = hand_methods() if model.kind == "hand" else _KIND_METHODS[model.kind]
     method = method or _DEFAULT_METHOD[model.kind]
     if method not in valid:
         raise UnknownChoiceError(f"method for the {model.kind} robot {model.name!r}", method, valid)

@@ -11,12 +11,17 @@ import numpy as np
 
 from dexshare.errors import HandednessError, InvalidFieldError, UnknownChoiceError
 from dexshare.hand.keypoints import HandKeypoints
+from dexshare.retarget.objectives import hand_methods
 from dexshare.retarget.solver import SOLVER_ALIASES, SOLVERS, SolverConfig
 
 if TYPE_CHECKING:
     from dexshare.robot.model import RobotModel
 
-METHODS = ("vector", "position", "dexpilot", "gripper", "arm")
+#: The methods of the robots that are not dexterous hands (a gripper, an arm with a gripper).
+OTHER_METHODS = ("gripper", "arm")
+#: The built-in methods: the hand methods of :data:`~dexshare.retarget.objectives.HAND_OBJECTIVES`, then
+#: ``OTHER_METHODS``. ``RetargetConfig`` also accepts hand methods registered later.
+METHODS = (*hand_methods(), *OTHER_METHODS)
 
 
 @dataclass(frozen=True)
@@ -24,8 +29,9 @@ class RetargetConfig:
     """How to retarget.
 
     Attributes:
-        method: ``vector``, ``position``, ``dexpilot`` (dexterous hands), ``gripper`` (parallel grippers),
-            ``arm`` (an arm with a gripper: wrist delta -> end-effector target -> arm IK),
+        method: ``vector``, ``position``, ``dexpilot`` (dexterous hands; any name registered in
+            :data:`~dexshare.retarget.objectives.HAND_OBJECTIVES`), ``gripper`` (parallel grippers), ``arm`` (an arm
+            with a gripper: wrist delta -> end-effector target -> arm IK),
         solver: ``lm`` (batched Levenberg-Marquardt on the robot's chains, default) or ``placo``; ``gn``, a
             deprecated alias of ``lm``, is accepted and stored as ``lm``.
         mirror: mirror keypoints of the other hand instead of raising :class:`HandednessError`.
@@ -56,8 +62,9 @@ class RetargetConfig:
     translation_scale: float = 1.0
 
     def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise UnknownChoiceError("retargeting method", self.method, METHODS)
+        methods = (*hand_methods(), *OTHER_METHODS)
+        if self.method not in methods:
+            raise UnknownChoiceError("retargeting method", self.method, methods)
         if self.solver in SOLVER_ALIASES:
             new = SOLVER_ALIASES[self.solver]
             warnings.warn(f"solver={self.solver!r} is deprecated; use solver={new!r}", DeprecationWarning, stacklevel=3)

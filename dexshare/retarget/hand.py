@@ -14,11 +14,16 @@ human, the finger's first keypoint (thumb CMC, finger MCPs).
   finger, and between the other fingers); a thumb-finger pair whose human tips come closer than
   ``pinch_on_m`` is *projected* to a pinch (target distance ``pinch_distance_m``, weight ``pinch_weight``)
   until they separate beyond ``pinch_off_m`` (hysteresis).
+
+Each method is a :class:`~dexshare.retarget.objectives.HandObjective` in
+:data:`~dexshare.retarget.objectives.HAND_OBJECTIVES`; :class:`HandRetargeter` builds the correspondence, asks the
+method for its terms and solves them with the configured solver, the same way for every method.
 """
 
 from __future__ import annotations
 
 import functools
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -26,13 +31,11 @@ import numpy as np
 from dexshare.errors import RetargetError
 from dexshare.hand.keypoints import FINGER_KEYPOINTS, KEYPOINT_FINGER, HandKeypoints
 from dexshare.retarget.base import RetargetConfig, Retargeter, RetargetResult
+from dexshare.retarget.objectives import HAND_OBJECTIVES, HandCorrespondence, KeypointFrame
 from dexshare.retarget.solver import Terms, make_solver
 
 if TYPE_CHECKING:
     from dexshare.robot.model import RobotModel
-
-HAND_METHODS = ("vector", "position", "dexpilot")
-_TIP_IDX = {4, 8, 12, 16, 20}
 
 
 @functools.lru_cache(maxsize=1)
@@ -44,6 +47,7 @@ def _human_model_keypoints() -> np.ndarray:
     kp = np.zeros((21, 3))
     frames = list(hand.config.keypoints)
     kp[[hand.config.keypoints[f] for f in frames]] = hand.frame_positions(hand.neutral(), frames)
+    kp.flags.writeable = False
     return kp
 
 
@@ -58,126 +62,113 @@ def _chain_base_joint(robot: RobotModel, frame: str) -> int | None:
     return chain[-1] if chain else None
 
 
+def hand_correspondence(robot: RobotModel, scaling: float) -> HandCorrespondence:
+    """The correspondence of a hand robot's moving keypoint frames with the human keypoints (``robot.yaml``).
+
+    A keypoint frame counts if it belongs to a finger (by its MediaPipe index), moves with the joints (over a few
+    random in-limit configurations) and has a movable joint on its chain.
+
+    Raises:
+        RetargetError: no keypoint frame of ``robot.yaml`` moves with the joints.
+
+    """
+    import pinocchio as pin
+
+    R = robot.R_palm_human
+    q_n = robot.neutral()
+    robot.fk(q_n)
+    rng = np.random.default_rng(0)
+    samples = [robot.frame_positions(robot.random_q(rng), list(robot.config.keypoints)) for _ in range(4)]
+    moving = np.ptp(np.stack(samples), axis=0).max(axis=1) > 1e-9
+    pin.forwardKinematics(robot.model, robot.data, robot.full_q(q_n))
+    human0 = _human_model_keypoints()
+    entries = []
+    for (frame, idx), mov in zip(robot.config.keypoints.items(), moving, strict=True):
+        finger = KEYPOINT_FINGER.get(idx)
+        if finger is None or not mov:
+            continue
+        base_joint = _chain_base_joint(robot, frame)
+        if base_joint is None:
+            continue
+        p_base = np.array(robot.data.oMi[base_joint].translation)
+        entries.append(KeypointFrame(frame, idx, finger, FINGER_KEYPOINTS[finger][0], p_base))
+    if not entries:
+        raise RetargetError(f"robot {robot.name!r}: no keypoint frame of robot.yaml moves with the joints")
+    # offset = mean(robot base - s R human-model base) over the fingers.
+    bases = {e.finger: (e.p_base, human0[e.base_keypoint]) for e in entries}
+    offset = np.mean([pr - scaling * R @ ph for pr, ph in bases.values()], axis=0)
+    frames = tuple(dict.fromkeys(e.frame for e in entries))
+    return HandCorrespondence(robot.name, tuple(entries), frames, scaling, R, offset, human0)
+
+
 class HandRetargeter(Retargeter):
-    """Retargeter for a dexterous hand (``vector``, ``position`` or ``dexpilot``; see the module docstring)."""
+    """Retargeter for a dexterous hand: any method of :data:`~dexshare.retarget.objectives.HAND_OBJECTIVES`.
+
+    Attributes:
+        objective: the method's :class:`~dexshare.retarget.objectives.HandObjective`.
+        correspondence: the robot-human keypoint correspondence the method's terms are built on.
+        terms: the solver's terms (one per objective term, in its order).
+        target_names: the terms' names (``RetargetResult.targets``).
+
+    Raises:
+        UnknownRetargetMethodError: ``config.method`` is not a registered hand method (lists them).
+        RetargetError: the robot is not a hand, or the method cannot be built for it.
+
+    """
 
     def __init__(self, robot: RobotModel, config: RetargetConfig) -> None:
-        if config.method not in HAND_METHODS:
-            raise RetargetError(f"method {config.method!r} is not a hand method; valid choices: {HAND_METHODS}")
+        objective_cls = HAND_OBJECTIVES.get(config.method)
         if robot.kind != "hand":
             raise RetargetError(f"robot {robot.name!r} is a {robot.kind}, not a hand; valid: a robot of kind hand")
         super().__init__(robot, config)
-        import pinocchio as pin
-
         self.R = robot.R_palm_human
-        q_n = robot.neutral()
-        robot.fk(q_n)
-        rng = np.random.default_rng(0)
-        samples = [robot.frame_positions(robot.random_q(rng), list(robot.config.keypoints)) for _ in range(4)]
-        moving = np.ptp(np.stack(samples), axis=0).max(axis=1) > 1e-9
-        pin.forwardKinematics(robot.model, robot.data, robot.full_q(q_n))
-        human0 = _human_model_keypoints()
-        # One entry per moving robot keypoint frame: (frame, human index, finger, human base index, robot base).
-        entries = []
-        for (frame, idx), mov in zip(robot.config.keypoints.items(), moving, strict=True):
-            finger = KEYPOINT_FINGER.get(idx)
-            if finger is None or not mov:
-                continue
-            base_joint = _chain_base_joint(robot, frame)
-            if base_joint is None:
-                continue
-            p_base = np.array(robot.data.oMi[base_joint].translation)
-            entries.append((frame, idx, finger, FINGER_KEYPOINTS[finger][0], p_base))
-        if not entries:
-            raise RetargetError(f"robot {robot.name!r}: no keypoint frame of robot.yaml moves with the joints")
-        self.entries = entries
-        frames = list(dict.fromkeys(e[0] for e in entries))
-        s, R = self.scaling, self.R
-        # position method: offset = mean(robot base - s R human-model base) over the fingers.
-        bases = {e[2]: (e[4], human0[e[3]]) for e in entries}
-        self.offset = np.mean([pr - s * R @ ph for pr, ph in bases.values()], axis=0)
-        a, b, origin, weights, names = [], [], [], [], []
-        # Human-side description of each term: (plus index, minus index or -1 for the constant part).
-        self._human_terms: list[tuple[int, int]] = []
-        for frame, idx, _finger, hbase, p_base in entries:
-            a.append(frames.index(frame))
-            b.append(-1)
-            if config.method == "position":
-                origin.append(self.offset)
-                self._human_terms.append((idx, -1))
-                names.append(frame)
-            else:
-                origin.append(p_base)
-                self._human_terms.append((idx, hbase))
-                names.append(f"{frame}-base")
-            weights.append(1.0 if idx in _TIP_IDX else 0.5)
-        self._pairs: list[tuple[str, str]] = []
-        tips = {KEYPOINT_FINGER[idx]: (frame, idx) for frame, idx, *_ in entries if idx in _TIP_IDX}
-        if config.method == "dexpilot":
-            if "thumb" not in tips or len(tips) < 2:
-                raise RetargetError(f"robot {robot.name!r}: dexpilot needs a thumb tip and another fingertip")
-            others = [f for f in ("index", "middle", "ring", "pinky") if f in tips]
-            pairs = [("thumb", f) for f in others] + [(f1, f2) for i, f1 in enumerate(others) for f2 in others[i + 1 :]]
-            for f1, f2 in pairs:
-                a.append(frames.index(tips[f2][0]))
-                b.append(frames.index(tips[f1][0]))
-                origin.append(np.zeros(3))
-                self._human_terms.append((tips[f2][1], tips[f1][1]))
-                weights.append(1.0)
-                names.append(f"{tips[f2][0]}-{tips[f1][0]}")
-                self._pairs.append((f1, f2))
+        self.correspondence = hand_correspondence(robot, self.scaling)
+        self.objective = objective_cls(self.correspondence, config)
+        terms = self.objective.terms
+        frames = list(self.correspondence.frames)
         collision = []
         if config.self_collision:
-            tip_frames = [frames.index(fr) for fr, _ in tips.values()]
+            tip_frames = [frames.index(e.frame) for e in self.correspondence.tips.values()]
             collision = [(i, j) for k, i in enumerate(tip_frames) for j in tip_frames[k + 1 :]]
-        self.terms = Terms(frames, np.array(a), np.array(b), np.array(origin), np.array(weights), collision)
-        self.target_names = tuple(names)
-        self._plus = np.array([t[0] for t in self._human_terms])
-        self._minus = np.array([t[1] for t in self._human_terms])
-        self._is_pair = np.array([self.terms.b[k] >= 0 for k in range(self.terms.n)])
-        self._thumb_pair = np.array(
-            [k for k, (f1, _f2) in zip(np.flatnonzero(self._is_pair), self._pairs, strict=True) if f1 == "thumb"],
-            dtype=int,
+        self.terms = Terms(
+            frames,
+            np.array([t.a for t in terms]),
+            np.array([t.b for t in terms]),
+            np.array([t.origin for t in terms]),
+            np.array([t.weight for t in terms]),
+            collision,
         )
-        self._thumb_pair_finger = [f2 for f1, f2 in self._pairs if f1 == "thumb"]
-        self.pinching = np.zeros(len(self._thumb_pair), dtype=bool)
+        self.target_names = tuple(t.name for t in terms)
+        self._plus = np.array([t.plus for t in terms])
+        self._minus = np.array([t.minus for t in terms])
         sc = config.solver_config
         if config.self_collision and sc.collision_weight == 0:
-            from dataclasses import replace
-
             sc = replace(sc, collision_weight=1.0)
         self.solver = make_solver(config.solver, robot, self.terms, sc)
 
+    @property
+    def pinching(self) -> np.ndarray:
+        """DexPilot: (n,) whether each thumb pair is pinching (writable in place); empty for the other methods."""
+        state = getattr(self.objective, "pinching", None)
+        return state if isinstance(state, np.ndarray) else np.zeros(0, dtype=bool)
+
     # ------------------------------------------------------------------------------------------ targets
     def targets(self, kp: HandKeypoints) -> np.ndarray:
-        """The robot target vectors (T, 3) [m] (palm frame) of canonical keypoints, before pinch projection."""
+        """The robot target vectors (T, 3) [m] (palm frame) of canonical keypoints, before any adjustment."""
         h = kp.positions
         minus = np.where((self._minus >= 0)[:, None], h[np.maximum(self._minus, 0)], 0.0)
         return self.scaling * (h[self._plus] - minus) @ self.R.T
 
     def human_keypoints_for(self, q: np.ndarray) -> np.ndarray:
-        """Human keypoints (21, 3) whose vector/position targets the robot reaches exactly at ``q``.
+        """Human keypoints (21, 3) whose targets the robot reaches exactly at ``q`` (round-trip tests).
 
-        The inverse of the keypoint mapping, for round-trip tests: the ``human_hand`` model's neutral keypoints,
-        with every keypoint that has a robot frame replaced by the robot frame mapped back to the human side.
-        ``vector`` keeps the human model's finger bases (its terms are relative to them); ``dexpilot`` also maps
-        the finger bases back from the robot's (``position``'s offset), so that its fingertip-to-fingertip
-        vectors agree with the per-finger ones. A DexPilot pair whose tips come within ``pinch_on_m`` is still
-        projected to a pinch, by design, and is then not reached exactly.
+        The inverse of the keypoint mapping (the method's
+        :meth:`~dexshare.retarget.objectives.HandObjective.human_keypoints`): the ``human_hand`` model's neutral
+        keypoints, with every keypoint that has a robot frame replaced by the robot frame mapped back to the human
+        side. A DexPilot pair whose tips come within ``pinch_on_m`` is still projected to a pinch, by design, and
+        is then not reached exactly.
         """
-        human = _human_model_keypoints().copy()
-        P = self.solver.points(self.robot.check_q(q))
-        frames = self.terms.frames
-        back = self.R.T / self.scaling
-        for frame, idx, _f, hbase, p_base in self.entries:
-            p = P[frames.index(frame)]
-            if self.config.method == "vector":
-                human[idx] = human[hbase] + back @ (p - p_base)
-            else:
-                human[idx] = back @ (p - self.offset)
-                if self.config.method == "dexpilot":
-                    human[hbase] = back @ (p_base - self.offset)
-        return human
+        return self.objective.human_keypoints(self.solver.points(self.robot.check_q(q)))
 
     def fingertip_positions(self, q: np.ndarray) -> np.ndarray:
         """The robot's fingertip positions (n_fingers, 3) [m] in its root frame."""
@@ -185,12 +176,8 @@ class HandRetargeter(Retargeter):
 
     # ------------------------------------------------------------------------------------------ solve
     def _retarget(self, kp: HandKeypoints) -> RetargetResult:
-        targets = self.targets(kp)
-        weights = self.terms.weights
         info: dict[str, Any] = {"method": self.method, "solver": self.config.solver}
-        if self.method == "dexpilot":
-            targets, weights = self._pinch_projection(kp, targets)
-            info["pinch"] = {f: bool(p) for f, p in zip(self._thumb_pair_finger, self.pinching, strict=True)}
+        targets, weights = self.objective.adjust(kp, self.targets(kp), self.terms.weights, info)
         q_prev = self.q
         q, stats = self.solver.solve(targets, q_prev, q_prev, weights)
         self.q = q
@@ -202,26 +189,8 @@ class HandRetargeter(Retargeter):
         info.update(winfo)
         return self._result(q, error, self.target_names, delta, info)
 
-    def _pinch_projection(self, kp: HandKeypoints, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        cfg = self.config
-        h = kp.positions
-        weights = self.terms.weights.copy()
-        targets = targets.copy()
-        for j, k in enumerate(self._thumb_pair):
-            d = float(np.linalg.norm(h[self._plus[k]] - h[self._minus[k]]))
-            if self.pinching[j]:
-                self.pinching[j] = d < cfg.pinch_off_m
-            else:
-                self.pinching[j] = d < cfg.pinch_on_m
-            if self.pinching[j]:
-                v = targets[k]
-                n = float(np.linalg.norm(v))
-                targets[k] = v / n * cfg.pinch_distance_m if n > 1e-9 else np.zeros(3)
-                weights[k] = cfg.pinch_weight
-        return targets, weights
-
     def reset(self, q: np.ndarray | None = None) -> None:
-        """Forget the previous frame (warm start, smoothness, pinch state, wrist pose, solver damping)."""
+        """Forget the previous frame (warm start, smoothness, method state, wrist pose, solver damping)."""
         super().reset(q)
-        self.pinching[:] = False
+        self.objective.reset()
         self.solver.reset()
