@@ -5,7 +5,7 @@ Per frame, as in the method (``a = f_IK(P_t, P_t+1)``):
 1. ``[dp, dr]`` = the change of the human wrist pose since the previous frame (:class:`WristDelta`, rotated into
    the robot's base frame by ``RetargetConfig.R_world_ref`` and scaled by ``translation_scale``);
 2. the commanded end-effector pose (the robot's ``wrist_frame``, ``panda_hand``) moves by it:
-   ``p' = p + dp``, ``R' = exp([dr]x) R`` (:func:`apply_delta`);
+   ``p' = p + dp``, ``R' = exp([dr]x) R`` (:func:`dexshare.geometry.apply_pose_delta`);
 3. damped-least-squares IK (pinocchio frame Jacobian, ``LOCAL_WORLD_ALIGNED``) from the previous joints, the
    joint limits as hard bounds: each iterate is projected on the box and joints at a bound that the step pushes
    outwards are frozen for the rest of the solve, so the answer is always inside the limits;
@@ -24,10 +24,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import RetargetError
+from dexshare.geometry import apply_pose_delta, so3_log
 from dexshare.hand.keypoints import HandKeypoints
 from dexshare.retarget.base import RetargetConfig, Retargeter, RetargetResult
 from dexshare.retarget.gripper import aperture_fraction
-from dexshare.retarget.wrist import apply_delta
 
 if TYPE_CHECKING:
     from dexshare.robot.model import RobotModel
@@ -109,7 +109,7 @@ class ArmRetargeter(Retargeter):
         M = self.robot.data.oMf[self._fid]
         e = np.empty(6)
         e[:3] = T_target[:3, 3] - M.translation
-        e[3:] = pin.log3(T_target[:3, :3] @ M.rotation.T)
+        e[3:] = so3_log(T_target[:3, :3] @ M.rotation.T)
         return e
 
     def solve_ik(self, T_target: np.ndarray, q0: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
@@ -151,7 +151,7 @@ class ArmRetargeter(Retargeter):
     # ------------------------------------------------------------------------------------------ retarget
     def _retarget(self, kp: HandKeypoints) -> RetargetResult:
         delta, info = self.wrist.step(kp.T_ref_wrist)
-        T_target = apply_delta(self.T_cmd, delta)
+        T_target = apply_pose_delta(self.T_cmd, delta)
         q, ik = self.solve_ik(T_target, self.q)
         info.update(ik, method="arm")
         unreachable = ik["ik_position_error_m"] > self.reach_tol_m or ik["ik_rotation_error_rad"] > self.reach_tol_rad

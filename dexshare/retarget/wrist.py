@@ -4,8 +4,9 @@ The delta is ``dp = p_t+1 - p_t`` and ``dr = log(R_t+1 R_t^T)`` (axis-angle), bo
 wrist pose is expressed in (``HandKeypoints.ref_frame``: the camera for an estimator), rotated into the world
 frame by ``R_world_ref``. From a monocular camera the wrist rotation is well measured; its translation is
 approximate (see ``dexshare.hand.mediapipe_estimator``: depth from the apparent hand size under assumed
-intrinsics). :func:`apply_delta` applies a delta to a pose (``p' = p + dp``, ``R' = exp([dr]x) R``): the arm
-retargeter integrates the commanded end-effector pose with it.
+intrinsics). The rotations and deltas are those of :mod:`dexshare.geometry` (:func:`~dexshare.geometry.pose_delta`;
+:func:`~dexshare.geometry.apply_pose_delta` applies a delta, ``p' = p + dp``, ``R' = exp([dr]x) R``: the arm
+retargeter integrates the commanded end-effector pose with it).
 """
 
 from __future__ import annotations
@@ -14,23 +15,12 @@ from typing import Any
 
 import numpy as np
 
+from dexshare.geometry import apply_pose_delta, pose_delta, so3_log
 
-def rotvec(R: np.ndarray) -> np.ndarray:
-    """Axis-angle vector [rad] of a rotation matrix (robust near 0 and pi; pinocchio's ``log3``)."""
-    import pinocchio as pin
-
-    return np.asarray(pin.log3(np.asarray(R, dtype=float)))
-
-
-def apply_delta(T_world_ee: np.ndarray, delta: np.ndarray) -> np.ndarray:
-    """The pose ``T_world_ee`` moved by a world-frame delta ``[dp (3) [m], dr (3) [rad]]`` (README Conventions)."""
-    import pinocchio as pin
-
-    T = np.array(T_world_ee, dtype=float, copy=True)
-    d = np.asarray(delta, dtype=float)
-    T[:3, 3] = T[:3, 3] + d[:3]
-    T[:3, :3] = pin.exp3(d[3:6]) @ T[:3, :3]
-    return T
+#: The axis-angle vector [rad] of a rotation matrix: :func:`dexshare.geometry.so3_log`.
+rotvec = so3_log
+#: A pose moved by a delta ``[dp, dr]`` in its parent frame: :func:`dexshare.geometry.apply_pose_delta`.
+apply_delta = apply_pose_delta
 
 
 class WristDelta:
@@ -46,6 +36,7 @@ class WristDelta:
         self.R_world_ref = np.eye(3) if R_world_ref is None else np.asarray(R_world_ref, dtype=float)
         self.translation_scale = float(translation_scale)
         self.prev: np.ndarray | None = None
+        self._rotate = not np.array_equal(self.R_world_ref, np.eye(3))  # the identity leaves [dp, dr] as they are
 
     def reset(self) -> None:
         """Forget the previous pose: the next delta is zero (re-acquisition without a jump)."""
@@ -59,8 +50,11 @@ class WristDelta:
             delta = np.zeros(6)
             info["wrist_first_frame"] = True
         else:
-            dp = self.R_world_ref @ (T[:3, 3] - self.prev[:3, 3]) * self.translation_scale
-            dr = self.R_world_ref @ rotvec(T[:3, :3] @ self.prev[:3, :3].T)
-            delta = np.concatenate([dp, dr])
+            delta = pose_delta(self.prev, T)
+            if self._rotate:
+                delta[:3] = self.R_world_ref @ delta[:3]
+                delta[3:] = self.R_world_ref @ delta[3:]
+            if self.translation_scale != 1.0:
+                delta[:3] *= self.translation_scale
         self.prev = T.copy()
         return delta, info

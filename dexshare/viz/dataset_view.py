@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import InvalidViewInputError
+from dexshare.geometry import apply_pose_delta
 
 if TYPE_CHECKING:
     from dexshare.robot.model import RobotModel
@@ -44,15 +45,15 @@ class EpisodeArrays:
 
 
 def integrate_wrist(actions: np.ndarray) -> np.ndarray:
-    """(T, 4, 4) wrist poses after each action's ``dp, dr`` (columns 0:3, 3:6), starting from the identity."""
-    from scipy.spatial.transform import Rotation
+    """(T, 4, 4) wrist poses after each action's ``dp, dr`` (columns 0:3, 3:6), starting from the identity.
 
+    Pose ``i`` is the identity moved by the deltas of actions ``0..i`` in turn
+    (:func:`dexshare.geometry.apply_pose_delta`).
+    """
     T = np.eye(4)
     out = np.empty((len(actions), 4, 4))
-    for i, a in enumerate(actions):
-        T = T.copy()
-        T[:3, 3] = T[:3, 3] + a[:3]
-        T[:3, :3] = Rotation.from_rotvec(a[3:6]).as_matrix() @ T[:3, :3]
+    for i, a in enumerate(np.asarray(actions, dtype=float)):
+        T = apply_pose_delta(T, a[:6])
         out[i] = T
     return out
 
