@@ -24,13 +24,59 @@ __all__ = ["apply_pose_delta", "pose_delta", "skew", "so3_exp", "so3_log"]
 
 _SMALL_ANGLE = 1e-8  # [rad]: below, the series of sin(t)/t and (1 - cos t)/t^2 to second order are exact in floats
 _NEAR_PI = 1e-2  # sin(theta) [-]: below (with theta > pi/2), the axis comes from the symmetric part of R
+_F64 = np.dtype(np.float64)
+
+# The functions work on Python floats (``tolist``) and build one array at the end: on 3-vectors and 3x3 matrices
+# that is several times faster than numpy's per-operation overhead.
 
 
 def _as(value: object, shape: tuple[int, ...], name: str, what: str) -> np.ndarray:
+    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == shape:
+        return value
     arr = np.asarray(value, dtype=float)
     if arr.shape != shape:
         raise InvalidFieldError(name, arr.shape, f"shape {shape}: {what}")
     return arr
+
+
+def _exp(x: float, y: float, z: float) -> tuple[float, ...]:
+    """The 9 entries (row-major) of exp([r]x), r = (x, y, z)."""
+    t2 = x * x + y * y + z * z
+    if t2 < _SMALL_ANGLE * _SMALL_ANGLE:
+        c, a, b = 1.0 - 0.5 * t2, 1.0 - t2 / 6.0, 0.5 - t2 / 24.0
+    else:
+        t = math.sqrt(t2)
+        c, a = math.cos(t), math.sin(t) / t
+        b = (1.0 - c) / t2
+    bxy, bxz, byz, ax, ay, az = b * x * y, b * x * z, b * y * z, a * x, a * y, a * z
+    return (c + b * x * x, bxy - az, bxz + ay, bxy + az, c + b * y * y, byz - ax, bxz - ay, byz + ax, c + b * z * z)
+
+
+def _log(
+    r00: float, r01: float, r02: float, r10: float, r11: float, r12: float, r20: float, r21: float, r22: float
+) -> tuple[float, float, float]:
+    """The rotation vector of the rotation matrix with these entries (row-major); see :func:`so3_log`."""
+    vx, vy, vz = r21 - r12, r02 - r20, r10 - r01  # 2 sin(theta) axis
+    c = 0.5 * (r00 + r11 + r22 - 1.0)
+    s = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
+    theta = math.atan2(s, c)
+    if s >= _NEAR_PI or c > 0.0:
+        k = 0.5 + s * s / 12.0 if s < _SMALL_ANGLE else 0.5 * theta / s
+        return (k * vx, k * vy, k * vz)
+    # Near pi: (R + R^T) / 2 - cos(theta) I = (1 - cos(theta)) axis axis^T; take its largest column.
+    d0, d1, d2 = r00 - c, r11 - c, r22 - c
+    s01, s02, s12 = 0.5 * (r01 + r10), 0.5 * (r02 + r20), 0.5 * (r12 + r21)
+    if d0 >= d1 and d0 >= d2:
+        u = (d0, s01, s02)
+    elif d1 >= d2:
+        u = (s01, d1, s12)
+    else:
+        u = (s02, s12, d2)
+    norm = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    if u[0] * vx + u[1] * vy + u[2] * vz < 0.0:
+        norm = -norm
+    k = theta / norm
+    return (k * u[0], k * u[1], k * u[2])
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -49,21 +95,7 @@ def so3_exp(r: np.ndarray) -> np.ndarray:
 
     """
     x, y, z = _as(r, (3,), "r", "a rotation vector [rad]").tolist()
-    t2 = x * x + y * y + z * z
-    if t2 < _SMALL_ANGLE * _SMALL_ANGLE:
-        c, a, b = 1.0 - 0.5 * t2, 1.0 - t2 / 6.0, 0.5 - t2 / 24.0
-    else:
-        t = math.sqrt(t2)
-        c, a = math.cos(t), math.sin(t) / t
-        b = (1.0 - c) / t2
-    bxy, bxz, byz = b * x * y, b * x * z, b * y * z
-    return np.array(
-        [
-            [c + b * x * x, bxy - a * z, bxz + a * y],
-            [bxy + a * z, c + b * y * y, byz - a * x],
-            [bxz - a * y, byz + a * x, c + b * z * z],
-        ]
-    )
+    return np.array(_exp(x, y, z)).reshape(3, 3)
 
 
 def so3_log(R: np.ndarray) -> np.ndarray:
@@ -78,26 +110,7 @@ def so3_log(R: np.ndarray) -> np.ndarray:
 
     """
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _as(R, (3, 3), "R", "a rotation matrix").tolist()
-    vx, vy, vz = r21 - r12, r02 - r20, r10 - r01  # 2 sin(theta) axis
-    c = 0.5 * (r00 + r11 + r22 - 1.0)
-    s = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
-    theta = math.atan2(s, c)
-    if s >= _NEAR_PI or c > 0.0:
-        k = 0.5 + s * s / 12.0 if s < _SMALL_ANGLE else 0.5 * theta / s
-        return np.array([k * vx, k * vy, k * vz])
-    # Near pi: (R + R^T) / 2 - cos(theta) I = (1 - cos(theta)) axis axis^T; take its largest column.
-    d0, d1, d2 = r00 - c, r11 - c, r22 - c
-    s01, s02, s12 = 0.5 * (r01 + r10), 0.5 * (r02 + r20), 0.5 * (r12 + r21)
-    if d0 >= d1 and d0 >= d2:
-        col = (d0, s01, s02)
-    elif d1 >= d2:
-        col = (s01, d1, s12)
-    else:
-        col = (s02, s12, d2)
-    norm = math.sqrt(col[0] * col[0] + col[1] * col[1] + col[2] * col[2])
-    if col[0] * vx + col[1] * vy + col[2] * vz < 0.0:
-        norm = -norm
-    return np.array([theta * col[0] / norm, theta * col[1] / norm, theta * col[2] / norm])
+    return np.array(_log(r00, r01, r02, r10, r11, r12, r20, r21, r22))
 
 
 def apply_pose_delta(T_a_b: np.ndarray, delta: np.ndarray) -> np.ndarray:
@@ -109,11 +122,17 @@ def apply_pose_delta(T_a_b: np.ndarray, delta: np.ndarray) -> np.ndarray:
         InvalidFieldError: ``T_a_b`` is not (4, 4) or ``delta`` not (6,).
 
     """
-    T = _as(T_a_b, (4, 4), "T_a_b", "a homogeneous pose").copy()
-    d = _as(delta, (6,), "delta", "[dp (3) [m], dr (3) [rad]]")
-    T[:3, 3] += d[:3]
-    T[:3, :3] = so3_exp(d[3:]) @ T[:3, :3]
-    return T
+    (a0, a1, a2, px), (b0, b1, b2, py), (c0, c1, c2, pz), last = _as(T_a_b, (4, 4), "T_a_b", "a pose").tolist()
+    dx, dy, dz, rx, ry, rz = _as(delta, (6,), "delta", "[dp (3) [m], dr (3) [rad]]").tolist()
+    e00, e01, e02, e10, e11, e12, e20, e21, e22 = _exp(rx, ry, rz)
+    return np.array(
+        (
+            *(e00 * a0 + e01 * b0 + e02 * c0, e00 * a1 + e01 * b1 + e02 * c1, e00 * a2 + e01 * b2 + e02 * c2, px + dx),
+            *(e10 * a0 + e11 * b0 + e12 * c0, e10 * a1 + e11 * b1 + e12 * c1, e10 * a2 + e11 * b2 + e12 * c2, py + dy),
+            *(e20 * a0 + e21 * b0 + e22 * c0, e20 * a1 + e21 * b1 + e22 * c1, e20 * a2 + e21 * b2 + e22 * c2, pz + dz),
+            *last,
+        )
+    ).reshape(4, 4)
 
 
 def pose_delta(T_a_b0: np.ndarray, T_a_b1: np.ndarray) -> np.ndarray:
@@ -126,9 +145,18 @@ def pose_delta(T_a_b0: np.ndarray, T_a_b1: np.ndarray) -> np.ndarray:
         InvalidFieldError: a pose is not (4, 4).
 
     """
-    T0 = _as(T_a_b0, (4, 4), "T_a_b0", "a homogeneous pose")
-    T1 = _as(T_a_b1, (4, 4), "T_a_b1", "a homogeneous pose")
-    out = np.empty(6)
-    out[:3] = T1[:3, 3] - T0[:3, 3]
-    out[3:] = so3_log(T1[:3, :3] @ T0[:3, :3].T)
-    return out
+    (a0, a1, a2, px), (b0, b1, b2, py), (c0, c1, c2, pz), _ = _as(T_a_b0, (4, 4), "T_a_b0", "a pose").tolist()
+    (d0, d1, d2, qx), (e0, e1, e2, qy), (f0, f1, f2, qz), _ = _as(T_a_b1, (4, 4), "T_a_b1", "a pose").tolist()
+    # M = R1 R0^T: M[i][j] = row i of R1 . row j of R0.
+    m = _log(
+        d0 * a0 + d1 * a1 + d2 * a2,
+        d0 * b0 + d1 * b1 + d2 * b2,
+        d0 * c0 + d1 * c1 + d2 * c2,
+        e0 * a0 + e1 * a1 + e2 * a2,
+        e0 * b0 + e1 * b1 + e2 * b2,
+        e0 * c0 + e1 * c1 + e2 * c2,
+        f0 * a0 + f1 * a1 + f2 * a2,
+        f0 * b0 + f1 * b1 + f2 * b2,
+        f0 * c0 + f1 * c1 + f2 * c2,
+    )
+    return np.array((qx - px, qy - py, qz - pz, *m))

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import RetargetError
-from dexshare.geometry import apply_pose_delta, so3_log
+from dexshare.geometry import apply_pose_delta, pose_delta
 from dexshare.hand.keypoints import HandKeypoints
 from dexshare.retarget.base import RetargetConfig, Retargeter, RetargetResult
 from dexshare.retarget.gripper import aperture_fraction
@@ -104,13 +104,9 @@ class ArmRetargeter(Retargeter):
         return float(np.linalg.norm(p[0] - p[1]))
 
     def _pose_error(self, q_full: np.ndarray, T_target: np.ndarray) -> np.ndarray:
-        pin = self._pin
-        pin.framesForwardKinematics(self.robot.model, self.robot.data, q_full)
-        M = self.robot.data.oMf[self._fid]
-        e = np.empty(6)
-        e[:3] = T_target[:3, 3] - M.translation
-        e[3:] = so3_log(T_target[:3, :3] @ M.rotation.T)
-        return e
+        """The delta ``[dp, dr]`` (root frame) from the end-effector pose at ``q_full`` to ``T_target``."""
+        self._pin.framesForwardKinematics(self.robot.model, self.robot.data, q_full)
+        return pose_delta(self.robot.data.oMf[self._fid].homogeneous, T_target)
 
     def solve_ik(self, T_target: np.ndarray, q0: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
         """Joints (in limits) whose end-effector pose is closest to ``T_target``, starting from ``q0``."""
