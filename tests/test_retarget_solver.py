@@ -215,6 +215,8 @@ def test_bench_retarget_command(tmp_path, human_keypoints_file, monkeypatch):
     assert bad.exit_code != 0 and "lm-numpy" in bad.output and "placo" in bad.output
     old = CliRunner().invoke(bench_retarget, [*args, "--solvers", "gn"])  # the deprecated name still runs
     assert old.exit_code == 0 and set(json.loads(old.output)["solvers"]) == {"gn"}, old.output
+    arm = CliRunner().invoke(bench_retarget, [*args, "--robot", "panda_arm"])  # a named error, not a traceback
+    assert arm.exit_code != 0 and "not arm" in arm.output and "allegro_right" in arm.output, arm.output
 
 
 def test_gn_is_a_deprecated_alias_of_lm(human_keypoints_file):

@@ -83,7 +83,14 @@ def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_sample
     """
     from dexshare.hand.keypoints import HandKeypoints
     from dexshare.retarget import SolverConfig, load_retargeter
+    from dexshare.robot import list_robots, load_robot
 
+    robot = load_robot(robot_name)
+    if robot.kind != "hand":  # the round trip maps hand keypoint frames back to human keypoints
+        from dexshare.errors import UnknownChoiceError
+
+        hands = [r for r in list_robots() if load_robot(r).kind == "hand"]
+        raise UnknownChoiceError(f"bench robot (of kind hand, not {robot.kind})", robot_name, hands)
     one_core()
     data = np.load(keypoints_file)
     rows = {}
