@@ -10,6 +10,7 @@ from typing import Any
 import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json
+from dexshare.extras import require
 
 DEFAULT_VIDEO = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "human_hand_video.mp4"
 WARMUP_FRAMES = 10  # excluded from the benchmark's steady-state rate (first-call imports and solver set-up)
@@ -22,7 +23,7 @@ def _source_fps(source: str) -> float:
     kind, location = classify_source(source)
     if kind != "video":
         return 30.0
-    import cv2
+    cv2 = require("cv2", extra="vision")
 
     cap = cv2.VideoCapture(str(location))
     try:
@@ -139,8 +140,8 @@ def teleop(
     Change γ while it runs by typing on stdin, one command per line: a number in [0, 1], '+' / '-' (0.1
     steps), 'auto' (adaptive), 'h' (γ = 0, the human alone), 'q' (stop and record the episode).
     """
+    from dexshare.datasets import DatasetWriter
     from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
-    from dexshare.learn import DatasetWriter
     from dexshare.robot import load_robot
     from dexshare.teleop.control import StdinCommands
     from dexshare.teleop.session import TeleopConfig, TeleopSession, make_teleop_task, teleop_features
