@@ -19,7 +19,7 @@ one place. The list below is generated (``python tests/test_errors.py`` prints i
   JointNotFoundError, InvalidJointsError
 - ``HandError`` (dexshare.hand): HandError, InvalidKeypointsError, HandednessError, HandModelNotFoundError,
   ModelDownloadError, ResultTakenError, VideoSourceError, CalibrationError
-- ``RetargetError`` (dexshare.retarget): RetargetError
+- ``RetargetError`` (dexshare.retarget): RetargetError, UnknownRetargetMethodError
 - ``SharedControlError`` (dexshare.agents and dexshare.blend: AgentError, BlendError, and what both raise):
   SharedControlError, ShapeMismatchError
 - ``AgentError`` (dexshare.agents): AgentError, StateDimensionError, NonFiniteError, NotFittedError,

@@ -34,6 +34,7 @@ GENERIC = (E.DexshareError, E.UnknownNameError, E.DuplicateNameError, E.UnknownC
 # Registry misses: each is an UnknownNameError (a LookupError) and a class of its layer.
 REGISTRY_MISSES = {
     E.UnknownRobotError: E.RobotError,
+    E.UnknownRetargetMethodError: E.RetargetError,
     E.UnknownTaskError: E.SimError,
     E.UnknownAgentError: E.AgentError,
     E.UnknownBlenderError: E.BlendError,
