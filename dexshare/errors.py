@@ -19,7 +19,7 @@ one place. The list below is generated (``python tests/test_errors.py`` prints i
   JointNotFoundError, InvalidJointsError
 - ``HandError`` (dexshare.hand): HandError, InvalidKeypointsError, HandednessError, HandModelNotFoundError,
   ModelDownloadError, ResultTakenError, VideoSourceError, CalibrationError
-- ``RetargetError`` (dexshare.retarget): RetargetError
+- ``RetargetError`` (dexshare.retarget): RetargetError, UnknownRetargetMethodError
 - ``SharedControlError`` (dexshare.agents and dexshare.blend: AgentError, BlendError, and what both raise):
   SharedControlError, ShapeMismatchError
 - ``AgentError`` (dexshare.agents): AgentError, StateDimensionError, NonFiniteError, NotFittedError,
@@ -249,6 +249,12 @@ class VideoSourceError(HandError, OSError):
 
 class RetargetError(DexshareError):
     """Base of the retargeting layer (``dexshare.retarget``): a retargeter cannot be built or run for this robot."""
+
+
+class UnknownRetargetMethodError(UnknownNameError, RetargetError):
+    """No hand retargeting method (objective) of that name is registered."""
+
+    kind = "hand retargeting method"
 
 
 # ------------------------------------------------------------------------------ shared control: agents, blenders
