@@ -122,8 +122,8 @@ class DiffusionBlender(Blender):
     ``share_table`` (optional, (K + 1,)): the human's measured share of the blend at every k
     (:func:`~dexshare.blend.influence.share_table`). With it, γ means the agent's share of the *result*: k is the
     step whose human share is nearest 1 − γ, and the returned ``gamma`` is 1 − that share. Without it (the
-    method's definition) k = floor(γ K + 1/2), which at mid γ leaves the human much less than 1 − γ
-    (README "Shared control").
+    method's definition) k = floor(γ K + 1/2), which at mid γ can leave the human much less than 1 − γ
+    (:func:`~dexshare.blend.influence.human_influence` measures it).
     """
 
     name = "diffusion"

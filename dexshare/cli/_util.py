@@ -16,7 +16,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 
 def dexshare_errors(func: F) -> F:
-    """Turn a :class:`DexshareError` into a one-line CLI error (exit code 2) instead of a traceback."""
+    """Turn a :class:`DexshareError` into a one-line CLI error (exit code 1) instead of a traceback."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:

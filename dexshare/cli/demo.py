@@ -1,4 +1,4 @@
-"""``dexshare demo``: the README's main job, the joint-learning loop end to end on one task.
+"""``dexshare demo``: the quick start's main job, the joint-learning loop end to end on one task.
 
 operator (a simulated human: the expert's intent -> synthetic hand -> vision noise -> the SDK's retargeter) ->
 blend (the diffusion assistant) -> MuJoCo task -> LeRobot dataset -> fine-tune -> evaluation, with progress bars;

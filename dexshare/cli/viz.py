@@ -62,7 +62,7 @@ def demo(
 ) -> None:
     """Record a short real shared-control episode of the default task and draw it as a page or live.
 
-    The task's scripted expert is the human (white: its action); a diffusion agent trained on the spot on
+    A SimulatedHuman is the human (white: its action); a diffusion agent trained on the spot on
     three expert demonstrations shares control at --gamma through the diffusion blender (cyan: the
     executed action, in MuJoCo, with the task's objects). The page's caption says how the agent was
     trained and whether the episode succeeded. --synthetic draws the built-in synthetic reach-and-grasp

@@ -14,7 +14,7 @@ __all__ = ["action_bounds"]
 
 
 def action_bounds(task: Task) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) of a uniform random action in the task's action space (README "Actions").
+    """(low, high) of a uniform random action in the task's action space (docs/sim.md, "Actions").
 
     dp within ±max_dp, dr within ±max_dr/√3 per axis (so |dr| <= max_dr), fingers within the robot's joint
     limits (hand) or width in [0, 0.08] m (gripper).

@@ -1,7 +1,7 @@
 """``AsyncView``: draws the loop's frames on a :class:`~dexshare.viz.HandView` in a thread, newest frame first.
 
-Each ``HandView.update`` on a live server is a few dozen ZeroMQ round trips to the meshcat process (about 20 ms
-for two Allegro hands on this machine), longer than MediaPipe's share of a 30 Hz frame. The loop therefore hands
+Each ``HandView.update`` on a live server is a few dozen ZeroMQ round trips to the meshcat process, which can
+take longer than MediaPipe's share of a 30 Hz frame. The loop therefore hands
 each frame to this drawer and goes on; the drawer always draws the *newest* frame it was given. A frame replaced
 before it was drawn is counted in :attr:`AsyncView.replaced` (the viewer shows the latest state, at the rate it can
 draw; the dataset records every frame regardless). A drawing error (the server died) is raised in the loop's

@@ -56,9 +56,9 @@ def screenshot(
     """Render the HTML file ``page`` in headless Chromium and save a ``size`` (width, height) PNG to ``png``.
 
     ``virtual_time_ms`` is the page time Chromium lets pass before the shot (animations advance in it).
-    Headless Chromium's virtual-time screenshot of an animated page now and then never finishes: measured
-    here on the ``viz demo`` page, 2 runs in 6 hung without ``--run-all-compositor-stages-before-draw`` (the
-    others took 3-5 s) and none of 16 with it (2.6-8.8 s). As a safety net ``timeout`` [s] is split over up to
+    Headless Chromium's virtual-time screenshot of an animated page now and then never finishes; Chromium
+    runs with ``--run-all-compositor-stages-before-draw``, which avoids most of those hangs. As a safety net
+    ``timeout`` [s] is split over up to
     ``attempts`` runs, each in a fresh profile; a run that overstays its share is killed with all its child
     processes and tried again.
 
