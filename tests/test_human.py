@@ -208,3 +208,40 @@ def test_bad_input_is_a_named_error_listing_choices(tasks):
     obs, _ = task.reset(seed=0)
     with pytest.raises(InvalidFieldError, match="T_world_wrist_cmd"):
         op.act(obs, {})
+
+
+@pytest.mark.parametrize("name", ["gripper_pick_place", "hand_door"])
+def test_a_scene_outside_the_task_raises_a_named_error(tasks, name):
+    from dexshare.errors import ExpertInputError
+
+    task = tasks[name]
+    for op in (SimulatedHuman(task, "expert", noise=None), make_operator("expert", task=task)):
+        obs, info = task.reset(0)
+        op.reset(0)
+        bad = obs.copy()
+        bad[1] = np.nan
+        with pytest.raises(ExpertInputError, match="wrist_pos"):
+            op.act(bad, info)
+        far = obs.copy()
+        names = [n for n, _ in task.spec.obs_layout]
+        point = task.make_expert().points[0]
+        at = sum(k for n, k in task.spec.obs_layout[: names.index(point)])
+        far[at + 2] = -1.0  # a tracked object 1 m under the table
+        op.reset(0)
+        with pytest.raises(ExpertInputError, match="workspace box"):
+            op.act(far, info)
+
+
+def test_the_operator_goes_on_from_where_the_robot_is(tasks):
+    # Whatever moved the robot (here a burst of commands the operator did not make), its next intent is the
+    # expert's on the scene as it now is: the same as a fresh operator's that starts there.
+    task = tasks["gripper_pick_place"]
+    op = SimulatedHuman(task, IDEAL, noise=None)
+    obs, info = task.reset(2)
+    op.reset(2)
+    op.act(obs, info)
+    for _ in range(6):
+        obs, *_, info = task.step(np.array([0.02, -0.02, 0.01, 0.0, 0.0, 0.1, 0.02]))
+    expert = task.make_expert()
+    out = op.act(obs, info)
+    np.testing.assert_allclose(out.info["intent"], expert.act(obs), atol=1e-12)
