@@ -115,3 +115,21 @@ def test_with_wrist_moves_the_wrist_and_its_relative_points():
         moved[seg["cube_pos_from_wrist"]], moved[seg["cube_pos"]] - moved[seg["wrist_pos"]], atol=1e-6
     )
     assert np.array_equal(moved[seg["cube_pos"]], obs[seg["cube_pos"]])
+
+
+def test_bench_experts_reports_the_perturbed_success():
+    import json
+
+    from click.testing import CliRunner
+
+    from dexshare.cli import main
+
+    args = ["bench", "experts", "--task", "gripper_drawer", "--episodes", "2", "--perturb-steps", "5-8", "--json"]
+    out = CliRunner().invoke(main, args)
+    assert out.exit_code == 0, out.output
+    row = json.loads(out.output)["tasks"][0]
+    for key in ("task", "success", "horizon", "mean_steps", "steps_per_s", "episode_s_max", "sim_warnings"):
+        assert key in row
+    assert row["perturb_steps"] == [5, 8] and 0.0 <= row["success_perturbed"] <= 1.0
+    bad = CliRunner().invoke(main, ["bench", "experts", "--task", "gripper_drawer", "--perturb-steps", "9-3"])
+    assert bad.exit_code != 0 and "A-B" in bad.output
