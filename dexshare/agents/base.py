@@ -67,6 +67,10 @@ class TrainConfig:
         ema_decay: decay of the exponential moving average of the weights used for inference (0 = off);
             the effective decay warms up as min(ema_decay, (1 + t) / (10 + t)) over the steps t trained.
         seed: seeds the weights' initialisation, the batches and the agent's own sampling stream.
+        state_min_range: the least half-range of each state dimension's normaliser, in the state's units: a
+            dimension that barely varies in the data (a resting object's height, the tilt components of a flat
+            object's quaternion) is normalised over ``centre ± state_min_range``, so that a small deviation at
+            run time stays a small input instead of a huge one; 0 = the data's own range.
         num_threads: torch intra-op threads while training (restored afterwards); 0 = leave torch's setting.
             The default 1 is fastest for these small networks (on 2 shared cores, 2 threads were ~3x slower
             per step); scale out with processes (DDP) instead.
@@ -84,6 +88,7 @@ class TrainConfig:
     lr_schedule: Literal["cosine", "constant"] = "constant"
     ema_decay: float = 0.995
     seed: int = 0
+    state_min_range: float = 0.05
     num_threads: int = 1
 
     def __post_init__(self) -> None:
@@ -106,6 +111,9 @@ class TrainConfig:
             raise InvalidFieldError("ema_decay", self.ema_decay, "a number in [0, 1) (0 = no EMA)")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise InvalidFieldError("seed", self.seed, "an integer")
+        v = self.state_min_range
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (np.isfinite(v) and v >= 0):
+            raise InvalidFieldError("state_min_range", v, "a finite number >= 0 (0 = the data's range)")
         if not isinstance(self.num_threads, int) or isinstance(self.num_threads, bool) or self.num_threads < 0:
             raise InvalidFieldError("num_threads", self.num_threads, "an integer >= 0 (0 = torch's default)")
 
@@ -251,7 +259,8 @@ class Agent(ABC):
 
         s, a, ends = training_arrays(states, actions, episode_ends)
         self.state_dim, self.action_dim = s.shape[1], a.shape[1]
-        self.state_norm, self.action_norm = MinMaxNormalizer.fit(s), MinMaxNormalizer.fit(a)
+        self.state_norm = MinMaxNormalizer.fit(s, min_half_range=self.config.state_min_range)
+        self.action_norm = MinMaxNormalizer.fit(a)
         seed = self.config.seed if seed is None else seed
         torch.manual_seed(seed)
         self._net = self._build_net()

@@ -44,10 +44,19 @@ class MinMaxNormalizer:
         object.__setattr__(self, "_centre", np.where(flat, lo, (hi + lo) / 2.0))
 
     @classmethod
-    def fit(cls, x: np.ndarray, eps: float = 1e-8) -> MinMaxNormalizer:
-        """Fit on data ``x`` (N, F); a dimension whose range is below ``eps`` is constant: ``lo = hi`` = its mean."""
+    def fit(cls, x: np.ndarray, eps: float = 1e-8, min_half_range: float = 0.0) -> MinMaxNormalizer:
+        """Fit on data ``x`` (N, F).
+
+        With ``min_half_range`` = 0 a dimension whose range is below ``eps`` is constant (``lo = hi`` = its mean,
+        decoded exactly). With ``min_half_range`` > 0 every dimension's range is widened about its centre to at
+        least ``centre ± min_half_range`` (no dimension is constant then): for inputs, where a dimension that
+        barely varies in the data must not turn a small deviation at run time into a huge normalised value.
+        """
         x = np.asarray(x, dtype=np.float64)
         lo, hi = x.min(axis=0), x.max(axis=0)
+        if min_half_range > 0:
+            centre, half = (hi + lo) / 2.0, np.maximum((hi - lo) / 2.0, float(min_half_range))
+            return cls(centre - half, centre + half)
         flat = (hi - lo) < eps
         mean = x.mean(axis=0)
         return cls(np.where(flat, mean, lo), np.where(flat, mean, hi))
