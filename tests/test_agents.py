@@ -277,3 +277,20 @@ def test_a_constant_action_dimension_decodes_to_its_constant(tmp_path):
     agent.save(tmp_path / "ckpt")
     again = load_agent(tmp_path / "ckpt")
     assert np.all(again.act(s[:8], rng=0)[:, 1] == 0.0)
+
+
+def test_a_barely_varying_state_dimension_is_normalised_over_at_least_the_floor():
+    from dexshare.agents import MinMaxNormalizer
+
+    x = np.random.default_rng(0).normal(size=(40, 2))
+    x[:, 1] = 0.02 + 1e-4 * x[:, 1]  # a resting object's height: varies by a tenth of a millimetre
+    wide = MinMaxNormalizer.fit(x, min_half_range=0.05)
+    assert np.all(wide.scale >= 0.05) and not np.any(wide.constant)
+    assert abs(wide.normalize(np.array([0.0, 0.03]))[1]) < 1.0  # 1 cm off stays a small input
+    assert abs(MinMaxNormalizer.fit(x).normalize(np.array([0.0, 0.03]))[1]) > 10.0
+    s, a, e = small_data()
+    agent = DiffusionAgent(DiffusionConfig(steps=20, hidden=16, batch_size=32, state_min_range=0.05))
+    agent.fit(s, a, e)
+    assert np.all(agent.state_norm.scale >= 0.05)
+    with pytest.raises(InvalidFieldError, match="state_min_range"):
+        DiffusionConfig(state_min_range=-1.0)
