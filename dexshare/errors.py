@@ -95,6 +95,19 @@ class MissingDependencyError(DexshareError, ImportError):
         super().__init__(f"{module} is required for this feature but is not importable: {hint}")
 
 
+# ------------------------------------------------------------------------------------------------ output files
+class OutputNotWritableError(DexshareError, PermissionError):
+    """An output file or folder cannot be written; checked before any work starts."""
+
+    def __init__(self, path: str, reason: str, *, what: str = "output") -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(
+            f"{what} {path} is not writable: {reason}; valid: a path whose folder exists or can be created, and "
+            "that this user may write"
+        )
+
+
 # ---------------------------------------------------------------------------------------------------- robots
 class UnknownRobotError(UnknownNameError):
     """No robot of that name is registered."""
@@ -162,6 +175,15 @@ class TaskNotResetError(SimError, RuntimeError):
     """``step`` or ``render`` was called before ``reset``."""
 
 
+class InvalidSeedError(SimError, ValueError):
+    """A reset seed is not ``None`` or a non-negative integer."""
+
+    def __init__(self, seed: object, *, task: str = "") -> None:
+        self.seed = seed
+        where = f"task {task!r}: " if task else ""
+        super().__init__(f"{where}reset seed {seed!r} is invalid; valid seeds: None or an integer >= 0")
+
+
 # ------------------------------------------------------------------------------------ hand and retargeting
 class HandError(DexshareError):
     """Hand keypoints, estimators or filters cannot work with what they were given."""
@@ -169,6 +191,30 @@ class HandError(DexshareError):
 
 class InvalidKeypointsError(HandError, ValueError):
     """Hand keypoints have the wrong shape or non-finite values (expected (21, 3) finite [m])."""
+
+
+class DegenerateKeypointsError(InvalidKeypointsError):
+    """Hand keypoints do not span a hand (all at one point, or palm points collinear): no frame can be fitted."""
+
+    def __init__(self, what: str, spread_m: float) -> None:
+        self.spread_m = spread_m
+        super().__init__(
+            f"{what}: degenerate keypoints (largest distance from the wrist {spread_m:.3g} m; wrist, index MCP and "
+            "middle MCP must not coincide or be collinear); valid: the 21 landmarks of a hand [m]"
+        )
+
+
+class KeypointScaleError(InvalidKeypointsError):
+    """Hand keypoints are not of a human hand's size in metres (e.g. given in millimetres)."""
+
+    def __init__(self, what: str, size_m: float, valid: tuple[float, float]) -> None:
+        self.size_m = size_m
+        self.valid = valid
+        hint = " (millimetres? divide by 1000)" if size_m > valid[1] * 10 else ""
+        super().__init__(
+            f"{what}: hand size (wrist to middle-finger MCP) is {size_m:.4g} m{hint}; valid: "
+            f"{valid[0]:g} .. {valid[1]:g} m (keypoints in metres)"
+        )
 
 
 class HandednessError(HandError, ValueError):
@@ -180,6 +226,19 @@ class HandednessError(HandError, ValueError):
         super().__init__(
             f"got {given} hand keypoints for a {expected} hand; valid choices: {expected} keypoints, or "
             f"mirror=True to mirror them" + (f" ({hint})" if hint else "")
+        )
+
+
+class GeometricHandednessError(HandednessError):
+    """Keypoints labelled as one side have the other side's geometry (their chirality says so)."""
+
+    def __init__(self, label: str, geometric: str, score_m: float) -> None:
+        self.score_m = score_m
+        super().__init__(
+            geometric,
+            label,
+            hint=f"the keypoints are labelled {label} but their geometry is a {geometric} hand: fitted as a {label} "
+            f"hand the fingers bend {abs(score_m) * 100:.1f} cm out of the palm instead of into it",
         )
 
 
@@ -195,6 +254,17 @@ class HandModelNotFoundError(HandError, FileNotFoundError):
 
 class ModelDownloadError(HandError, OSError):
     """Downloading the hand model failed (network error or checksum mismatch)."""
+
+
+class HandModelFormatError(HandError, ValueError):
+    """The hand model file is not a MediaPipe ``.task`` bundle (a zip archive holding the landmarker models)."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        self.path = path
+        super().__init__(
+            f"hand model {path} is not a MediaPipe .task bundle: {problem}; valid: hand_landmarker.task "
+            "(`dexshare models download` fetches it)"
+        )
 
 
 class ResultTakenError(HandError, RuntimeError):
@@ -269,6 +339,10 @@ class CheckpointError(SharedControlError):
 
 class CheckpointMismatchError(CheckpointError):
     """A checkpoint does not match what was expected: agent kind, config fields or tensor shapes."""
+
+
+class CheckpointCorruptError(CheckpointError):
+    """A checkpoint's files disagree (config and weights of different saves) or its weights are not finite."""
 
 
 class DistributedTrainingError(SharedControlError, RuntimeError):

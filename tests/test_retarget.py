@@ -4,7 +4,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from dexshare.errors import HandednessError, InvalidKeypointsError, RetargetError, UnknownChoiceError
+from dexshare.errors import (
+    DegenerateKeypointsError,
+    HandednessError,
+    InvalidKeypointsError,
+    RetargetError,
+    UnknownChoiceError,
+)
 from dexshare.hand import HandKeypoints
 from dexshare.hand.synthetic import SyntheticHand, flexion_q, pose_q
 from dexshare.retarget import load_retargeter
@@ -154,7 +160,9 @@ _RT = {}
     noise=arrays(np.float64, (21, 3), elements=st.floats(-1.0, 1.0)),
     method=st.sampled_from(["vector", "position", "dexpilot"]),
 )
-def test_every_finite_input_gives_joints_within_limits(kind, noise, method):
+def test_every_finite_input_gives_joints_within_limits_or_a_named_error(kind, noise, method):
+    """Any finite input: in-limit joints, or (for points that are no hand of the robot's side, in metres) a
+    named keypoint error; all zeros and collinear points are degenerate and always raise."""
     rt = _RT.setdefault(method, load_retargeter("allegro_right", method))
     if kind == "zeros":
         pts = np.zeros((21, 3))
@@ -164,6 +172,14 @@ def test_every_finite_input_gives_joints_within_limits(kind, noise, method):
         pts = SyntheticHand().clean_keypoints(pose_q("open")).positions + np.array([10.0, 0.0, 0.0])
     else:
         pts = noise
-    res = rt.retarget(HandKeypoints(pts, frame="camera"))
+    if kind in ("zeros", "collinear"):
+        with pytest.raises(DegenerateKeypointsError):
+            rt.retarget(HandKeypoints(pts, frame="camera"))
+        return
+    try:
+        res = rt.retarget(HandKeypoints(pts, frame="camera"))
+    except (InvalidKeypointsError, HandednessError) as exc:
+        assert kind == "noise", exc
+        return
     assert np.all(np.isfinite(res.q)) and rt.robot.within_limits(res.q, tol=0.0)
     assert np.all(np.isfinite(res.error)) and np.all(np.isfinite(res.action))

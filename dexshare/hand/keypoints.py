@@ -14,6 +14,13 @@ flip). Either turns a left hand into a right one, so that a right robot can foll
 
 Degenerate inputs (all points at the wrist, collinear wrist/MCPs) still give a proper rotation: the fit
 falls back to the camera axes and says so in ``info["degenerate_frame"]``.
+
+:func:`check_hand_geometry` tells keypoints that are not a usable hand from those that are, before they are
+retargeted: degenerate points (:class:`DegenerateKeypointsError`), a hand size outside :data:`HAND_SIZE_RANGE_M`
+(keypoints not in metres: :class:`KeypointScaleError`), and a label contradicted by the geometry
+(:class:`GeometricHandednessError`). Handedness is chirality: fitted as its labelled side, a hand's palm
+normal (+x, the side of the thumb's opposition) is the side the fingertips bend to; fitted as the other side,
+they bend out of the palm. A flat hand carries no chirality and is accepted.
 """
 
 from __future__ import annotations
@@ -24,7 +31,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-from dexshare.errors import InvalidKeypointsError, UnknownChoiceError
+from dexshare.errors import (
+    DegenerateKeypointsError,
+    GeometricHandednessError,
+    InvalidKeypointsError,
+    KeypointScaleError,
+    UnknownChoiceError,
+)
 
 FRAMES = ("camera", "world", "wrist")
 SIDES = ("left", "right")
@@ -40,6 +53,16 @@ FINGER_KEYPOINTS: dict[str, tuple[int, ...]] = {
 #: Finger of every keypoint index (the wrist, 0, belongs to none).
 KEYPOINT_FINGER: dict[int, str] = {i: f for f, idx in FINGER_KEYPOINTS.items() for i in idx}
 _EPS = 1e-9
+#: Plausible distance [m] from the wrist (0) to the middle-finger MCP (9) of a human hand in metres (an adult's
+#: is about 0.09 m); keypoints outside it are in other units or not a hand.
+HAND_SIZE_RANGE_M = (0.03, 0.3)
+#: Mean bend [m] of the fingertips out of the palm beyond which keypoints are the other side's hand (large
+#: enough that tracking noise on an open, flat hand, which has no chirality, does not reach it).
+HANDEDNESS_MARGIN_M = 0.02
+#: Largest distance from the wrist [m] under which keypoints are taken as collapsed to one point.
+DEGENERATE_SPREAD_M = 1e-3
+_TIPS = np.array([8, 12, 16, 20])
+_MCPS = np.array([5, 9, 13, 17])
 
 
 def check_keypoints(positions: Any, *, what: str = "keypoints") -> np.ndarray:
@@ -100,6 +123,51 @@ def fit_wrist_frame(positions: np.ndarray, side: str = "right") -> tuple[np.ndar
     T = np.eye(4)
     T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, y, z, wrist
     return T, degenerate
+
+
+def palm_curl(positions: np.ndarray, side: str) -> float:
+    """Mean bend [m] of the four fingertips (from their MCPs) along the palm normal fitted as a ``side`` hand.
+
+    Positive: the fingers bend into the palm (the geometry agrees with ``side``); negative: out of it (the
+    other side's hand); about 0: a flat hand.
+    """
+    p = check_keypoints(positions)
+    T, _ = fit_wrist_frame(p, side)
+    return float(np.mean((p[_TIPS] - p[_MCPS]) @ T[:3, 0]))
+
+
+def degenerate_keypoints(positions: np.ndarray) -> bool:
+    """Whether (21, 3) keypoints [m] are not a hand's: all within :data:`DEGENERATE_SPREAD_M` of the wrist (e.g.
+    all zeros), or with the wrist, index MCP and middle MCP coincident or collinear."""
+    p = check_keypoints(positions)
+    if float(np.max(np.linalg.norm(p - p[0], axis=1))) < DEGENERATE_SPREAD_M:
+        return True
+    return fit_wrist_frame(p, "right")[1]
+
+
+def check_hand_geometry(keypoints: HandKeypoints, *, what: str = "keypoints") -> HandKeypoints:
+    """``keypoints`` if they are a usable hand of their labelled side, in metres (see the module docstring).
+
+    Raises:
+        DegenerateKeypointsError: every point within :data:`DEGENERATE_SPREAD_M` of the wrist, or the wrist,
+            index MCP and middle MCP collinear (no wrist frame can be fitted).
+        KeypointScaleError: the wrist to middle-MCP distance is outside :data:`HAND_SIZE_RANGE_M`.
+        GeometricHandednessError: the fingertips bend more than :data:`HANDEDNESS_MARGIN_M` out of the palm
+            fitted as ``keypoints.side``: a hand of the other side.
+
+    """
+    p = keypoints.positions
+    if degenerate_keypoints(p):
+        raise DegenerateKeypointsError(what, float(np.max(np.linalg.norm(p - p[0], axis=1))))
+    size = float(np.linalg.norm(p[9] - p[0]))
+    lo, hi = HAND_SIZE_RANGE_M
+    if not lo <= size <= hi:
+        raise KeypointScaleError(what, size, HAND_SIZE_RANGE_M)
+    curl = palm_curl(p, keypoints.side)
+    if curl < -HANDEDNESS_MARGIN_M:
+        other = "left" if keypoints.side == "right" else "right"
+        raise GeometricHandednessError(keypoints.side, other, curl)
+    return keypoints
 
 
 @dataclass(frozen=True)

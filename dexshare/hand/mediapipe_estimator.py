@@ -132,10 +132,37 @@ def classify_source(source: str | os.PathLike[str] | int) -> tuple[str, Any]:
         return "images", path
     if path.is_file():
         return "video", path
+    kind = special_file_kind(path)
     raise VideoSourceError(
         str(source),
-        "no such file or folder; valid sources: a video file, a camera index (0, 1, ...), a folder of images",
+        (f"is {kind}, not a regular file or folder" if kind else "no such file or folder")
+        + "; valid sources: a video file, a camera index (0, 1, ...), a folder of images",
     )
+
+
+def special_file_kind(path: str | os.PathLike[str]) -> str | None:
+    """What ``path`` is when it exists but is neither a regular file nor a folder (``None`` if it does not exist).
+
+    E.g. ``"a FIFO (named pipe)"`` or ``"a character device"`` (``/dev/zero``): sources that have no end or no
+    frame count, which the readers do not accept.
+    """
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return "a broken symbolic link" if os.path.islink(path) else None
+    except OSError as exc:
+        return f"not accessible ({exc.strerror})"
+    for test, name in (
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return None if stat.S_ISREG(mode) or stat.S_ISDIR(mode) else "not a regular file"
 
 
 def read_video(
@@ -282,6 +309,7 @@ class MediaPipeHandEstimator(HandEstimator):
     Raises:
         VideoSourceError: the source does not exist or is not a valid kind.
         HandModelNotFoundError: no model bundle (the message names every place looked at).
+        HandModelFormatError: the model file is not a MediaPipe ``.task`` bundle.
 
     """
 
@@ -326,7 +354,12 @@ class MediaPipeHandEstimator(HandEstimator):
             min_hand_presence_confidence=c.min_presence_confidence,
             min_tracking_confidence=c.min_tracking_confidence,
         )
-        self._landmarker: Any = vision.HandLandmarker.create_from_options(opts)
+        try:
+            self._landmarker: Any = vision.HandLandmarker.create_from_options(opts)
+        except (RuntimeError, ValueError) as exc:  # a zip whose models MediaPipe cannot load
+            from dexshare.errors import HandModelFormatError
+
+            raise HandModelFormatError(str(self.model_path), f"MediaPipe cannot load it ({exc})") from None
         #: MediaPipe's C detection call made from the calling thread (see :class:`DirectDetect`), or ``None``
         #: where this mediapipe build lacks the internals it needs (then the public ``detect*`` methods are used).
         self.direct = DirectDetect.attach(self._landmarker, video=mode == "video")

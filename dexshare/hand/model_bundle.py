@@ -9,7 +9,9 @@ mediapipe >= 1.2 ships no hand model. :func:`find_hand_model` looks, in order, a
    fills the cache, ``dexshare models download`` (:func:`download_hand_model`).
 
 An explicit path or ``DEXSHARE_HAND_MODEL`` that points to a missing file is an error (it is not skipped in
-favour of the next place): a typo must not silently select another model.
+favour of the next place): a typo must not silently select another model. A file that is found must be a
+``.task`` bundle (a zip archive holding :data:`BUNDLE_MEMBERS`): :func:`check_hand_model` raises
+:class:`HandModelFormatError` otherwise, before MediaPipe is asked to open it.
 
 The download fetches Google's official float16 bundle, version 1 (:data:`HAND_MODEL_URL`), into a temporary
 file next to the destination, checks its SHA-256 against :data:`HAND_MODEL_SHA256` and only then renames it
@@ -25,7 +27,7 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
-from dexshare.errors import HandModelNotFoundError, ModelDownloadError
+from dexshare.errors import HandModelFormatError, HandModelNotFoundError, ModelDownloadError
 
 #: Google's official MediaPipe hand-landmarker bundle (float16, version 1).
 HAND_MODEL_URL = (
@@ -36,6 +38,8 @@ HAND_MODEL_SHA256 = "fbc2a30080c3c557093b5ddfc334698132eb341044ccee322ccf8bcf360
 HAND_MODEL_ENV = "DEXSHARE_HAND_MODEL"
 HAND_MODEL_FILENAME = "hand_landmarker.task"
 DOWNLOAD_COMMAND = "dexshare models download"
+#: The models a hand-landmarker bundle holds.
+BUNDLE_MEMBERS = ("hand_detector.tflite", "hand_landmarks_detector.tflite")
 
 
 def cached_model_path() -> Path:
@@ -51,6 +55,7 @@ def find_hand_model(path: str | os.PathLike[str] | None = None) -> Path:
     Raises:
         HandModelNotFoundError: nothing found; the message names the explicit path, ``DEXSHARE_HAND_MODEL``,
             the cache path and ``dexshare models download``.
+        HandModelFormatError: the file found is not a ``.task`` bundle (:func:`check_hand_model`).
 
     """
     cache = cached_model_path()
@@ -64,18 +69,41 @@ def find_hand_model(path: str | os.PathLike[str] | None = None) -> Path:
     ]
     if path is not None:
         p = Path(path).expanduser()
-        if p.is_file():
-            return p
+        if p.exists():
+            return check_hand_model(p)
         raise HandModelNotFoundError([looked[0] + " (no such file)", *looked[1:]])
     env = os.environ.get(HAND_MODEL_ENV)
     if env:
         p = Path(env).expanduser()
-        if p.is_file():
-            return p
+        if p.exists():
+            return check_hand_model(p)
         raise HandModelNotFoundError([looked[0], looked[1] + " (no such file)", *looked[2:]])
     if cache.is_file():
-        return cache
+        return check_hand_model(cache)
     raise HandModelNotFoundError(looked)
+
+
+def check_hand_model(path: str | os.PathLike[str]) -> Path:
+    """``path`` if it is a hand-landmarker ``.task`` bundle (a readable zip archive holding :data:`BUNDLE_MEMBERS`).
+
+    Raises:
+        HandModelFormatError: not a regular file, not a zip archive, or a zip without the landmarker models.
+
+    """
+    import zipfile
+
+    p = Path(path)
+    if not p.is_file():
+        raise HandModelFormatError(str(p), "not a regular file")
+    try:
+        with zipfile.ZipFile(p) as bundle:
+            names = set(bundle.namelist())
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise HandModelFormatError(str(p), f"not a zip archive ({exc})") from None
+    missing = [m for m in BUNDLE_MEMBERS if m not in names]
+    if missing:
+        raise HandModelFormatError(str(p), f"the archive lacks {', '.join(missing)} (it holds {sorted(names)[:6]})")
+    return p
 
 
 def sha256_of(path: str | os.PathLike[str]) -> str:

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import HandednessError, InvalidFieldError, UnknownChoiceError
-from dexshare.hand.keypoints import HandKeypoints
+from dexshare.hand.keypoints import HandKeypoints, check_hand_geometry
 from dexshare.retarget.solver import SOLVERS, SolverConfig
 
 if TYPE_CHECKING:
@@ -123,6 +123,7 @@ class Retargeter(abc.ABC):
 
     def _prepare(self, keypoints: HandKeypoints | np.ndarray) -> HandKeypoints:
         kp = keypoints if isinstance(keypoints, HandKeypoints) else HandKeypoints(np.asarray(keypoints), side=self.side)  # type: ignore[arg-type]
+        check_hand_geometry(kp)
         if kp.side != self.side:
             if not self.config.mirror:
                 raise HandednessError(kp.side, self.side, hint=f"robot {self.robot.name!r}")
@@ -133,8 +134,11 @@ class Retargeter(abc.ABC):
         """Retarget one frame of keypoints (warm-started at, and smoothed towards, the previous answer).
 
         Raises:
-            InvalidKeypointsError: NaN, inf or wrong shape.
-            HandednessError: keypoints of the other hand and ``mirror=False``.
+            InvalidKeypointsError: NaN, inf or wrong shape; degenerate keypoints (``DegenerateKeypointsError``)
+                or not a hand's size in metres (``KeypointScaleError``): see
+                :func:`~dexshare.hand.keypoints.check_hand_geometry`.
+            HandednessError: keypoints of the other hand and ``mirror=False``, or keypoints whose geometry is
+                the other side's (``GeometricHandednessError``).
 
         """
         return self._retarget(self._prepare(keypoints))

@@ -166,6 +166,8 @@ class HandRetargeter(Retargeter):
         projected to a pinch, by design, and is then not reached exactly.
         """
         human = _human_model_keypoints().copy()
+        if self.side == "left":  # the model is a right hand: its mirror image is a left hand's geometry
+            human[:, 1] *= -1.0
         P = self.solver.points(self.robot.check_q(q))
         frames = self.terms.frames
         back = self.R.T / self.scaling

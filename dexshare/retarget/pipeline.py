@@ -14,6 +14,11 @@ Per frame (a :class:`~dexshare.hand.estimator.HandFrame` from any estimator):
 
 Before the first hand there is nothing to hold: the step reports the retargeter's start pose (neutral or home)
 with ``detected=False`` and ``info["no_hand_yet"] = True``.
+
+Keypoints that are not a hand (all at one point, e.g. all zeros, or a collinear palm:
+:func:`~dexshare.hand.keypoints.degenerate_keypoints`) are never retargeted: the frame is handled as one without
+a hand and flagged ``info["degenerate"] = True``. Keypoints in the wrong units or whose geometry contradicts
+their side raise (:meth:`Retargeter.retarget <dexshare.retarget.base.Retargeter.retarget>`).
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ import numpy as np
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
 from dexshare.hand.estimator import HandFrame
 from dexshare.hand.filters import LowPassFilter, OneEuroFilter, TrackingGuard
-from dexshare.hand.keypoints import HandKeypoints
+from dexshare.hand.keypoints import HandKeypoints, degenerate_keypoints
 from dexshare.retarget.base import Retargeter
 
 FILTERS = ("one_euro", "low_pass", "none")
@@ -132,11 +137,20 @@ class RetargetPipeline:
         return t
 
     def step(self, frame: HandFrame) -> PipelineStep:
-        """Run one frame; see the module docstring."""
+        """Run one frame; see the module docstring.
+
+        Raises:
+            KeypointScaleError: the frame's keypoints are not a hand's size in metres.
+            GeometricHandednessError: the frame's keypoints are the other side's hand.
+
+        """
         info: dict[str, Any] = dict(frame.info)
         t = self._filter_time(float(frame.timestamp))
         rt = self.retargeter
-        if frame.keypoints is None:
+        degenerate = frame.keypoints is not None and degenerate_keypoints(frame.keypoints.positions)
+        if degenerate:
+            info["degenerate"] = True
+        if frame.keypoints is None or degenerate:
             held, ginfo = self.guard.update(None)
             info.update(ginfo)
             for f in (self.kp_filter, self.q_filter):
