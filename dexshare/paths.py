@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from dexshare.errors import MissingDependencyError
+from dexshare.errors import MissingDependencyError, OutputNotWritableError
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -53,3 +53,44 @@ def example_robot_data_share() -> Path:
     raise MissingDependencyError(
         "example-robot-data", "pip install example-robot-data (it ships the Allegro and Panda URDFs dexshare uses)"
     )
+
+
+def _probe_folder(folder: Path, target: Path, what: str) -> None:
+    """Create and remove a temporary file in ``folder``: the one test of writability that holds for root too."""
+    import tempfile
+
+    try:
+        fd, name = tempfile.mkstemp(prefix=".dexshare-probe-", dir=folder)
+    except OSError as exc:
+        raise OutputNotWritableError(str(target), f"cannot create files in {folder} ({exc.strerror})", what=what) from None
+    os.close(fd)
+    os.unlink(name)
+
+
+def check_output_writable(path: str | os.PathLike[str], *, what: str = "output", folder: bool = False) -> Path:
+    """``path`` as a :class:`Path` if an output can be written there; call it before any work starts.
+
+    The nearest existing folder on the way to ``path`` must take a new file (files are written next to their
+    target and renamed into place, so that folder is where writing happens); a ``folder=True`` output that
+    exists must be a folder and take a new file too. Nothing is created or left behind.
+
+    Raises:
+        OutputNotWritableError: ``path`` exists and is of the other kind (a folder for a file output, or a file
+            for a folder output), a parent is a file, or a folder on the way refuses a new file (read-only,
+            no permission).
+
+    """
+    target = Path(path).expanduser()
+    if folder and target.exists() and not target.is_dir():
+        raise OutputNotWritableError(str(target), "it exists and is not a folder", what=what)
+    if not folder and target.is_dir():
+        raise OutputNotWritableError(str(target), "it is a folder, not a file", what=what)
+    parent = target.absolute().parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise OutputNotWritableError(str(target), f"{parent} is a file, not a folder", what=what)
+    _probe_folder(parent, target, what)
+    if folder and target.is_dir():
+        _probe_folder(target, target, what)
+    return target

@@ -13,8 +13,11 @@ One Parquet row per frame (row groups of ``--batch`` rows, written as they fill,
 | ``error`` | float64 | mean per-target retargeting error [m]; null without a hand |
 | ``action`` | list<float64> | the action of README "Conventions" |
 | ``tracking_lost`` | bool | the command is held (no hand) |
+| ``degenerate`` | bool | the frame's keypoints are no hand (e.g. all zeros): not retargeted, the command held |
 
-The file's schema metadata holds the robot, method, joint names and source. The file is written as
+The file's schema metadata holds the robot, method, joint names and source. The arguments and the output's
+folder are checked before anything is read or computed (a negative ``--max-frames``, a read-only output
+folder raise a named error). The file is written as
 ``OUT.partial`` and renamed at the end (also after Ctrl-C on a camera, with the frames so far); an error
 (an unreadable frame, a truncated video) removes it and is reported.
 """
@@ -22,6 +25,7 @@ The file's schema metadata holds the robot, method, joint names and source. The 
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -30,10 +34,21 @@ import click
 import numpy as np
 
 from dexshare.cli._util import dexshare_errors, print_json
+from dexshare.paths import check_output_writable
 
 
 def _columns() -> dict[str, list[Any]]:
-    return {k: [] for k in ("frame", "timestamp", "detected", "q", "keypoints", "error", "action", "tracking_lost")}
+    return {k: [] for k in (
+            "frame",
+            "timestamp",
+            "detected",
+            "q",
+            "keypoints",
+            "error",
+            "action",
+            "tracking_lost",
+            "degenerate",
+        )}
 
 
 def _schema(metadata: dict[str, str]) -> Any:
@@ -49,6 +64,7 @@ def _schema(metadata: dict[str, str]) -> Any:
             ("error", pa.float64()),
             ("action", pa.list_(pa.float64())),
             ("tracking_lost", pa.bool_()),
+            ("degenerate", pa.bool_()),
         ],
         metadata=metadata,
     )
@@ -64,8 +80,13 @@ def open_frames(
         from dexshare.errors import VideoSourceError
 
         if not Path(input_).is_file():
+            from dexshare.hand.mediapipe_estimator import special_file_kind
+
+            kind = special_file_kind(input_)
             raise VideoSourceError(
-                input_, "no such .npy file; valid inputs: a video, a camera index, a folder, an .npy"
+                input_,
+                (f"is {kind}, not a regular .npy file" if kind else "no such .npy file")
+                + "; valid inputs: a video, a camera index, a folder, an .npy",
             )
         try:
             arr = np.load(input_, mmap_mode="r")
@@ -147,7 +168,7 @@ def retarget(
 ) -> None:
     """Retarget INPUT (a video file, a camera index, a folder of images, or an (N, 21, 3) .npy) to robot joints.
 
-    Streams one Parquet row per frame: frame, timestamp, detected, q, keypoints, error, action, tracking_lost.
+    Streams one Parquet row per frame: frame, timestamp, detected, q, keypoints, error, action, tracking_lost, degenerate.
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -159,12 +180,16 @@ def retarget(
 
     if batch < 1:
         raise InvalidFieldError("batch", batch, "an integer >= 1")
+    if max_frames is not None and max_frames < 0:
+        raise InvalidFieldError("max-frames", max_frames, "an integer >= 0 (frames from the start of INPUT)")
+    if not (math.isfinite(fps) and fps > 0):
+        raise InvalidFieldError("fps", fps, "a positive frame rate [Hz]")
+    out_path = check_output_writable(out, what="retarget output")
     rt = load_retargeter(robot_name, method, mirror=mirror)
     pipe = RetargetPipeline(rt, PipelineConfig(keypoint_filter=kp_filter))
     frames, estimator, total = open_frames(
         input_, side=side, fps=fps, model=model, mirrored_input=mirrored_input, max_frames=max_frames
     )
-    out_path = Path(out)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     partial = out_path.with_name(out_path.name + ".partial")
     meta = {
@@ -176,7 +201,7 @@ def retarget(
     }
     schema = _schema(meta)
     cols = _columns()
-    n = detected = 0
+    n = detected = degenerate = 0
     interrupted = False
 
     def flush(writer: Any) -> None:
@@ -198,6 +223,8 @@ def retarget(
                     cols["error"].append(step.error)
                     cols["action"].append(step.action.tolist())
                     cols["tracking_lost"].append(bool(step.info.get("tracking_lost", False)))
+                    cols["degenerate"].append(bool(step.info.get("degenerate", False)))
+                    degenerate += bool(step.info.get("degenerate", False))
                     n += 1
                     detected += step.detected
                     bar.update(1)
@@ -222,12 +249,16 @@ def retarget(
         "frames": n,
         "detected": detected,
         "detected_ratio": detected / n if n else 0.0,
+        "degenerate": degenerate,
         "interrupted": interrupted,
     }
     if as_json:
         print_json(summary)
     else:
-        click.echo(f"{n} frames ({detected} with a hand) -> {out_path}" + (" (interrupted)" if interrupted else ""))
+        flagged = f", {degenerate} degenerate (held, not retargeted)" if degenerate else ""
+        click.echo(
+            f"{n} frames ({detected} with a hand{flagged}) -> {out_path}" + (" (interrupted)" if interrupted else "")
+        )
 
 
 # -------------------------------------------------------------------------------------------------- models
