@@ -14,6 +14,7 @@ dataset (the demonstrations are small); only the batch is split.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import time
 from abc import ABC, abstractmethod
@@ -27,6 +28,7 @@ from dexshare.agents._arrays import RngLike, as_generator, as_states, training_a
 from dexshare.agents.normalizer import MinMaxNormalizer
 from dexshare.config import from_mapping, to_dict
 from dexshare.errors import (
+    CheckpointCorruptError,
     CheckpointError,
     CheckpointMismatchError,
     ConfigError,
@@ -43,7 +45,7 @@ if TYPE_CHECKING:
     import torch
 
 FORMAT = "dexshare.agent"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 CONFIG_FILE = "config.json"
 WEIGHTS_FILE = "model.safetensors"
 
@@ -425,16 +427,30 @@ class Agent(ABC):
         return out
 
     def save(self, directory: str | Path) -> Path:
-        """Write ``config.json`` (kind, config, dims) and ``model.safetensors`` (weights, EMA, normalisers).
+        """Write ``config.json`` (kind, config, dims, the weights' SHA-256) and ``model.safetensors`` atomically.
 
         No pickle: the checkpoint loads without executing code. The optimiser state is not saved
         (:meth:`finetune` starts a new optimiser each call).
+
+        The checkpoint is built in a temporary folder beside ``directory`` (``.<name>.tmp-*``): the weights,
+        then ``config.json`` recording their SHA-256, each fsynced; the folder is then put in place with one
+        rename (an atomic exchange with the previous checkpoint where Linux offers ``renameat2``; elsewhere
+        the previous folder is renamed aside first) and the previous checkpoint removed. A reader, or a process
+        killed at any point, therefore sees the previous checkpoint, the new one, or (only on that fallback,
+        between its two renames) none, never the config of one save with the weights of another. Temporary
+        folders left by a killed save are removed by the next save of the same checkpoint (one saver per
+        checkpoint at a time).
+
+        Raises:
+            NotFittedError: the agent was never fitted or loaded.
+            CheckpointError, OutputNotWritableError: see :func:`check_checkpoint_target`.
+
         """
-        from safetensors.torch import save_file
+        from safetensors.torch import save as save_bytes
 
         self._require_fitted("save")
-        path = Path(directory)
-        path.mkdir(parents=True, exist_ok=True)
+        path = check_checkpoint_target(directory)
+        data = save_bytes(self._tensors(), metadata={"format": FORMAT, "kind": self.kind})
         meta = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
@@ -444,32 +460,61 @@ class Agent(ABC):
             "action_dim": self.action_dim,
             "rounds": self.rounds,
             "steps_trained": self.steps_trained,
+            "weights_sha256": hashlib.sha256(data).hexdigest(),
         }
-        (path / CONFIG_FILE).write_text(json.dumps(meta, indent=2) + "\n")
-        save_file(self._tensors(), str(path / WEIGHTS_FILE), metadata={"format": FORMAT, "kind": self.kind})
+        from dexshare.agents._checkpoint import write_checkpoint_folder
+
+        write_checkpoint_folder(
+            path, {WEIGHTS_FILE: data, CONFIG_FILE: (json.dumps(meta, indent=2) + "\n").encode()}
+        )
         return path
 
     @classmethod
     def load(cls, directory: str | Path, *, expected_config: TrainConfig | None = None) -> Agent:
         """Load a checkpoint written by :meth:`save`; ``Agent.load`` dispatches on the stored kind.
 
+        Both files are read from the same folder (opened once, so a concurrent save cannot swap it between the
+        two reads); the weights must have the SHA-256 that ``config.json`` records (checkpoints of format
+        version 1 record none and are loaded without that check) and finite values only.
+
         Raises:
-            CheckpointError: the folder or a file is missing or unreadable.
+            CheckpointError: the folder or a file is missing or unreadable, or ``directory`` is a file.
+            CheckpointCorruptError: the weights are not those ``config.json`` was saved with (files of two
+                different saves), or hold NaN or infinite values.
             CheckpointMismatchError: the stored kind is not ``cls``'s, the stored config does not parse, differs
                 from ``expected_config``, or the tensors do not match the shapes the config implies.
 
         """
-        from safetensors.torch import load_file
+        import torch
+        from safetensors.torch import load as load_bytes
+
+        from dexshare.agents._checkpoint import read_checkpoint_files
 
         path = Path(directory)
+        config_bytes, weights_bytes = read_checkpoint_files(path, CONFIG_FILE, WEIGHTS_FILE)
         try:
-            meta = json.loads((path / CONFIG_FILE).read_text())
-        except FileNotFoundError:
-            raise CheckpointError(f"no {CONFIG_FILE} (is this a dexshare agent checkpoint?)", path=str(path)) from None
-        except json.JSONDecodeError as exc:
+            meta = json.loads(config_bytes)
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise CheckpointError(f"{CONFIG_FILE} is not valid JSON: {exc}", path=str(path)) from None
         if not isinstance(meta, dict) or meta.get("format") != FORMAT:
             raise CheckpointError(f"{CONFIG_FILE} is not a {FORMAT} checkpoint", path=str(path))
+        version = meta.get("format_version")
+        if version not in (1, FORMAT_VERSION):
+            raise CheckpointError(
+                f"{CONFIG_FILE} has format_version {version!r}; valid: 1, {FORMAT_VERSION}", path=str(path)
+            )
+        if weights_bytes is None:
+            raise CheckpointError(f"no {WEIGHTS_FILE}", path=str(path))
+        if version != 1:
+            recorded = meta.get("weights_sha256")
+            actual = hashlib.sha256(weights_bytes).hexdigest()
+            if recorded != actual:
+                raise CheckpointCorruptError(
+                    f"{WEIGHTS_FILE} has sha256 {actual[:16]}..., but {CONFIG_FILE} was saved with weights "
+                    f"{str(recorded)[:16]}...: the two files come from different saves; valid: a checkpoint "
+                    "written whole by Agent.save",
+                    path=str(path),
+                )
         import dexshare.agents  # noqa: F401  (registers every agent kind)
 
         kind = meta.get("kind")
@@ -498,11 +543,18 @@ class Agent(ABC):
                 raise CheckpointMismatchError(f"{key} = {v!r} in {CONFIG_FILE}; expected an integer >= 1")
         agent.state_dim, agent.action_dim = meta["state_dim"], meta["action_dim"]
         try:
-            tensors = load_file(str(path / WEIGHTS_FILE))
-        except FileNotFoundError:
-            raise CheckpointError(f"no {WEIGHTS_FILE}", path=str(path)) from None
+            tensors = load_bytes(weights_bytes)
         except Exception as exc:  # safetensors raises its own error types on a corrupt file
             raise CheckpointError(f"{WEIGHTS_FILE} is unreadable: {exc}", path=str(path)) from None
+        bad = {k: int((~torch.isfinite(v)).sum()) for k, v in tensors.items() if v.is_floating_point()}
+        bad = {k: n for k, n in bad.items() if n}
+        if bad:
+            listed = ", ".join(f"{k} ({n})" for k, n in sorted(bad.items())[:6])
+            raise CheckpointCorruptError(
+                f"{WEIGHTS_FILE} holds non-finite values (NaN or inf) in {len(bad)} tensor(s): {listed}; valid: "
+                "finite weights only (a diverged training run saves such weights)",
+                path=str(path),
+            )
         net = agent._build_net()
         expected = {f"net.{k}": tuple(v.shape) for k, v in net.state_dict().items()}
         if config.ema_decay > 0:
@@ -533,6 +585,32 @@ class Agent(ABC):
         agent.steps_trained = int(meta.get("steps_trained", 0))
         agent.version += 1
         return agent
+
+
+def check_checkpoint_target(directory: str | Path) -> Path:
+    """``directory`` as a :class:`Path` if :meth:`Agent.save` can write a checkpoint there (call it before training).
+
+    Raises:
+        CheckpointError: ``directory`` is a file, or a folder holding files other than a checkpoint's (a save
+            replaces the whole folder, so they would be lost; they are left alone).
+        OutputNotWritableError: the folder, or the one it is created in, does not take new files.
+
+    """
+    from dexshare.paths import check_output_writable
+
+    path = Path(directory)
+    if path.exists() and not path.is_dir():
+        raise CheckpointError("is a file; valid: a folder path for the checkpoint", path=str(path))
+    if path.is_dir():
+        other = sorted(p.name for p in path.iterdir() if p.name not in (CONFIG_FILE, WEIGHTS_FILE))
+        if other:
+            raise CheckpointError(
+                f"holds files that are not a checkpoint's ({', '.join(other[:5])}); refusing to replace it; "
+                f"valid: a new or empty folder, or a checkpoint ({CONFIG_FILE} + {WEIGHTS_FILE})",
+                path=str(path),
+            )
+    check_output_writable(path, what="checkpoint folder", folder=True)
+    return path
 
 
 def load_agent(directory: str | Path) -> Agent:

@@ -152,11 +152,19 @@ def collect(
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @dexshare_errors
 def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, as_json: bool) -> None:
-    """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint."""
+    """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint.
+
+    --steps and --out (writable, not a file, no foreign files) are checked before any data is read.
+    """
     from dexshare.agents import AGENTS, load_agent
+    from dexshare.agents.base import check_checkpoint_target
+    from dexshare.errors import InvalidFieldError
     from dexshare.learn.dataset import DexshareDataset
     from dexshare.learn.loop import valid_training_data
 
+    if steps < 0:
+        raise InvalidFieldError("steps", steps, "an integer >= 0 (0: the agent's default)")
+    check_checkpoint_target(out)  # before any training: a read-only or occupied --out fails now
     single_core()
     ds = DexshareDataset(dataset)
     s, a, ends, valid = valid_training_data(ds)

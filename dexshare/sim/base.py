@@ -9,6 +9,7 @@ A task is built by :func:`dexshare.sim.make`; ``reset(seed) -> (obs, info)`` and
 from __future__ import annotations
 
 import abc
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -147,6 +148,23 @@ class Task(abc.ABC):
 
     spec: TaskSpec
     config: TaskConfig
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Wrap every subclass's ``reset``: a seed other than ``None`` or an integer >= 0 raises ``InvalidSeedError``."""
+        super().__init_subclass__(**kwargs)
+        reset = cls.__dict__.get("reset")
+        if reset is None or getattr(reset, "__isabstractmethod__", False):
+            return
+
+        @functools.wraps(reset)
+        def checked_reset(self: Task, seed: int | None = None, *args: Any, **kw: Any) -> Any:
+            if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+                from dexshare.errors import InvalidSeedError
+
+                raise InvalidSeedError(seed, task=getattr(getattr(self, "spec", None), "name", ""))
+            return reset(self, seed, *args, **kw)
+
+        cls.reset = checked_reset  # type: ignore[method-assign]
 
     @property
     def name(self) -> str:
