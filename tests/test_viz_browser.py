@@ -3,10 +3,6 @@ pixels must show a white hand (left) and a cyan hand (right)."""
 
 from __future__ import annotations
 
-import os
-import shutil
-import subprocess
-
 import pytest
 from click.testing import CliRunner
 
@@ -20,15 +16,10 @@ MIN_HAND_PIXELS = 2000  # a hand at 1280x720 covers ~15-20k pixels; its absence 
 
 @pytest.fixture(scope="module")
 def chromium() -> str:
+    """The headless Chromium to render with; tests never install it (``.ci/run`` does)."""
     exe = find_chromium()
-    if exe is None and os.geteuid() == 0 and shutil.which("apt-get"):
-        env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
-        subprocess.run(["apt-get", "update", "-qq"], env=env, capture_output=True, timeout=600, check=False)
-        subprocess.run(["apt-get", "install", "-y", "-qq", "chromium"], env=env, capture_output=True, timeout=900,
-                       check=False)  # fmt: skip
-        exe = find_chromium()
     if exe is None:
-        pytest.skip("headless Chromium is not installed and cannot be installed here (apt-get install chromium)")
+        pytest.skip("needs headless Chromium (not found on PATH); install it, e.g. apt-get install chromium, as .ci/run does")
     return exe
 
 

@@ -4,6 +4,12 @@ meshcat 0.3.2's ``ZMQWebSocketBridge`` binds its ZeroMQ socket to the host it is
 starts its web server with ``tornado.web.Application.listen(port)``, which listens on every interface. The bridge
 here is the same meshcat server with the web server's listening address fixed to 127.0.0.1, run as a subprocess
 (``python -m dexshare.viz.server``) exactly as meshcat runs its own.
+
+**The server dies with its parent.** The parent keeps the write end of a pipe whose read end the server
+watches (``--parent-fd``); the kernel closes it when the parent exits in any way (``close()``, an exception,
+SIGTERM, SIGKILL), the server reads end-of-file, removes its log file and exits. So no server is left
+listening on 127.0.0.1 and no ``dexshare-meshcat-*.log`` is left in the temp folder; :meth:`MeshcatServer.close`
+removes the log too.
 """
 
 from __future__ import annotations
@@ -63,14 +69,34 @@ class MeshcatServer:
         self._log = tempfile.NamedTemporaryFile(prefix="dexshare-meshcat-", suffix=".log", delete=False)
         self.log_path = Path(self._log.name)
         env = dict(os.environ)
-        self.process = subprocess.Popen(
-            [sys.executable, "-u", "-m", "dexshare.viz.server"],
-            stdout=subprocess.PIPE,
-            stderr=self._log,
-            stdin=subprocess.DEVNULL,
-            env=env,
-            start_new_session=True,
-        )
+        # The server exits when this pipe's write end closes: only this process holds it (not inheritable).
+        watch_r, self._lifeline = os.pipe()
+        try:
+            self.process = subprocess.Popen(
+                [
+                    sys.executable,
+                    "-u",
+                    "-m",
+                    "dexshare.viz.server",
+                    "--parent-fd",
+                    str(watch_r),
+                    "--log",
+                    str(self.log_path),
+                ],
+                stdout=subprocess.PIPE,
+                stderr=self._log,
+                stdin=subprocess.DEVNULL,
+                env=env,
+                start_new_session=True,
+                pass_fds=(watch_r,),
+            )
+        except BaseException:
+            os.close(self._lifeline)
+            self._log.close()
+            self.log_path.unlink(missing_ok=True)
+            raise
+        finally:
+            os.close(watch_r)
         atexit.register(self.close)
         urls: dict[str, str] = {}
         deadline = time.monotonic() + timeout
@@ -82,8 +108,9 @@ class MeshcatServer:
             remaining = deadline - time.monotonic()
             if self.process.poll() is not None or remaining <= 0:
                 why = "exited" if self.process.poll() is not None else f"gave no address within {timeout:.0f} s"
+                tail = self._log_tail()
                 self.close()
-                raise ViewerServerError(f"the meshcat server {why}; its log: {self._log_tail()}")
+                raise ViewerServerError(f"the meshcat server {why}; its log: {tail}")
             ready, _, _ = select.select([stdout], [], [], min(remaining, 0.5))
             if ready:  # raw reads: a buffered readline would hide the second line from select()
                 buffer += os.read(stdout.fileno(), 4096)
@@ -112,7 +139,10 @@ class MeshcatServer:
         return self.process.poll() is None
 
     def close(self) -> None:
-        """Stop the server process (idempotent)."""
+        """Stop the server process and remove its log file (idempotent)."""
+        if self._lifeline >= 0:
+            os.close(self._lifeline)
+            self._lifeline = -1
         if self.process.poll() is None:
             self.process.terminate()
             try:
@@ -123,6 +153,7 @@ class MeshcatServer:
         if self.process.stdout is not None:
             self.process.stdout.close()
         self._log.close()
+        self.log_path.unlink(missing_ok=True)
 
     def __enter__(self) -> MeshcatServer:
         return self
@@ -134,8 +165,42 @@ class MeshcatServer:
         return f"MeshcatServer(web_url={self.web_url!r}, zmq_url={self.zmq_url!r}, running={self.running})"
 
 
-def main() -> None:
-    """Run the loopback meshcat server; print ``zmq_url=...`` and ``web_url=...`` on stdout, then serve."""
+def _exit_with_parent(parent_fd: int, log: Path | None) -> None:
+    """Exit (removing ``log``) when the parent's end of the pipe ``parent_fd`` closes, or on SIGTERM."""
+    import signal
+    import threading
+
+    def leave(*_: object) -> None:
+        if log is not None:
+            log.unlink(missing_ok=True)
+        os._exit(0)
+
+    def watch() -> None:
+        try:
+            while os.read(parent_fd, 64):
+                pass
+        except OSError:
+            pass
+        leave()
+
+    signal.signal(signal.SIGTERM, leave)
+    threading.Thread(target=watch, name="dexshare-parent-watch", daemon=True).start()
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the loopback meshcat server; print ``zmq_url=...`` and ``web_url=...`` on stdout, then serve.
+
+    ``--parent-fd N``: exit when that pipe reaches end-of-file (the parent died); ``--log PATH``: the log
+    file to remove on exit.
+    """
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m dexshare.viz.server")
+    parser.add_argument("--parent-fd", type=int, default=None)
+    parser.add_argument("--log", type=Path, default=None)
+    args = parser.parse_args(argv)
+    if args.parent_fd is not None:
+        _exit_with_parent(args.parent_fd, args.log)
     bridge = _loopback_bridge()
     sys.stdout.write(f"zmq_url={bridge.zmq_url}\nweb_url={bridge.web_url}\n")
     sys.stdout.flush()
