@@ -329,3 +329,101 @@ def test_cli_camera_that_does_not_open_writes_nothing(hand_model_file, tmp_path)
                                        "--no-stdin", "--out", str(out)])  # fmt: skip
     assert result.exit_code != 0 and "VideoSourceError" in result.output and "camera 9" in result.output
     assert not out.exists()
+
+
+# ---------------------------------------------------------------------------------------- stateful agent, Ctrl-C
+@pytest.fixture(scope="module")
+def two_state_agent():
+    """A real 2-state DiffusionAgent (the loop's default history) fitted briefly on scripted-expert rollouts."""
+    from dexshare.agents import DiffusionAgent, DiffusionConfig
+    from dexshare.teleop.quick_agent import expert_demos
+
+    task = make_teleop_task("hand_pick_place", 30, horizon=60)
+    s, a, ends, _ = expert_demos(task, episodes=1, seed=0)
+    agent = DiffusionAgent(DiffusionConfig(obs_horizon=2, hidden=32, steps=20, warmup_steps=5, batch_size=32))
+    agent.fit(s, a, ends)
+    return agent
+
+
+def test_stateful_agent_sees_every_state_across_a_dropout(human_keypoints_file, two_state_agent):
+    """Lost frames skip the blend's effect, not the agent's history: it stays the consecutive states."""
+    task = make_teleop_task("hand_pick_place", 30)
+    session = TeleopSession(
+        _frames_with_gaps(human_keypoints_file, n=12, lost=range(4, 7)), "allegro_right", task,
+        DiffusionBlender(two_state_agent), LiveRatio(0.5, agent_available=True), two_state_agent,
+    )  # fmt: skip
+    obs = session.reset()
+    inputs = []
+    for frame in _frames_with_gaps(human_keypoints_file, n=12, lost=range(4, 7)):
+        inputs.append(obs)
+        step = session.step(frame)
+        history = two_state_agent.history
+        assert history is not None
+        expected = np.stack([inputs[-2] if len(inputs) > 1 else inputs[-1], inputs[-1]])
+        np.testing.assert_array_equal(history, expected, err_msg=f"frame {frame.index} (held={step.held})")
+        obs = step.obs
+    assert sum(1 for f in range(12) if f in range(4, 7)) == 3
+
+
+def _interrupting(frames, at, times=1):
+    """The frames, sending this process SIGINT (a real Ctrl-C) ``times`` times when frame ``at`` is produced."""
+    import os
+    import signal
+
+    for f in frames:
+        if f.index == at:
+            for _ in range(times):
+                os.kill(os.getpid(), signal.SIGINT)
+        yield f
+
+
+@pytest.mark.parametrize("times", [1, 2])
+def test_ctrl_c_commits_the_episode_as_unsuccessful_or_drops_it(human_keypoints_file, tmp_path, times):
+    task = make_teleop_task("hand_pick_place", 30)
+    feats = teleop_features(task)
+    with DatasetWriter(tmp_path / "ds", fps=30, features=feats, robot_type="allegro_right") as w:
+        first = TeleopSession(
+            keypoint_frames(np.load(human_keypoints_file)[:5], fps=30.0), "allegro_right", task,
+            IdentityBlender(task.action_size), LiveRatio(0.0), recorder=w,
+            config=TeleopConfig(end_on_success=False),
+        ).run()  # fmt: skip
+        assert first.episode is not None and first.stopped_by == "source"
+        frames = keypoint_frames(np.load(human_keypoints_file)[:40], fps=30.0)
+        session = TeleopSession(
+            _interrupting(frames, at=8, times=times), "allegro_right", task, IdentityBlender(task.action_size),
+            LiveRatio(0.0), recorder=w, config=TeleopConfig(end_on_success=False),
+        )  # fmt: skip
+        result = session.run()
+    assert result.stopped_by == "interrupt" and result.frames < 40
+    ds = DexshareDataset(tmp_path / "ds")
+    if times == 1:  # ends after the current frame, committed as unsuccessful
+        assert result.episode is not None and not result.success and ds.num_episodes == 2
+        assert ds.episodes[1].success is False and ds.episodes[1].extra["interrupted"] is True
+        assert ds.episodes[1].length == result.frames
+    else:  # a second Ctrl-C: dropped, and said so; the committed episode is kept
+        assert result.episode is None and result.info["dropped_frames"] == result.frames
+        assert ds.num_episodes == 1 and ds.episodes[0].length == 5
+
+
+def test_cli_teleop_ctrl_c_commits_the_episode(hand_video_file, hand_model_file, tmp_path):
+    """A real SIGINT to a real ``dexshare teleop`` process: the episode is committed as unsuccessful."""
+    import signal
+
+    out = tmp_path / "ds"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dexshare.cli", "teleop", "--source", str(hand_video_file), "--model",
+         str(hand_model_file), "--no-viewer", "--no-stdin", "--status-every", "5", "--out", str(out), "--json"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+    )  # fmt: skip
+    assert proc.stderr is not None
+    for line in proc.stderr:  # wait until frames are flowing
+        if line.startswith("[teleop] frame 10 "):
+            break
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr
+    row = json.loads(stdout.strip().splitlines()[-1])
+    assert row["stopped_by"] == "interrupt" and row["success"] is False and "committed as unsuccessful" in stderr
+    ds = DexshareDataset(out)
+    assert ds.num_episodes == 1 and ds.episodes[0].extra["interrupted"] is True
+    assert ds.episodes[0].length == row["frames"] < 621

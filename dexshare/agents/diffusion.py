@@ -197,6 +197,11 @@ class DiffusionAgent(Agent):
             self._history = np.concatenate([self._history[1:], arr[None, :]], axis=0)
         return self._history.copy()
 
+    @property
+    def history(self) -> np.ndarray | None:
+        """A copy of the (T, S) state history kept by :meth:`observe` (oldest first); ``None`` before the first state."""
+        return None if self._history is None else self._history.copy()
+
     def reset(self) -> None:
         """Forget the state history kept by :meth:`observe` (call at the start of every episode)."""
         self._history = None

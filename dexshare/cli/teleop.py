@@ -138,6 +138,7 @@ def teleop(
 
     Change γ while it runs by typing on stdin, one command per line: a number in [0, 1], '+' / '-' (0.1
     steps), 'auto' (adaptive), 'h' (γ = 0, the human alone), 'q' (stop and record the episode).
+    Ctrl-C also stops and records the episode, as unsuccessful; a second Ctrl-C drops it (and says so).
     """
     from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
     from dexshare.learn import DatasetWriter
@@ -204,9 +205,19 @@ def teleop(
         "viewer": view is not None,
         **{k: v for k, v in result.info.items() if k.startswith("view_")},
     }
+    if result.stopped_by == "interrupt":
+        dropped = result.info.get("dropped_frames", 0)
+        row["dropped_frames"] = dropped
+        click.echo(
+            f"[teleop] interrupted (Ctrl-C): the episode's {dropped} frames were dropped; {out} holds only "
+            "the episodes committed before"
+            if dropped or result.episode is None
+            else f"[teleop] interrupted (Ctrl-C): episode {result.episode.index} committed as unsuccessful",
+            err=True,
+        )
     if as_json:
         print_json(row)
-    else:
+    elif result.episode is not None:
         click.echo(
             f"recorded episode {row['episode']} to {out}: {result.frames} frames ({result.detected} with a hand, "
             f"{result.held_frames} held), success={result.success}, stopped by {result.stopped_by}, "

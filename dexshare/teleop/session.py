@@ -16,6 +16,16 @@ consulted (γ_eff = 0 for the frame), so nothing moves the robot while the opera
 hand the held command is the task's own (its reset fingers). Such frames are recorded with
 ``observation.hand_keypoints`` = NaN and ``teleop.tracking_lost`` = 1, and counted in the episode's ``extra``.
 
+An agent that keeps a state history (``agent.stateful``: a DiffusionAgent with ``obs_horizon`` > 1, BC-RNN)
+is still fed every control step's state on those frames, by a blend at γ = 0 whose result (a_h exactly) is
+discarded: its history stays the episode's consecutive states, as in the simulated loop, instead of skipping
+the frames without a hand.
+
+**Ctrl-C.** A first SIGINT (Ctrl-C) during :meth:`TeleopSession.run` ends the episode after the current frame
+and commits it as unsuccessful (``stopped_by = "interrupt"``, ``extra["interrupted"] = True``); a second one
+interrupts at once and the episode being recorded is dropped (``TeleopResult.info["dropped_frames"]`` says how
+many frames). Committed episodes are never lost.
+
 **Clipping.** The task clips out-of-bound actions (README "Simulated tasks"); a clipped frame is recorded with
 ``teleop.clipped`` = 1 and the parts are counted in the episode's ``extra["clipped"]``: the recorded ``action``
 is the one sent, before the task's clipping.
@@ -157,7 +167,7 @@ class TeleopResult:
         held_frames: frames executed as the held command (no hand).
         success: the task's success at the last frame.
         stopped_by: ``source`` (it ended), ``success``, ``max_frames``, ``command`` (``q`` / :meth:`stop`),
-            ``horizon`` (the task's horizon).
+            ``horizon`` (the task's horizon), ``interrupt`` (Ctrl-C: the episode is unsuccessful, or dropped).
         episode: the committed dataset episode, or ``None`` without a recorder.
         wall_s: wall time of the loop [s].
         loop_hz: frames per second of wall time.
@@ -346,6 +356,8 @@ class TeleopSession:
         info: dict[str, Any] = {k: st.info[k] for k in ("tracking_lost", "lost_frames", "reacquiring") if k in st.info}
         if held:
             a_s, g_eff = a_h.copy(), 0.0
+            if getattr(getattr(self.blender, "agent", None), "stateful", False):
+                self.blender.blend(a_h, obs, 0.0)  # keeps the agent's state history consecutive; a_h unchanged
         else:
             res = self.blender.blend(a_h, obs, g_req)
             a_s = np.asarray(res.action, dtype=float)
@@ -418,10 +430,17 @@ class TeleopSession:
     def run(self, on_step: Callable[[TeleopStep], None] | None = None, *, seed: int | None = None) -> TeleopResult:
         """Reset, then step through the source and commit the episode to the recorder.
 
-        The loop ends with the source, or at success, ``max_frames``, :meth:`stop` or a ``q`` command.
-        ``on_step`` is called after every frame.
+        The loop ends with the source, or at success, ``max_frames``, :meth:`stop`, a ``q`` command or Ctrl-C
+        (see the module docstring). ``on_step`` is called after every frame.
         """
+        with _SoftInterrupt() as interrupt:
+            return self._run(on_step, seed, interrupt)
+
+    def _run(
+        self, on_step: Callable[[TeleopStep], None] | None, seed: int | None, interrupt: _SoftInterrupt
+    ) -> TeleopResult:
         self.reset(seed)
+        dropped = 0
         totals = dict.fromkeys(STAGES, 0.0)
         detected = held = 0
         g_lo, g_hi = math.inf, -math.inf
@@ -434,6 +453,9 @@ class TeleopSession:
         n = 0
         try:
             while True:
+                if interrupt.requested:
+                    stopped_by = "interrupt"
+                    break
                 if self._stop or bool(getattr(self.ratio, "stop_requested", False)):
                     stopped_by = "command"
                     break
@@ -466,6 +488,10 @@ class TeleopSession:
                 if step.info["truncated"]:
                     stopped_by = "horizon"
                     break
+        except KeyboardInterrupt:  # a second Ctrl-C (or no handler outside the main thread): mid-frame
+            stopped_by = "interrupt"
+            if self.recorder is not None:
+                dropped = self.recorder.discard_episode()
         finally:
             close = getattr(frames, "close", None)
             if close is not None:
@@ -486,8 +512,11 @@ class TeleopSession:
             "gamma_commands": [r.command for r in getattr(self.ratio, "history", [])],
             **view_info,
         }
+        if stopped_by == "interrupt":
+            extra["interrupted"] = True
+            success = False  # the operator did not finish: an interrupted episode is not a demonstration
         episode = None
-        if self.recorder is not None and n > 0:
+        if self.recorder is not None and n > 0 and not dropped:
             mode = "human" if g_hi <= 0.0 else "shared"
             episode = self.recorder.end_episode(
                 task=self.task.spec.description, success=success, mode=mode, operator=self.config.operator,
@@ -504,7 +533,8 @@ class TeleopSession:
             loop_hz=n / wall if wall > 0 else 0.0,
             stage_ms={k: 1000.0 * v / max(n, 1) for k, v in totals.items()},
             gamma_range=(g_lo, g_hi) if n else (0.0, 0.0),
-            info={"clipped": clipped, "source": extra["source"], **view_info},
+            info={"clipped": clipped, "source": extra["source"], **view_info}
+            | ({"dropped_frames": dropped} if dropped else {}),
         )
 
     def _close_drawer(self) -> dict[str, int]:
@@ -529,6 +559,35 @@ class TeleopSession:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class _SoftInterrupt:
+    """While active (in the main thread): the first SIGINT sets :attr:`requested`, a second raises KeyboardInterrupt."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: Any = None
+        self._installed = False
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self) -> _SoftInterrupt:
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+            self._installed = True
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._installed:
+            import signal
+
+            signal.signal(signal.SIGINT, self._previous)
 
 
 def _describe(source: Any) -> str:
