@@ -11,7 +11,7 @@ from click.testing import CliRunner
 from dexshare.cli import main
 from dexshare.robot import load_robot
 
-COLUMNS = ["frame", "timestamp", "detected", "q", "keypoints", "error", "action", "tracking_lost"]
+COLUMNS = ["frame", "timestamp", "detected", "q", "keypoints", "error", "action", "tracking_lost", "degenerate"]
 
 
 def test_retarget_npy_streams_row_groups(tmp_path, human_keypoints_file):
