@@ -62,7 +62,8 @@ def _probe_folder(folder: Path, target: Path, what: str) -> None:
     try:
         fd, name = tempfile.mkstemp(prefix=".dexshare-probe-", dir=folder)
     except OSError as exc:
-        raise OutputNotWritableError(str(target), f"cannot create files in {folder} ({exc.strerror})", what=what) from None
+        reason = f"cannot create files in {folder} ({exc.strerror})"
+        raise OutputNotWritableError(str(target), reason, what=what) from None
     os.close(fd)
     os.unlink(name)
 

@@ -3,8 +3,8 @@
 
 A CLI row passes when the command exits with code 1 and prints ``Error: <ErrorClass>: ...`` where
 ``<ErrorClass>`` is the expected class or a subclass of it (or, for a row expecting ``click.UsageError``, when
-click itself rejects the argument: exit code 2 and ``Error: Invalid value``). ``{name}`` in a command line is replaced by
-the path of the bad file ``name`` of the ``bad`` fixture. Inputs are small: no row trains or estimates.
+click itself rejects the argument: exit code 2 and ``Error: Invalid value``). ``{name}`` in a command line is
+replaced by the path of the bad file ``name`` of the ``bad`` fixture. Inputs are small: no row trains or estimates.
 """
 
 from __future__ import annotations

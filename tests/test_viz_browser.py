@@ -19,7 +19,9 @@ def chromium() -> str:
     """The headless Chromium to render with; tests never install it (``.ci/run`` does)."""
     exe = find_chromium()
     if exe is None:
-        pytest.skip("needs headless Chromium (not found on PATH); install it, e.g. apt-get install chromium, as .ci/run does")
+        pytest.skip(
+            "needs headless Chromium (not found on PATH); install it (apt-get install chromium, as .ci/run does)"
+        )
     return exe
 
 

@@ -103,7 +103,8 @@ def test_cli_viz_demo_live_plays_on_a_loopback_server():
     result = CliRunner().invoke(main, ["viz", "demo", "--live", "--frames", "10", "--loops", "1", "--json"])
     assert result.exit_code == 0, result.output
     row = json.loads(result.output.strip().splitlines()[-1])
-    assert row["web_url"].startswith("http://127.0.0.1:") and row["loops"] == 1 and row["achieved_hz"] > 3  # plays; a loaded 2-core machine is slow
+    assert row["web_url"].startswith("http://127.0.0.1:") and row["loops"] == 1
+    assert row["achieved_hz"] > 3  # it plays; a loaded 2-core machine is slow
 
 
 def test_dead_server_is_a_clear_error():

@@ -464,9 +464,7 @@ class Agent(ABC):
         }
         from dexshare.agents._checkpoint import write_checkpoint_folder
 
-        write_checkpoint_folder(
-            path, {WEIGHTS_FILE: data, CONFIG_FILE: (json.dumps(meta, indent=2) + "\n").encode()}
-        )
+        write_checkpoint_folder(path, {WEIGHTS_FILE: data, CONFIG_FILE: (json.dumps(meta, indent=2) + "\n").encode()})
         return path
 
     @classmethod

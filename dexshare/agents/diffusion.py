@@ -199,7 +199,7 @@ class DiffusionAgent(Agent):
 
     @property
     def history(self) -> np.ndarray | None:
-        """A copy of the (T, S) state history kept by :meth:`observe` (oldest first); ``None`` before the first state."""
+        """A copy of the (T, S) state history kept by :meth:`observe` (oldest first); ``None`` before any state."""
         return None if self._history is None else self._history.copy()
 
     def reset(self) -> None:

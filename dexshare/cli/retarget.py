@@ -36,19 +36,11 @@ import numpy as np
 from dexshare.cli._util import dexshare_errors, print_json
 from dexshare.paths import check_output_writable
 
+COLUMNS = ("frame", "timestamp", "detected", "q", "keypoints", "error", "action", "tracking_lost", "degenerate")
+
 
 def _columns() -> dict[str, list[Any]]:
-    return {k: [] for k in (
-            "frame",
-            "timestamp",
-            "detected",
-            "q",
-            "keypoints",
-            "error",
-            "action",
-            "tracking_lost",
-            "degenerate",
-        )}
+    return {k: [] for k in COLUMNS}
 
 
 def _schema(metadata: dict[str, str]) -> Any:
@@ -168,7 +160,8 @@ def retarget(
 ) -> None:
     """Retarget INPUT (a video file, a camera index, a folder of images, or an (N, 21, 3) .npy) to robot joints.
 
-    Streams one Parquet row per frame: frame, timestamp, detected, q, keypoints, error, action, tracking_lost, degenerate.
+    Streams one Parquet row per frame: frame, timestamp, detected, q, keypoints, error, action, tracking_lost,
+    degenerate.
     """
     import pyarrow as pa
     import pyarrow.parquet as pq

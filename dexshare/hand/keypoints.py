@@ -137,8 +137,11 @@ def palm_curl(positions: np.ndarray, side: str) -> float:
 
 
 def degenerate_keypoints(positions: np.ndarray) -> bool:
-    """Whether (21, 3) keypoints [m] are not a hand's: all within :data:`DEGENERATE_SPREAD_M` of the wrist (e.g.
-    all zeros), or with the wrist, index MCP and middle MCP coincident or collinear."""
+    """Whether (21, 3) keypoints [m] are not a hand's (no wrist frame can be fitted to them).
+
+    True when all lie within :data:`DEGENERATE_SPREAD_M` of the wrist (e.g. all zeros), or when the wrist,
+    index MCP and middle MCP coincide or are collinear.
+    """
     p = check_keypoints(positions)
     if float(np.max(np.linalg.norm(p - p[0], axis=1))) < DEGENERATE_SPREAD_M:
         return True

@@ -150,7 +150,7 @@ class Task(abc.ABC):
     config: TaskConfig
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
-        """Wrap every subclass's ``reset``: a seed other than ``None`` or an integer >= 0 raises ``InvalidSeedError``."""
+        """Wrap each subclass's ``reset``: a seed other than ``None`` or an integer >= 0 raises ``InvalidSeedError``."""
         super().__init_subclass__(**kwargs)
         reset = cls.__dict__.get("reset")
         if reset is None or getattr(reset, "__isabstractmethod__", False):
