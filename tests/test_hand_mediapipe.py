@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import http.server
 import threading
+import zipfile
 from pathlib import Path
 
 import cv2
@@ -14,9 +15,10 @@ from click.testing import CliRunner
 from conftest import shared_file
 
 from dexshare.cli import main
-from dexshare.errors import HandModelNotFoundError, ModelDownloadError, VideoSourceError
+from dexshare.errors import HandModelFormatError, HandModelNotFoundError, ModelDownloadError, VideoSourceError
 from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator, geometric_side, read_video
 from dexshare.hand.model_bundle import (
+    BUNDLE_MEMBERS,
     HAND_MODEL_SHA256,
     download_hand_model,
     find_hand_model,
@@ -65,10 +67,11 @@ def test_model_lookup_order(tmp_path, monkeypatch):
         assert place in msg
     cache = tmp_path / "cache" / "hand_landmarker.task"
     cache.parent.mkdir()
-    cache.write_bytes(b"cached")
     env, explicit = tmp_path / "env.task", tmp_path / "explicit.task"
-    env.write_bytes(b"env")
-    explicit.write_bytes(b"explicit")
+    for bundle in (cache, env, explicit):  # the lookup checks the files are .task bundles (zips of the models)
+        with zipfile.ZipFile(bundle, "w") as z:
+            for member in BUNDLE_MEMBERS:
+                z.writestr(member, bundle.name)
     assert find_hand_model() == cache
     monkeypatch.setenv("DEXSHARE_HAND_MODEL", str(env))
     assert find_hand_model() == env
@@ -78,6 +81,10 @@ def test_model_lookup_order(tmp_path, monkeypatch):
         find_hand_model(tmp_path / "typo.task")
     monkeypatch.setenv("DEXSHARE_HAND_MODEL", str(tmp_path / "typo.task"))
     with pytest.raises(HandModelNotFoundError, match="no such file"):
+        find_hand_model()
+    # A file that is found but is not a bundle is named as such (MediaPipe would say "Unable to open zip archive").
+    (tmp_path / "typo.task").write_bytes(b"not a zip")
+    with pytest.raises(HandModelFormatError, match="not a zip archive"):
         find_hand_model()
 
 

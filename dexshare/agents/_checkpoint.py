@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import errno
+import glob
 import os
 import shutil
 import tempfile
@@ -60,7 +61,7 @@ def write_checkpoint_folder(path: Path, files: dict[str, bytes]) -> None:
     parent = path.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
-        for stale in parent.glob(f".{path.name}.tmp-*"):
+        for stale in parent.glob(glob.escape(f".{path.name}.tmp-") + "*"):
             shutil.rmtree(stale, ignore_errors=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=parent))
     except OSError as exc:

@@ -612,5 +612,12 @@ def check_checkpoint_target(directory: str | Path) -> Path:
 
 
 def load_agent(directory: str | Path) -> Agent:
-    """Load any agent checkpoint (dispatches on the kind stored in ``config.json``)."""
+    """Load any agent checkpoint (dispatches on the kind stored in ``config.json``); see :meth:`Agent.load`.
+
+    Raises:
+        CheckpointError: ``directory`` is missing, a file, or not a readable checkpoint folder.
+        CheckpointCorruptError: config and weights of different saves, or non-finite weights.
+        CheckpointMismatchError: the config and the tensors disagree.
+
+    """
     return Agent.load(directory)
