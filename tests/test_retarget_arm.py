@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from dexshare.errors import DegenerateKeypointsError, HandednessError, InvalidKeypointsError
 from dexshare.hand import HandKeypoints
 from dexshare.hand.synthetic import SyntheticHand, pose_q, wrist_pose
 from dexshare.retarget import load_retargeter
@@ -79,7 +80,9 @@ _ARM = {}
     noise=arrays(np.float64, (21, 3), elements=st.floats(-1.0, 1.0)),
     motion=arrays(np.float64, (6,), elements=st.floats(-2.0, 2.0)),
 )
-def test_every_finite_input_gives_arm_joints_within_limits(kind, noise, motion):
+def test_every_finite_input_gives_arm_joints_within_limits_or_a_named_error(kind, noise, motion):
+    """Finite input: in-limit joints, or a named keypoint error for points that are no hand (always for all
+    zeros and collinear points)."""
     arm = _ARM.setdefault("arm", load_retargeter("panda_arm"))
     if kind == "zeros":
         pts = np.zeros((21, 3))
@@ -90,6 +93,15 @@ def test_every_finite_input_gives_arm_joints_within_limits(kind, noise, motion):
     else:
         pts = noise
     T = wrist_pose(motion[:3], motion[3:])
-    res = arm.retarget(HandKeypoints(pts @ T[:3, :3].T + T[:3, 3], frame="camera"))
+    kp = HandKeypoints(pts @ T[:3, :3].T + T[:3, 3], frame="camera")
+    if kind in ("zeros", "collinear"):
+        with pytest.raises(DegenerateKeypointsError):
+            arm.retarget(kp)
+        return
+    try:
+        res = arm.retarget(kp)
+    except (InvalidKeypointsError, HandednessError) as exc:
+        assert kind == "noise", exc
+        return
     assert np.all(np.isfinite(res.q)) and arm.robot.within_limits(res.q, tol=0.0)
     assert np.all(np.isfinite(res.error)) and np.all(np.isfinite(res.action))

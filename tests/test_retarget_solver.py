@@ -7,7 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from dexshare.errors import InvalidFieldError, UnknownChoiceError
+from dexshare.errors import HandednessError, InvalidFieldError, InvalidKeypointsError, UnknownChoiceError
+from dexshare.hand import HandKeypoints
 from dexshare.retarget import SolverConfig, load_retargeter
 from dexshare.retarget.chains import FrameKinematics
 from dexshare.robot import list_robots, load_robot
@@ -151,7 +152,7 @@ def test_numba_kernel_matches_numpy_path(robot, method, human_keypoints_file):
     fast = load_retargeter(robot, method, mirror=True, solver_config=SolverConfig(backend="numba"))
     ref = load_retargeter(robot, method, mirror=True, solver_config=SolverConfig(backend="numpy"))
     assert (fast.solver.backend, ref.solver.backend) == ("numba", "numpy")
-    for k in data:
+    for k in (HandKeypoints(k, side="right") for k in data):  # right-hand data: mirrored for allegro_left
         ref.q, ref.solver._mu = fast.q.copy(), fast.solver._mu.copy()
         ref.pinching[:] = fast.pinching
         a, b = fast.retarget(k), ref.retarget(k)
@@ -179,12 +180,16 @@ _BACKEND_RT: dict = {}
     scale=st.sampled_from([0.0, 1e-6, 0.1, 10.0]),
     noise=arrays(np.float64, (21, 3), elements=st.floats(-1.0, 1.0)),
 )
-def test_any_finite_keypoints_give_joints_within_limits(backend, robot, scale, noise):
+def test_any_finite_keypoints_give_joints_within_limits_or_a_named_error(backend, robot, scale, noise):
     key = (backend, robot)
     if key not in _BACKEND_RT:
         _BACKEND_RT[key] = load_retargeter(robot, "vector", mirror=True, solver_config=SolverConfig(backend=backend))
     rt = _BACKEND_RT[key]
-    res = rt.retarget(noise * scale)
+    try:
+        res = rt.retarget(noise * scale)
+    except (InvalidKeypointsError, HandednessError):  # degenerate, or no hand of the robot's side in metres
+        return
+    assert scale >= 0.1  # all within 1 mm of the wrist (scale 0 or 1e-6) is degenerate: never retargeted
     assert np.all(np.isfinite(res.q)) and rt.robot.within_limits(res.q, tol=0.0)
     assert np.all(np.isfinite(res.error))
 

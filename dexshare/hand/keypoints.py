@@ -133,7 +133,16 @@ def palm_curl(positions: np.ndarray, side: str) -> float:
     """
     p = check_keypoints(positions)
     T, _ = fit_wrist_frame(p, side)
+    return _curl(p, T)
+
+
+def _curl(p: np.ndarray, T: np.ndarray) -> float:
     return float(np.mean((p[_TIPS] - p[_MCPS]) @ T[:3, 0]))
+
+
+def _spread(p: np.ndarray) -> float:
+    d = p - p[0]
+    return float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d))))
 
 
 def degenerate_keypoints(positions: np.ndarray) -> bool:
@@ -143,9 +152,7 @@ def degenerate_keypoints(positions: np.ndarray) -> bool:
     index MCP and middle MCP coincide or are collinear.
     """
     p = check_keypoints(positions)
-    if float(np.max(np.linalg.norm(p - p[0], axis=1))) < DEGENERATE_SPREAD_M:
-        return True
-    return fit_wrist_frame(p, "right")[1]
+    return _spread(p) < DEGENERATE_SPREAD_M or fit_wrist_frame(p, "right")[1]
 
 
 def check_hand_geometry(keypoints: HandKeypoints, *, what: str = "keypoints") -> HandKeypoints:
@@ -159,14 +166,19 @@ def check_hand_geometry(keypoints: HandKeypoints, *, what: str = "keypoints") ->
             fitted as ``keypoints.side``: a hand of the other side.
 
     """
-    p = keypoints.positions
-    if degenerate_keypoints(p):
-        raise DegenerateKeypointsError(what, float(np.max(np.linalg.norm(p - p[0], axis=1))))
-    size = float(np.linalg.norm(p[9] - p[0]))
+    p = keypoints.positions  # checked (finite, (21, 3)) when the HandKeypoints was made
+    spread = _spread(p)
+    if spread < DEGENERATE_SPREAD_M:
+        raise DegenerateKeypointsError(what, spread)
+    T, degenerate = fit_wrist_frame(p, keypoints.side)
+    if degenerate:
+        raise DegenerateKeypointsError(what, spread)
+    d9 = p[9] - p[0]
+    size = float(np.sqrt(d9 @ d9))
     lo, hi = HAND_SIZE_RANGE_M
     if not lo <= size <= hi:
         raise KeypointScaleError(what, size, HAND_SIZE_RANGE_M)
-    curl = palm_curl(p, keypoints.side)
+    curl = _curl(p, T)
     if curl < -HANDEDNESS_MARGIN_M:
         other = "left" if keypoints.side == "right" else "right"
         raise GeometricHandednessError(keypoints.side, other, curl)

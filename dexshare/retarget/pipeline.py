@@ -18,7 +18,7 @@ with ``detected=False`` and ``info["no_hand_yet"] = True``.
 Keypoints that are not a hand (all at one point, e.g. all zeros, or a collinear palm:
 :func:`~dexshare.hand.keypoints.degenerate_keypoints`) are never retargeted: the frame is handled as one without
 a hand and flagged ``info["degenerate"] = True``. Keypoints in the wrong units or whose geometry contradicts
-their side raise (:meth:`Retargeter.retarget <dexshare.retarget.base.Retargeter.retarget>`).
+their side raise (:func:`~dexshare.hand.keypoints.check_hand_geometry`, naming the frame).
 """
 
 from __future__ import annotations
@@ -29,10 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from dexshare.errors import InvalidFieldError, UnknownChoiceError
+from dexshare.errors import DegenerateKeypointsError, InvalidFieldError, UnknownChoiceError
 from dexshare.hand.estimator import HandFrame
 from dexshare.hand.filters import LowPassFilter, OneEuroFilter, TrackingGuard
-from dexshare.hand.keypoints import HandKeypoints, degenerate_keypoints
+from dexshare.hand.keypoints import HandKeypoints, check_hand_geometry
 from dexshare.retarget.base import Retargeter
 
 FILTERS = ("one_euro", "low_pass", "none")
@@ -147,9 +147,12 @@ class RetargetPipeline:
         info: dict[str, Any] = dict(frame.info)
         t = self._filter_time(float(frame.timestamp))
         rt = self.retargeter
-        degenerate = frame.keypoints is not None and degenerate_keypoints(frame.keypoints.positions)
-        if degenerate:
-            info["degenerate"] = True
+        degenerate = False
+        if frame.keypoints is not None:
+            try:
+                check_hand_geometry(frame.keypoints, what=f"frame {frame.index}")
+            except DegenerateKeypointsError:
+                degenerate = info["degenerate"] = True
         if frame.keypoints is None or degenerate:
             held, ginfo = self.guard.update(None)
             info.update(ginfo)
