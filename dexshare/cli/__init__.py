@@ -42,6 +42,7 @@ COMMANDS: dict[str, str] = {
     "downstream": "dexshare.cli.learn:downstream",
     "models": "dexshare.cli.retarget:models",
     "robots": "dexshare.cli.robots:robots",
+    "results": "dexshare.cli.results:results",
     "retarget": "dexshare.cli.retarget:retarget",
     "study": "dexshare.cli.learn:study",
     "tasks": "dexshare.cli.tasks:tasks",
@@ -54,7 +55,7 @@ COMMANDS: dict[str, str] = {
 BENCHMARKS: dict[str, str] = {
     "autonomy": "dexshare.cli.bench_autonomy:bench_autonomy",
     "experts": "dexshare.cli.tasks:bench_experts",
-    "dataset": "dexshare.learn.cli:bench_dataset",
+    "dataset": "dexshare.cli.bench_dataset:bench_dataset",
     "blend": "dexshare.cli.bench_blend:bench_blend",
     "fk": "dexshare.cli.bench:bench_fk",
     "influence": "dexshare.cli.bench_blend:bench_influence",
