@@ -215,11 +215,6 @@ class TaskNotResetError(SimError, RuntimeError):
 class InvalidSeedError(SimError, ValueError):
     """A reset seed is not ``None`` or a non-negative integer."""
 
-    def __init__(self, seed: object, *, task: str = "") -> None:
-        self.seed = seed
-        where = f"task {task!r}: " if task else ""
-        super().__init__(f"{where}reset seed {seed!r} is invalid; valid seeds: None or an integer >= 0")
-
 
 # ------------------------------------------------------------------------------------ hand and retargeting
 class HandError(DexshareError):
@@ -233,25 +228,9 @@ class InvalidKeypointsError(HandError, ValueError):
 class DegenerateKeypointsError(InvalidKeypointsError):
     """Hand keypoints do not span a hand (all at one point, or palm points collinear): no frame can be fitted."""
 
-    def __init__(self, what: str, spread_m: float) -> None:
-        self.spread_m = spread_m
-        super().__init__(
-            f"{what}: degenerate keypoints (largest distance from the wrist {spread_m:.3g} m; wrist, index MCP and "
-            "middle MCP must not coincide or be collinear); valid: the 21 landmarks of a hand [m]"
-        )
-
 
 class KeypointScaleError(InvalidKeypointsError):
     """Hand keypoints are not of a human hand's size in metres (e.g. given in millimetres)."""
-
-    def __init__(self, what: str, size_m: float, valid: tuple[float, float]) -> None:
-        self.size_m = size_m
-        self.valid = valid
-        hint = " (millimetres? divide by 1000)" if size_m > valid[1] * 10 else ""
-        super().__init__(
-            f"{what}: hand size (wrist to middle-finger MCP) is {size_m:.4g} m{hint}; valid: "
-            f"{valid[0]:g} .. {valid[1]:g} m (keypoints in metres)"
-        )
 
 
 class HandednessError(HandError, ValueError):
@@ -295,13 +274,6 @@ class ModelDownloadError(HandError, OSError):
 
 class HandModelFormatError(HandError, ValueError):
     """The hand model file is not a MediaPipe ``.task`` bundle (a zip archive holding the landmarker models)."""
-
-    def __init__(self, path: str, problem: str) -> None:
-        self.path = path
-        super().__init__(
-            f"hand model {path} is not a MediaPipe .task bundle: {problem}; valid: hand_landmarker.task "
-            "(`dexshare models download` fetches it)"
-        )
 
 
 class ResultTakenError(HandError, RuntimeError):

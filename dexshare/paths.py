@@ -95,3 +95,28 @@ def check_output_writable(path: str | os.PathLike[str], *, what: str = "output",
     if folder and target.is_dir():
         _probe_folder(target, target, what)
     return target
+
+
+def special_file_kind(path: str | os.PathLike[str]) -> str | None:
+    """What ``path`` is when it exists but is neither a regular file nor a folder (``None`` if it does not exist).
+
+    E.g. ``"a FIFO (named pipe)"`` or ``"a character device"`` (``/dev/zero``): sources that have no end or no
+    frame count, which the readers do not accept.
+    """
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return "a broken symbolic link" if os.path.islink(path) else None
+    except OSError as exc:
+        return f"not accessible ({exc.strerror})"
+    for test, name in (
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return None if stat.S_ISREG(mode) or stat.S_ISDIR(mode) else "not a regular file"

@@ -13,13 +13,17 @@ import contextlib
 import ctypes
 import errno
 import glob
+import hashlib
 import os
 import shutil
 import tempfile
 from pathlib import Path
+from typing import Any
 
-from dexshare.errors import CheckpointError
+from dexshare.errors import CheckpointCorruptError, CheckpointError
 
+CONFIG_FILE = "config.json"
+WEIGHTS_FILE = "model.safetensors"
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
 
@@ -142,3 +146,58 @@ def read_checkpoint_files(path: Path, config_name: str, weights_name: str) -> tu
     if config is None:
         raise CheckpointError(f"no {config_name} (is this a dexshare agent checkpoint?)", path=str(path))
     return config, weights
+
+
+def check_checkpoint_target(
+    directory: str | Path, config_name: str = CONFIG_FILE, weights_name: str = WEIGHTS_FILE
+) -> Path:
+    """``directory`` as a :class:`Path` if ``Agent.save`` can write a checkpoint there (call it before training).
+
+    Raises:
+        CheckpointError: ``directory`` is a file, or a folder holding files other than a checkpoint's (a save
+            replaces the whole folder, so they would be lost; they are left alone).
+        OutputNotWritableError: the folder, or the one it is created in, does not take new files.
+
+    """
+    from dexshare.paths import check_output_writable
+
+    path = Path(directory)
+    if path.exists() and not path.is_dir():
+        raise CheckpointError("is a file; valid: a folder path for the checkpoint", path=str(path))
+    if path.is_dir():
+        other = sorted(p.name for p in path.iterdir() if p.name not in (config_name, weights_name))
+        if other:
+            raise CheckpointError(
+                f"holds files that are not a checkpoint's ({', '.join(other[:5])}); refusing to replace it; "
+                f"valid: a new or empty folder, or a checkpoint ({config_name} + {weights_name})",
+                path=str(path),
+            )
+    check_output_writable(path, what="checkpoint folder", folder=True)
+    return path
+
+
+def check_weights_hash(recorded: object, data: bytes, path: Path, config_name: str, weights_name: str) -> None:
+    """Raise :class:`CheckpointCorruptError` unless ``data`` (the weights file) has the SHA-256 ``recorded``."""
+    actual = hashlib.sha256(data).hexdigest()
+    if recorded != actual:
+        raise CheckpointCorruptError(
+            f"{weights_name} has sha256 {actual[:16]}..., but {config_name} was saved with weights "
+            f"{str(recorded)[:16]}...: the two files come from different saves; valid: a checkpoint written whole "
+            "by Agent.save",
+            path=str(path),
+        )
+
+
+def check_finite_tensors(tensors: dict[str, Any], path: Path, weights_name: str) -> None:
+    """Raise :class:`CheckpointCorruptError` naming the floating-point tensors that hold NaN or inf."""
+    import torch
+
+    bad = {k: int((~torch.isfinite(v)).sum()) for k, v in tensors.items() if v.is_floating_point()}
+    bad = {k: n for k, n in bad.items() if n}
+    if bad:
+        listed = ", ".join(f"{k} ({n})" for k, n in sorted(bad.items())[:6])
+        raise CheckpointCorruptError(
+            f"{weights_name} holds non-finite values (NaN or inf) in {len(bad)} tensor(s): {listed}; valid: "
+            "finite weights only (a diverged training run saves such weights)",
+            path=str(path),
+        )

@@ -25,10 +25,18 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 import numpy as np
 
 from dexshare.agents._arrays import RngLike, as_generator, as_states, training_arrays
+from dexshare.agents._checkpoint import (
+    CONFIG_FILE,
+    WEIGHTS_FILE,
+    check_checkpoint_target,
+    check_finite_tensors,
+    check_weights_hash,
+    read_checkpoint_files,
+    write_checkpoint_folder,
+)
 from dexshare.agents.normalizer import MinMaxNormalizer
 from dexshare.config import from_mapping, to_dict
 from dexshare.errors import (
-    CheckpointCorruptError,
     CheckpointError,
     CheckpointMismatchError,
     ConfigError,
@@ -46,8 +54,6 @@ if TYPE_CHECKING:
 
 FORMAT = "dexshare.agent"
 FORMAT_VERSION = 2
-CONFIG_FILE = "config.json"
-WEIGHTS_FILE = "model.safetensors"
 
 
 @dataclass(frozen=True)
@@ -443,7 +449,7 @@ class Agent(ABC):
 
         Raises:
             NotFittedError: the agent was never fitted or loaded.
-            CheckpointError, OutputNotWritableError: see :func:`check_checkpoint_target`.
+            CheckpointError, OutputNotWritableError: see :func:`~dexshare.agents._checkpoint.check_checkpoint_target`.
 
         """
         from safetensors.torch import save as save_bytes
@@ -462,8 +468,6 @@ class Agent(ABC):
             "steps_trained": self.steps_trained,
             "weights_sha256": hashlib.sha256(data).hexdigest(),
         }
-        from dexshare.agents._checkpoint import write_checkpoint_folder
-
         write_checkpoint_folder(path, {WEIGHTS_FILE: data, CONFIG_FILE: (json.dumps(meta, indent=2) + "\n").encode()})
         return path
 
@@ -483,10 +487,7 @@ class Agent(ABC):
                 from ``expected_config``, or the tensors do not match the shapes the config implies.
 
         """
-        import torch
         from safetensors.torch import load as load_bytes
-
-        from dexshare.agents._checkpoint import read_checkpoint_files
 
         path = Path(directory)
         config_bytes, weights_bytes = read_checkpoint_files(path, CONFIG_FILE, WEIGHTS_FILE)
@@ -504,15 +505,7 @@ class Agent(ABC):
         if weights_bytes is None:
             raise CheckpointError(f"no {WEIGHTS_FILE}", path=str(path))
         if version != 1:
-            recorded = meta.get("weights_sha256")
-            actual = hashlib.sha256(weights_bytes).hexdigest()
-            if recorded != actual:
-                raise CheckpointCorruptError(
-                    f"{WEIGHTS_FILE} has sha256 {actual[:16]}..., but {CONFIG_FILE} was saved with weights "
-                    f"{str(recorded)[:16]}...: the two files come from different saves; valid: a checkpoint "
-                    "written whole by Agent.save",
-                    path=str(path),
-                )
+            check_weights_hash(meta.get("weights_sha256"), weights_bytes, path, CONFIG_FILE, WEIGHTS_FILE)
         import dexshare.agents  # noqa: F401  (registers every agent kind)
 
         kind = meta.get("kind")
@@ -544,15 +537,7 @@ class Agent(ABC):
             tensors = load_bytes(weights_bytes)
         except Exception as exc:  # safetensors raises its own error types on a corrupt file
             raise CheckpointError(f"{WEIGHTS_FILE} is unreadable: {exc}", path=str(path)) from None
-        bad = {k: int((~torch.isfinite(v)).sum()) for k, v in tensors.items() if v.is_floating_point()}
-        bad = {k: n for k, n in bad.items() if n}
-        if bad:
-            listed = ", ".join(f"{k} ({n})" for k, n in sorted(bad.items())[:6])
-            raise CheckpointCorruptError(
-                f"{WEIGHTS_FILE} holds non-finite values (NaN or inf) in {len(bad)} tensor(s): {listed}; valid: "
-                "finite weights only (a diverged training run saves such weights)",
-                path=str(path),
-            )
+        check_finite_tensors(tensors, path, WEIGHTS_FILE)
         net = agent._build_net()
         expected = {f"net.{k}": tuple(v.shape) for k, v in net.state_dict().items()}
         if config.ema_decay > 0:
@@ -583,32 +568,6 @@ class Agent(ABC):
         agent.steps_trained = int(meta.get("steps_trained", 0))
         agent.version += 1
         return agent
-
-
-def check_checkpoint_target(directory: str | Path) -> Path:
-    """``directory`` as a :class:`Path` if :meth:`Agent.save` can write a checkpoint there (call it before training).
-
-    Raises:
-        CheckpointError: ``directory`` is a file, or a folder holding files other than a checkpoint's (a save
-            replaces the whole folder, so they would be lost; they are left alone).
-        OutputNotWritableError: the folder, or the one it is created in, does not take new files.
-
-    """
-    from dexshare.paths import check_output_writable
-
-    path = Path(directory)
-    if path.exists() and not path.is_dir():
-        raise CheckpointError("is a file; valid: a folder path for the checkpoint", path=str(path))
-    if path.is_dir():
-        other = sorted(p.name for p in path.iterdir() if p.name not in (CONFIG_FILE, WEIGHTS_FILE))
-        if other:
-            raise CheckpointError(
-                f"holds files that are not a checkpoint's ({', '.join(other[:5])}); refusing to replace it; "
-                f"valid: a new or empty folder, or a checkpoint ({CONFIG_FILE} + {WEIGHTS_FILE})",
-                path=str(path),
-            )
-    check_output_writable(path, what="checkpoint folder", folder=True)
-    return path
 
 
 def load_agent(directory: str | Path) -> Agent:

@@ -74,7 +74,7 @@ def open_frames(
         from dexshare.errors import VideoSourceError
 
         if not Path(input_).is_file():
-            from dexshare.hand.mediapipe_estimator import special_file_kind
+            from dexshare.paths import special_file_kind
 
             kind = special_file_kind(input_)
             raise VideoSourceError(

@@ -168,16 +168,21 @@ def check_hand_geometry(keypoints: HandKeypoints, *, what: str = "keypoints") ->
     """
     p = keypoints.positions  # checked (finite, (21, 3)) when the HandKeypoints was made
     spread = _spread(p)
-    if spread < DEGENERATE_SPREAD_M:
-        raise DegenerateKeypointsError(what, spread)
     T, degenerate = fit_wrist_frame(p, keypoints.side)
-    if degenerate:
-        raise DegenerateKeypointsError(what, spread)
+    if spread < DEGENERATE_SPREAD_M or degenerate:
+        raise DegenerateKeypointsError(
+            f"{what}: degenerate keypoints (largest distance from the wrist {spread:.3g} m; wrist, index MCP and "
+            "middle MCP must not coincide or be collinear); valid: the 21 landmarks of a hand [m]"
+        )
     d9 = p[9] - p[0]
     size = float(np.sqrt(d9 @ d9))
     lo, hi = HAND_SIZE_RANGE_M
     if not lo <= size <= hi:
-        raise KeypointScaleError(what, size, HAND_SIZE_RANGE_M)
+        hint = " (millimetres? divide by 1000)" if size > hi * 10 else ""
+        raise KeypointScaleError(
+            f"{what}: hand size (wrist to middle-finger MCP) is {size:.4g} m{hint}; valid: {lo:g} .. {hi:g} m "
+            "(keypoints in metres)"
+        )
     curl = _curl(p, T)
     if curl < -HANDEDNESS_MARGIN_M:
         other = "left" if keypoints.side == "right" else "right"

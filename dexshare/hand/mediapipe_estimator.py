@@ -55,6 +55,7 @@ from dexshare.extras import require
 from dexshare.hand._threads import Prefetch
 from dexshare.hand.estimator import HandEstimator, HandFrame
 from dexshare.hand.keypoints import HandKeypoints
+from dexshare.paths import special_file_kind
 
 IMAGE_SUFFIXES = (".bmp", ".jpeg", ".jpg", ".png", ".tif", ".tiff", ".webp")
 MODES = ("video", "image")
@@ -139,31 +140,6 @@ def classify_source(source: str | os.PathLike[str] | int) -> tuple[str, Any]:
         (f"is {kind}, not a regular file or folder" if kind else "no such file or folder")
         + "; valid sources: a video file, a camera index (0, 1, ...), a folder of images",
     )
-
-
-def special_file_kind(path: str | os.PathLike[str]) -> str | None:
-    """What ``path`` is when it exists but is neither a regular file nor a folder (``None`` if it does not exist).
-
-    E.g. ``"a FIFO (named pipe)"`` or ``"a character device"`` (``/dev/zero``): sources that have no end or no
-    frame count, which the readers do not accept.
-    """
-    import stat
-
-    try:
-        mode = os.stat(path).st_mode
-    except FileNotFoundError:
-        return "a broken symbolic link" if os.path.islink(path) else None
-    except OSError as exc:
-        return f"not accessible ({exc.strerror})"
-    for test, name in (
-        (stat.S_ISFIFO, "a FIFO (named pipe)"),
-        (stat.S_ISCHR, "a character device"),
-        (stat.S_ISBLK, "a block device"),
-        (stat.S_ISSOCK, "a socket"),
-    ):
-        if test(mode):
-            return name
-    return None if stat.S_ISREG(mode) or stat.S_ISDIR(mode) else "not a regular file"
 
 
 def read_video(
@@ -325,7 +301,7 @@ class MediaPipeHandEstimator(HandEstimator):
         from dataclasses import fields, replace
 
         from dexshare.errors import UnknownFieldError
-        from dexshare.hand.model_bundle import find_hand_model
+        from dexshare.hand.model_bundle import find_hand_model, not_a_bundle
 
         require("mediapipe", extra="vision")
         names = [f.name for f in fields(MediaPipeConfig)]
@@ -359,9 +335,7 @@ class MediaPipeHandEstimator(HandEstimator):
         try:
             self._landmarker: Any = vision.HandLandmarker.create_from_options(opts)
         except (RuntimeError, ValueError) as exc:  # a zip whose models MediaPipe cannot load
-            from dexshare.errors import HandModelFormatError
-
-            raise HandModelFormatError(str(self.model_path), f"MediaPipe cannot load it ({exc})") from None
+            raise not_a_bundle(self.model_path, f"MediaPipe cannot load it ({exc})") from None
         #: MediaPipe's C detection call made from the calling thread (see :class:`DirectDetect`), or ``None``
         #: where this mediapipe build lacks the internals it needs (then the public ``detect*`` methods are used).
         self.direct = DirectDetect.attach(self._landmarker, video=mode == "video")

@@ -83,6 +83,14 @@ def find_hand_model(path: str | os.PathLike[str] | None = None) -> Path:
     raise HandModelNotFoundError(looked)
 
 
+def not_a_bundle(path: str | os.PathLike[str], problem: str) -> HandModelFormatError:
+    """The :class:`HandModelFormatError` for ``path``: what is wrong with it, and where a bundle comes from."""
+    return HandModelFormatError(
+        f"hand model {os.fspath(path)} is not a MediaPipe .task bundle: {problem}; valid: hand_landmarker.task "
+        f"(`{DOWNLOAD_COMMAND}` fetches it)"
+    )
+
+
 def check_hand_model(path: str | os.PathLike[str]) -> Path:
     """``path`` if it is a hand-landmarker ``.task`` bundle (a readable zip archive holding :data:`BUNDLE_MEMBERS`).
 
@@ -94,15 +102,15 @@ def check_hand_model(path: str | os.PathLike[str]) -> Path:
 
     p = Path(path)
     if not p.is_file():
-        raise HandModelFormatError(str(p), "not a regular file")
+        raise not_a_bundle(p, "not a regular file")
     try:
         with zipfile.ZipFile(p) as bundle:
             names = set(bundle.namelist())
     except (zipfile.BadZipFile, OSError) as exc:
-        raise HandModelFormatError(str(p), f"not a zip archive ({exc})") from None
+        raise not_a_bundle(p, f"not a zip archive ({exc})") from None
     missing = [m for m in BUNDLE_MEMBERS if m not in names]
     if missing:
-        raise HandModelFormatError(str(p), f"the archive lacks {', '.join(missing)} (it holds {sorted(names)[:6]})")
+        raise not_a_bundle(p, f"the archive lacks {', '.join(missing)} (it holds {sorted(names)[:6]})")
     return p
 
 

@@ -161,7 +161,8 @@ class Task(abc.ABC):
             if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
                 from dexshare.errors import InvalidSeedError
 
-                raise InvalidSeedError(seed, task=getattr(getattr(self, "spec", None), "name", ""))
+                name = getattr(getattr(self, "spec", None), "name", "?")
+                raise InvalidSeedError(f"task {name!r}: reset seed {seed!r} is invalid; valid: None or an integer >= 0")
             return reset(self, seed, *args, **kw)
 
         cls.reset = checked_reset  # type: ignore[method-assign]

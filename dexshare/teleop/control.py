@@ -229,3 +229,32 @@ class StdinCommands:
 def _stderr(text: str) -> None:
     sys.stderr.write(f"[teleop] {text}\n")
     sys.stderr.flush()
+
+
+class SoftInterrupt:
+    """While active (in the main thread): the first SIGINT sets :attr:`requested`, a second raises KeyboardInterrupt."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: Any = None
+        self._installed = False
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self) -> SoftInterrupt:
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+            self._installed = True
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._installed:
+            import signal
+
+            signal.signal(signal.SIGINT, self._previous)

@@ -58,6 +58,7 @@ if TYPE_CHECKING:
     from dexshare.retarget.pipeline import PipelineStep, RetargetPipeline
     from dexshare.robot.model import RobotModel
     from dexshare.sim.base import Task
+    from dexshare.teleop.control import SoftInterrupt
     from dexshare.teleop.viewer import AsyncView
     from dexshare.viz.view import HandView
 
@@ -433,11 +434,13 @@ class TeleopSession:
         The loop ends with the source, or at success, ``max_frames``, :meth:`stop`, a ``q`` command or Ctrl-C
         (see the module docstring). ``on_step`` is called after every frame.
         """
-        with _SoftInterrupt() as interrupt:
+        from dexshare.teleop.control import SoftInterrupt
+
+        with SoftInterrupt() as interrupt:
             return self._run(on_step, seed, interrupt)
 
     def _run(
-        self, on_step: Callable[[TeleopStep], None] | None, seed: int | None, interrupt: _SoftInterrupt
+        self, on_step: Callable[[TeleopStep], None] | None, seed: int | None, interrupt: SoftInterrupt
     ) -> TeleopResult:
         self.reset(seed)
         dropped = 0
@@ -559,35 +562,6 @@ class TeleopSession:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-class _SoftInterrupt:
-    """While active (in the main thread): the first SIGINT sets :attr:`requested`, a second raises KeyboardInterrupt."""
-
-    def __init__(self) -> None:
-        self.requested = False
-        self._previous: Any = None
-        self._installed = False
-
-    def _handle(self, signum: int, frame: Any) -> None:
-        if self.requested:
-            raise KeyboardInterrupt
-        self.requested = True
-
-    def __enter__(self) -> _SoftInterrupt:
-        import signal
-        import threading
-
-        if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._handle)
-            self._installed = True
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self._installed:
-            import signal
-
-            signal.signal(signal.SIGINT, self._previous)
 
 
 def _describe(source: Any) -> str:
