@@ -20,7 +20,7 @@ one place. The list below is generated (``python tests/test_errors.py`` prints i
 - ``HandError`` (dexshare.hand): HandError, InvalidKeypointsError, DegenerateKeypointsError, KeypointScaleError,
   HandednessError, GeometricHandednessError, HandModelNotFoundError, ModelDownloadError, HandModelFormatError,
   ResultTakenError, VideoSourceError, CalibrationError
-- ``RetargetError`` (dexshare.retarget): RetargetError
+- ``RetargetError`` (dexshare.retarget): RetargetError, UnknownRetargetMethodError
 - ``SharedControlError`` (dexshare.agents and dexshare.blend: AgentError, BlendError, and what both raise):
   SharedControlError, ShapeMismatchError
 - ``AgentError`` (dexshare.agents): AgentError, StateDimensionError, NonFiniteError, NotFittedError,
@@ -137,12 +137,8 @@ class OutputNotWritableError(DexshareError, PermissionError):
     """An output file or folder cannot be written; checked before any work starts."""
 
     def __init__(self, path: str, reason: str, *, what: str = "output") -> None:
-        self.path = path
-        self.reason = reason
-        super().__init__(
-            f"{what} {path} is not writable: {reason}; valid: a path whose folder exists or can be created, and "
-            "that this user may write"
-        )
+        self.path, self.reason = path, reason
+        super().__init__(f"{what} {path} is not writable: {reason}; valid: a writable folder (existing or creatable)")
 
 
 # ---------------------------------------------------------------------------------------------------- robots
@@ -292,6 +288,12 @@ class VideoSourceError(HandError, OSError):
 
 class RetargetError(DexshareError):
     """Base of the retargeting layer (``dexshare.retarget``): a retargeter cannot be built or run for this robot."""
+
+
+class UnknownRetargetMethodError(UnknownNameError, RetargetError):
+    """No hand retargeting method (objective) of that name is registered."""
+
+    kind = "hand retargeting method"
 
 
 # ------------------------------------------------------------------------------ shared control: agents, blenders

@@ -41,6 +41,7 @@ GENERIC = (
 # Registry misses: each is an UnknownNameError (a LookupError) and a class of its layer.
 REGISTRY_MISSES = {
     E.UnknownRobotError: E.RobotError,
+    E.UnknownRetargetMethodError: E.RetargetError,
     E.UnknownTaskError: E.SimError,
     E.UnknownAgentError: E.AgentError,
     E.UnknownBlenderError: E.BlendError,

@@ -54,14 +54,12 @@ from dexshare.errors import InvalidFieldError, ResultTakenError, UnknownChoiceEr
 from dexshare.extras import require
 from dexshare.hand._threads import Prefetch
 from dexshare.hand.estimator import HandEstimator, HandFrame
-from dexshare.hand.keypoints import HandKeypoints
+from dexshare.hand.keypoints import HandKeypoints, palm_curl
 from dexshare.paths import special_file_kind
 
 IMAGE_SUFFIXES = (".bmp", ".jpeg", ".jpg", ".png", ".tif", ".tiff", ".webp")
 MODES = ("video", "image")
 SIDE_FILTERS = ("any", "left", "right")
-_TIPS = np.array([8, 12, 16, 20])
-_MCPS = np.array([5, 9, 13, 17])
 
 
 @dataclass(frozen=True)
@@ -241,16 +239,11 @@ def _with_image(it: Iterator[tuple[int, float, np.ndarray]]) -> Iterator[tuple[i
 
 # ---------------------------------------------------------------------------------------------- geometry
 def geometric_side(world: np.ndarray) -> str:
-    """The side whose canonical fit makes the fingers curl into the palm (see the module docstring).
+    """The side whose canonical fit makes the fingers curl into the palm (:func:`~dexshare.hand.keypoints.palm_curl`).
 
-    Fitted as a right hand (``x ∝ (index MCP - wrist) x (middle MCP - wrist)``), a right hand's fingertips lie
-    on +x (the palm side) of their MCPs; a left hand's on -x.
+    Fitted as a right hand, a right hand's fingertips lie on +x (the palm side) of their MCPs; a left hand's on -x.
     """
-    from dexshare.hand.keypoints import fit_wrist_frame
-
-    T, _ = fit_wrist_frame(world, "right")
-    curl = float(np.mean((world[_TIPS] - world[_MCPS]) @ T[:3, 0]))
-    return "right" if curl >= 0 else "left"
+    return "right" if palm_curl(world, "right") >= 0 else "left"
 
 
 def camera_translation(world: np.ndarray, uv: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, float]:
@@ -520,7 +513,7 @@ class DirectDetect:
     10 ms alone took 36 ms beside one busy Python thread. Through this class, with the same C function, arguments
     and result conversion, it took 14.6 ms (one GIL re-acquisition is left, after the C call returns).
 
-    Same results bit for bit: ``tests/test_mediapipe.py`` compares it with the public ``detect_for_video``. It relies on
+    Same results bit for bit: ``tests/test_hand_mediapipe.py`` checks it against the public ``detect_for_video``. Uses
     three private names of mediapipe 1.2.3 (pinned in ``pyproject.toml``): ``HandLandmarker._lib._lib`` (the
     ``ctypes.CDLL``), ``HandLandmarker._handle`` and ``hand_landmarker.MpHandLandmarkerResultC``. :meth:`attach`
     returns ``None`` when any of them is missing, and the estimator then uses the public methods.
