@@ -65,9 +65,11 @@ def _gone(pid: int, timeout: float = 10.0) -> bool:
     [(VIZ_DEMO, signal.SIGTERM), (VIZ_DEMO, signal.SIGKILL), (TELEOP, signal.SIGKILL)],
     ids=["viz-demo-SIGTERM", "viz-demo-SIGKILL", "teleop-SIGKILL"],
 )
-def test_server_dies_with_its_killed_parent(argv, sig):
-    if argv is TELEOP and not (VIDEO.exists() and MODEL.exists()):
-        pytest.skip(f"needs {VIDEO} and {MODEL}")
+def test_server_dies_with_its_killed_parent(argv, sig, tmp_path):
+    if argv is TELEOP:
+        if not (VIDEO.exists() and MODEL.exists()):
+            pytest.skip(f"needs {VIDEO} and {MODEL}")
+        argv = [*argv, "--out", str(tmp_path / "teleop")]
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     parent = subprocess.Popen(
         [sys.executable, "-m", "dexshare.cli", *argv],
@@ -75,6 +77,7 @@ def test_server_dies_with_its_killed_parent(argv, sig):
         stderr=subprocess.DEVNULL,
         stdin=subprocess.DEVNULL,
         env=env,
+        cwd=tmp_path,
     )
     server = None
     try:
