@@ -304,7 +304,7 @@ def _estimator(model: Path, source: Any = None) -> Any:
 
 
 def _classify(source: Any) -> Any:
-    from dexshare.hand.mediapipe_estimator import classify_source
+    from dexshare.hand.sources import classify_source
 
     return classify_source(source)
 

@@ -16,7 +16,7 @@ from conftest import shared_file
 
 from dexshare.cli import main
 from dexshare.errors import HandModelFormatError, HandModelNotFoundError, ModelDownloadError, VideoSourceError
-from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator, geometric_side, read_video
+from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator, geometric_side
 from dexshare.hand.model_bundle import (
     BUNDLE_MEMBERS,
     HAND_MODEL_SHA256,
@@ -24,6 +24,7 @@ from dexshare.hand.model_bundle import (
     find_hand_model,
     sha256_of,
 )
+from dexshare.hand.sources import read_video
 
 
 @pytest.fixture(scope="module")

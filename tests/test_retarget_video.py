@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from conftest import shared_file
 
-from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator, read_video
+from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
+from dexshare.hand.sources import read_video
 from dexshare.retarget import load_retargeter
 from dexshare.retarget.pipeline import PipelineConfig, RetargetPipeline
 

@@ -70,14 +70,13 @@ class TrainConfig:
         finetune_steps: optimisation steps of :meth:`Agent.finetune`.
         warmup_steps: linear learning-rate warm-up at the start of every fit / finetune call.
         lr_schedule: ``constant`` (after the warm-up; the EMA smooths the weights) or ``cosine`` (decays to 10 %
-            of lr over the call). On the 2-D test task, 10,000 steps at lr 1e-3 reached a noise-prediction
-            loss of 0.07 with ``constant`` and 0.2 with ``cosine`` (which decays while the fit is still fast).
+            of lr over the call).
         ema_decay: decay of the exponential moving average of the weights used for inference (0 = off);
             the effective decay warms up as min(ema_decay, (1 + t) / (10 + t)) over the steps t trained.
         seed: seeds the weights' initialisation, the batches and the agent's own sampling stream.
         num_threads: torch intra-op threads while training (restored afterwards); 0 = leave torch's setting.
-            The default 1 is fastest for these small networks (on 2 shared cores, 2 threads were ~3x slower
-            per step); scale out with processes (DDP) instead.
+            The default 1 suits these small networks, whose steps are too short to split over threads; scale
+            out with processes (DDP) instead.
 
     """
 

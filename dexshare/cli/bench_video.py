@@ -35,7 +35,8 @@ def raw_pass(video: str, model: str | None, max_frames: int | None, public: bool
 
     ``public=True`` calls the public ``detect_for_video``; else the estimator's direct call (when available).
     """
-    from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator, read_video
+    from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
+    from dexshare.hand.sources import read_video
 
     est = MediaPipeHandEstimator(None, model_path=model, mode="video")
     if public:

@@ -89,7 +89,8 @@ def open_frames(
         if max_frames is not None:
             arr = arr[:max_frames]
         return keypoint_frames(arr, side=side, fps=fps), None, int(arr.shape[0]) if arr.ndim == 3 else None
-    from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator, classify_source
+    from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
+    from dexshare.hand.sources import classify_source
 
     kind, location = classify_source(input_)
     total: int | None = None
@@ -102,7 +103,7 @@ def open_frames(
         total = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) or None
         cap.release()
     elif kind == "images":
-        from dexshare.hand.mediapipe_estimator import IMAGE_SUFFIXES
+        from dexshare.hand.sources import IMAGE_SUFFIXES
 
         total = sum(1 for p in Path(location).iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
     if total is not None and max_frames is not None:

@@ -18,7 +18,7 @@ WARMUP_FRAMES = 10  # excluded from the benchmark's steady-state rate (first-cal
 
 def _source_fps(source: str) -> float:
     """The frame rate of a video file [Hz] (30 for a camera index or a video that does not say)."""
-    from dexshare.hand.mediapipe_estimator import classify_source
+    from dexshare.hand.sources import classify_source
 
     kind, location = classify_source(source)
     if kind != "video":

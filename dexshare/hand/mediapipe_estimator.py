@@ -43,9 +43,8 @@ import math
 import os
 import threading
 import time
-from collections.abc import Generator, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -55,9 +54,8 @@ from dexshare.extras import require
 from dexshare.hand._threads import Prefetch
 from dexshare.hand.estimator import HandEstimator, HandFrame
 from dexshare.hand.keypoints import HandKeypoints, palm_curl
-from dexshare.paths import special_file_kind
+from dexshare.hand.sources import _with_image, classify_source, read_camera, read_images, read_video
 
-IMAGE_SUFFIXES = (".bmp", ".jpeg", ".jpg", ".png", ".tif", ".tiff", ".webp")
 MODES = ("video", "image")
 SIDE_FILTERS = ("any", "left", "right")
 
@@ -118,126 +116,6 @@ class MediaPipeConfig:
 
 
 # ---------------------------------------------------------------------------------------------- sources
-def classify_source(source: str | os.PathLike[str] | int) -> tuple[str, Any]:
-    """``("camera", index)``, ``("video", Path)`` or ``("images", Path)``; raise :class:`VideoSourceError`."""
-    if isinstance(source, bool):
-        raise VideoSourceError(repr(source), "not a source; valid: a video file, a camera index, a folder of images")
-    if isinstance(source, int):
-        return "camera", source
-    text = os.fspath(source)
-    if isinstance(text, str) and text.isdigit() and not Path(text).exists():
-        return "camera", int(text)
-    path = Path(text).expanduser()
-    if path.is_dir():
-        return "images", path
-    if path.is_file():
-        return "video", path
-    kind = special_file_kind(path)
-    raise VideoSourceError(
-        str(source),
-        (f"is {kind}, not a regular file or folder" if kind else "no such file or folder")
-        + "; valid sources: a video file, a camera index (0, 1, ...), a folder of images",
-    )
-
-
-def read_video(
-    path: str | os.PathLike[str], default_fps: float = 30.0
-) -> Generator[tuple[int, float, np.ndarray], None, None]:
-    """Decode a video file: ``(index, timestamp [s], rgb (H, W, 3) uint8)`` per frame.
-
-    Raises:
-        VideoSourceError: the file cannot be opened or decoded (frame 0), or the stream ends before the frame
-            count of its header (truncated: the message names the first missing frame).
-
-    """
-    cv2 = require("cv2", extra="vision")
-
-    name = os.fspath(path)
-    cap = cv2.VideoCapture(name)
-    try:
-        if not cap.isOpened():
-            raise VideoSourceError(
-                name, "cannot be opened or decoded as a video (missing, truncated or not a video)", frame=0
-            )
-        fps = float(cap.get(cv2.CAP_PROP_FPS))
-        if not (math.isfinite(fps) and fps > 0):
-            fps = default_fps
-        expected = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
-        i = 0
-        while True:
-            ok, bgr = cap.read()
-            if not ok or bgr is None:
-                break
-            yield i, i / fps, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-            i += 1
-        if i == 0:
-            raise VideoSourceError(name, "no frame could be decoded (unreadable or empty video)", frame=0)
-        if expected > 0 and i < expected - 1:
-            raise VideoSourceError(
-                name, f"the stream ended after {i} of the {expected} frames its header announces (truncated)", frame=i
-            )
-    finally:
-        cap.release()
-
-
-def read_camera(index: int) -> Iterator[tuple[int, float, np.ndarray]]:
-    """Frames of camera ``index``: ``(index, monotonic time since the first frame [s], rgb)``.
-
-    Raises:
-        VideoSourceError: the camera does not open, or delivers no frame.
-
-    """
-    cv2 = require("cv2", extra="vision")
-
-    cap = cv2.VideoCapture(int(index))
-    try:
-        if not cap.isOpened():
-            raise VideoSourceError(f"camera {index}", "cannot be opened (no such camera, or it is in use)", frame=0)
-        t0 = None
-        i = 0
-        while True:
-            ok, bgr = cap.read()
-            now = time.monotonic()
-            if not ok or bgr is None:
-                if i == 0:
-                    raise VideoSourceError(f"camera {index}", "opened but delivered no frame", frame=0)
-                raise VideoSourceError(f"camera {index}", "stopped delivering frames", frame=i)
-            t0 = now if t0 is None else t0
-            yield i, now - t0, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-            i += 1
-    finally:
-        cap.release()
-
-
-def read_images(folder: str | os.PathLike[str], fps: float = 30.0) -> Iterator[tuple[int, float, np.ndarray]]:
-    """The images of a folder in name order: ``(index, index / fps [s], rgb)``.
-
-    Raises:
-        VideoSourceError: the folder holds no image (the message lists the suffixes), or an image is unreadable.
-
-    """
-    cv2 = require("cv2", extra="vision")
-
-    root = Path(folder)
-    files = sorted(p for p in root.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
-    if not files:
-        raise VideoSourceError(str(root), f"no image files; valid suffixes: {', '.join(IMAGE_SUFFIXES)}", frame=0)
-    for i, f in enumerate(files):
-        bgr = cv2.imread(str(f), cv2.IMREAD_COLOR)
-        if bgr is None:
-            raise VideoSourceError(str(f), "cannot be read as an image", frame=i)
-        yield i, i / fps, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-
-
-def _with_image(it: Iterator[tuple[int, float, np.ndarray]]) -> Iterator[tuple[int, float, np.ndarray, Any]]:
-    """Add MediaPipe's ``mp.Image`` to every frame (built in the reader thread: it copies the pixels)."""
-    mp = require("mediapipe", extra="vision")
-
-    for index, t, rgb in it:
-        yield index, t, rgb, mp.Image(image_format=mp.ImageFormat.SRGB, data=np.ascontiguousarray(rgb))
-
-
-# ---------------------------------------------------------------------------------------------- geometry
 def geometric_side(world: np.ndarray) -> str:
     """The side whose canonical fit makes the fingers curl into the palm (:func:`~dexshare.hand.keypoints.palm_curl`).
 
@@ -509,9 +387,9 @@ class DirectDetect:
     mediapipe 1.2.3 sends every C call of a task (``detect_for_video``, then ``CloseResult``) to a one-worker
     ``ThreadPoolExecutor`` and waits for its future. Each call is then two thread hand-offs, and every hand-off
     must take the GIL. When another thread runs Python (the pipeline's decode glue, keypoint conversion and
-    retargeting), each wait can last up to the interpreter's switch interval (5 ms). So one detection that takes
-    10 ms alone took 36 ms beside one busy Python thread. Through this class, with the same C function, arguments
-    and result conversion, it took 14.6 ms (one GIL re-acquisition is left, after the C call returns).
+    retargeting), each wait can last up to the interpreter's switch interval (5 ms), several times the detection
+    itself. This class makes the same C call, with the same arguments and result conversion, from the calling
+    thread (one GIL re-acquisition is left, after the C call returns); ``dexshare bench video`` compares both.
 
     Same results bit for bit: ``tests/test_hand_mediapipe.py`` checks it against the public ``detect_for_video``. Uses
     three private names of mediapipe 1.2.3 (pinned in ``pyproject.toml``): ``HandLandmarker._lib._lib`` (the
