@@ -360,11 +360,70 @@ class DatasetCorruptError(DatasetError):
 
 
 class DatasetLockedError(DatasetError):
-    """Another writer holds the dataset's lock; only one writer may append at a time."""
+    """Another writer holds the dataset's lock; only one writer may append at a time (readers never take it)."""
 
-    def __init__(self, root: str) -> None:
+    def __init__(self, root: str, holder: str = "") -> None:
         self.root = root
-        super().__init__(f"dataset {root} is open for writing by another DatasetWriter (lock file .dexshare.lock)")
+        self.holder = holder
+        by = f" ({holder})" if holder else ""
+        super().__init__(
+            f"dataset {root} is open for writing by another DatasetWriter{by} (lock file .dexshare.lock); "
+            "close that writer, or write to another folder"
+        )
+
+
+class DatasetFileError(DatasetCorruptError):
+    """A file of the dataset is missing, truncated, or not in its format (parquet, JSON)."""
+
+    def __init__(self, root: str, path: str, problem: str, expected: str) -> None:
+        self.path = path
+        self.expected = expected
+        super().__init__(root, f"{path}: {problem}; expected {expected}")
+
+
+class DatasetInfoError(DatasetCorruptError, ValueError):
+    """``meta/info.json`` lacks a field, has one of the wrong type, or disagrees with the data files."""
+
+    def __init__(self, root: str, field: str, value: object, expected: str) -> None:
+        self.field = field
+        self.value = value
+        self.expected = expected
+        super().__init__(root, f"meta/info.json {field} = {value!r} is invalid: expected {expected}")
+
+
+class DatasetBusyError(DatasetError, TimeoutError):
+    """A commit held the dataset's commit lock for longer than a reader or writer waits."""
+
+    def __init__(self, root: str, waited_s: float, lock: str) -> None:
+        self.root = root
+        self.waited_s = waited_s
+        super().__init__(
+            f"dataset {root}: waited {waited_s:.0f} s for {lock}, held by a commit that does not finish "
+            "(a stopped writer process?); resume or end that process and retry"
+        )
+
+
+class DatasetPermissionError(DatasetError, PermissionError):
+    """The dataset folder (or the folder it is to be created in) cannot be written."""
+
+    def __init__(self, root: str, folder: str, reason: str) -> None:
+        self.root = root
+        self.folder = folder
+        super().__init__(
+            f"dataset {root} cannot be written: {folder} is not writable ({reason}); "
+            "give a folder this user can create files in"
+        )
+
+
+class DatasetRecoveryError(DatasetError):
+    """A committed but unfinished commit cannot be completed, because the folder is read-only."""
+
+    def __init__(self, root: str, reason: str) -> None:
+        self.root = root
+        super().__init__(
+            f"dataset {root} holds a commit that a killed writer did not finish, and finishing it failed "
+            f"({reason}); open it once with write access (DatasetWriter or DexshareDataset) to complete it"
+        )
 
 
 class DatasetMismatchError(DatasetError, ValueError):

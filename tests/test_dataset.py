@@ -58,7 +58,7 @@ def _record(root, lengths, *, seed=0, tasks=("pick the cube", "open the door"), 
                     success=e % 3 != 1,
                     mode="human" if e == 0 else "shared",
                     operator="noisy(sim)",
-                    round=e // 2,
+                    round_index=e // 2,
                     extra={"seed": e},
                 )
             )
@@ -95,7 +95,7 @@ def test_round_trip_values_indices_and_episode_metadata(tmp_path):
     assert (e1.success, e1.mode, e1.round, e1.operator, e1.extra) == (False, "shared", 0, "noisy(sim)", {"seed": 1})
     assert e1.missing == {"observation.hand_keypoints": 3}  # t = 0, 3, 6
     assert ds.hand_keypoints(2).shape == (15, 21, 3) and np.isnan(ds.hand_keypoints(2)[0]).all()
-    assert ds.select(success=True) == [0, 2] and ds.select(mode="human") == [0] and ds.select(round={1}) == [2]
+    assert ds.select(success=True) == [0, 2] and ds.select(mode="human") == [0] and ds.select(round_index={1}) == [2]
     frame = ds[13]
     assert int(frame["episode_index"]) == 1 and int(frame["frame_index"]) == 1
     np.testing.assert_array_equal(frame["action"], np.asarray(frames[13]["action"], dtype=np.float32))
@@ -194,7 +194,7 @@ def test_files_roll_over_and_reopen_appends(tmp_path):
     with DatasetWriter(root) as w:  # fps, features and robot type come from info.json
         assert w.total_episodes == 3 and w.total_frames == 4500
         w.add_frame(observation_state=np.zeros(STATE), action=np.ones(ACT), action_human=np.ones(ACT), gamma=1.0)
-        info = w.end_episode(task="new task", success=True, mode="shared", operator="agent", round=3)
+        info = w.end_episode(task="new task", success=True, mode="shared", operator="agent", round_index=3)
     assert (info.index, info.from_index, info.to_index) == (3, 4500, 4501)
     ds = DexshareDataset(root)
     assert ds.num_episodes == 4 and ds.tasks[-1] == "new task"
@@ -256,7 +256,7 @@ def test_bad_frames_name_what_is_valid(tmp_path):
     with pytest.raises(UnknownChoiceError, match="human, shared"):
         w.end_episode(task="t", success=True, mode="assisted", operator="me")
     with pytest.raises(InvalidFieldError, match="round"):
-        w.end_episode(task="t", success=True, mode="human", operator="me", round=-1)
+        w.end_episode(task="t", success=True, mode="human", operator="me", round_index=-1)
     with pytest.raises(EpisodeStateError, match="uncommitted"):
         w.close()
     assert w.discard_episode() == 1

@@ -1,6 +1,7 @@
 """Crash safety: a recorder process SIGKILLed mid-episode or mid-commit loses at most that episode."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -34,7 +35,7 @@ RECORDER = textwrap.dedent(
     for e in range(committed):
         for _ in range(8 + e):
             frame()
-        w.end_episode(task="push", success=True, mode="shared", operator="sim", round=0)
+        w.end_episode(task="push", success=True, mode="shared", operator="sim", round_index=0)
     for _ in range(5):
         frame()
     if where == "mid_episode":
@@ -45,7 +46,7 @@ RECORDER = textwrap.dedent(
         w._on_stage = lambda target: (staged.append(target), len(staged) == 2 and die())
     if where == "after_commit_point":  # killed after the journal is in place, before any rename
         w._before_apply = die
-    w.end_episode(task="push", success=False, mode="shared", operator="sim", round=1)
+    w.end_episode(task="push", success=False, mode="shared", operator="sim", round_index=1)
     print("NOT KILLED", flush=True)
     """
 )
@@ -73,7 +74,7 @@ def _append_one_and_reload(root, expected_before):
             w.add_frame(
                 observation_state=np.ones(6), action=np.ones(7), action_human=np.ones(7), gamma=0.0, hand_keypoints=None
             )
-        w.end_episode(task="push", success=True, mode="human", operator="after-crash", round=2)
+        w.end_episode(task="push", success=True, mode="human", operator="after-crash", round_index=2)
     ds = DexshareDataset(root)
     assert ds.num_episodes == expected_before + 1
     assert ds.episodes[-1].operator == "after-crash"
@@ -128,8 +129,8 @@ def test_reader_does_not_touch_an_active_writers_temp_files(tmp_path):
     w = DatasetWriter(root, fps=10, features=dexshare_features(2, 3, hand_keypoints=False))
     w.add_frame(observation_state=[0, 0], action=[1, 2, 3], action_human=[1, 2, 3], gamma=0.5)
     w.end_episode(task="t", success=True, mode="shared", operator="me")
-    live = root / "data/chunk-000/file-000.parquet.tmp-999-live"
+    live = root / f"data/chunk-000/file-000.parquet.tmp-{os.getpid()}-live"  # a temp of this (live) writer
     live.write_bytes(b"being written")
-    ds = DexshareDataset(root)  # the writer holds the lock: read the committed state, leave temps alone
+    ds = DexshareDataset(root)  # its writer runs: read the committed state, leave its temps alone
     assert ds.num_episodes == 1 and live.exists() and ds.recovery.clean
     w.close()

@@ -46,7 +46,7 @@ def test_real_lerobot_loads_and_appends(tmp_path):
                 for k in FEATURES:
                     x = v[k]
                     expected[k].append(np.full(63, np.nan) if x is None else np.asarray(x, np.float32).reshape(-1))
-            w.end_episode(task=tasks[e % 2], success=bool(e % 2), mode="shared", operator="sim", round=e)
+            w.end_episode(task=tasks[e % 2], success=bool(e % 2), mode="shared", operator="sim", round_index=e)
             lengths.append(n)
             task_of.append(tasks[e % 2])
     # A half-written temp file, as a recorder killed mid-commit leaves it: lerobot must not see it.

@@ -33,7 +33,7 @@ def dataset(tmp_path):
         for i in range(T):
             w.add_frame(observation_state=np.zeros(4), action=a[i], action_human=a_h[i], gamma=np.array([0.5]),
                         hand_keypoints=None if i == 3 else kp[i])  # fmt: skip
-        w.end_episode(task="pick", success=True, mode="shared", operator="test", round=1)
+        w.end_episode(task="pick", success=True, mode="shared", operator="test", round_index=1)
     return root, robot, a, a_h
 
 

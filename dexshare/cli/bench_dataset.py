@@ -33,6 +33,7 @@ def bench_dataset(episodes: int, frames: int, file_mb: int, as_json: bool) -> No
         with DatasetWriter(root, fps=30, features=dexshare_features(38, 22), data_files_size_mb=file_mb) as w:
             for e in range(episodes):
                 data = rng.normal(size=(frames, 38 + 22 + 22 + 1 + 63))
+                data[:, 82] = rng.uniform(size=frames)  # gamma in [0, 1]
                 t0 = time.perf_counter()
                 for row in data:
                     w.add_frame(
@@ -43,7 +44,7 @@ def bench_dataset(episodes: int, frames: int, file_mb: int, as_json: bool) -> No
                         hand_keypoints=row[83:].reshape(21, 3),
                     )
                 t1 = time.perf_counter()
-                w.end_episode(task="bench", success=True, mode="shared", operator="bench", round=e // 10)
+                w.end_episode(task="bench", success=True, mode="shared", operator="bench", round_index=e // 10)
                 commit_ms.append((time.perf_counter() - t1) * 1e3)
                 t_add += t1 - t0
         t0 = time.perf_counter()

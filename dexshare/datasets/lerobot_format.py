@@ -48,6 +48,8 @@ STAT_KEYS = ("min", "max", "mean", "std", "count", *QUANTILE_KEYS)
 DTYPES = ("float32", "float64", "int64")
 INDEX_FEATURES = ("timestamp", "frame_index", "episode_index", "index", "task_index")
 
+GAMMA_BOUNDS = (0.0, 1.0)  # the agent's share of control, the ``gamma`` feature
+
 # Per-episode columns this SDK adds to meta/episodes (lerobot keeps unknown columns as they are).
 EPISODE_MODES = ("human", "shared")
 
@@ -64,6 +66,8 @@ class Feature:
             hand keypoints: ``(21, 3)`` stored as ``(63,)``). Any other shape is rejected.
         nullable: a frame may give ``None``; it is stored as NaN, counted in the episode's
             ``missing/<feature>`` column and left out of the statistics. Float features only.
+        bounds: the closed interval ``(low, high)`` every value must lie in (``gamma``: (0, 1)); None: any
+            finite value.
 
     """
 
@@ -72,6 +76,7 @@ class Feature:
     names: tuple[str, ...] | None = None
     input_shape: tuple[int, ...] | None = None
     nullable: bool = False
+    bounds: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         shape = tuple(self.shape)
@@ -94,6 +99,13 @@ class Feature:
             object.__setattr__(self, "input_shape", ishape)
         if self.nullable and self.dtype == "int64":
             raise InvalidFieldError("nullable", self.nullable, "false for int64 features (NaN marks a missing value)")
+        if self.bounds is not None:
+            lo_hi = tuple(self.bounds)
+            if len(lo_hi) != 2 or not all(isinstance(b, (int, float)) and math.isfinite(b) for b in lo_hi):
+                raise InvalidFieldError("bounds", self.bounds, "(low, high), two finite numbers")
+            if lo_hi[0] > lo_hi[1]:
+                raise InvalidFieldError("bounds", self.bounds, "low <= high")
+            object.__setattr__(self, "bounds", (float(lo_hi[0]), float(lo_hi[1])))
 
     @property
     def size(self) -> int:
@@ -135,7 +147,7 @@ def dexshare_features(
         "observation.state": Feature((state_dim,), names=tuple(state_names) if state_names is not None else None),
         "action": Feature((action_dim,), names=a_names),
         "action.human": Feature((action_dim,), names=a_names),
-        "gamma": Feature((1,)),
+        "gamma": Feature((1,), bounds=GAMMA_BOUNDS),
     }
     if hand_keypoints:
         feats["observation.hand_keypoints"] = Feature((63,), names=keypoint_names(), input_shape=(21, 3), nullable=True)
@@ -154,13 +166,14 @@ def index_features() -> dict[str, Feature]:
 
 
 def feature_from_info(name: str, entry: Mapping[str, Any], *, nullable: bool = False) -> Feature:
-    """A :class:`Feature` from its ``info.json`` entry."""
+    """A :class:`Feature` from its ``info.json`` entry (``gamma`` is bounded to [0, 1], as dexshare records it)."""
     return Feature(
         tuple(int(n) for n in entry["shape"]),
         str(entry["dtype"]),
         tuple(entry["names"]) if entry.get("names") else None,
         (21, 3) if name == "observation.hand_keypoints" else None,
         nullable,
+        GAMMA_BOUNDS if name == "gamma" else None,
     )
 
 

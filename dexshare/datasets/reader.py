@@ -20,9 +20,15 @@ from dexshare.datasets._files import (
     _features_from_info,
     _read_episode_rows,
     _read_info,
+    _read_stats,
+    _read_tasks,
+    check_data_schema,
+    read_parquet,
+    read_parquet_metadata,
 )
 from dexshare.errors import (
     DatasetCorruptError,
+    DatasetInfoError,
     EpisodeNotFoundError,
     UnknownChoiceError,
     UnknownFeatureError,
@@ -34,8 +40,16 @@ __all__ = ["DexshareDataset"]
 class DexshareDataset:
     """Read a LeRobot v3.0 dataset folder (written by :class:`DatasetWriter`, or by lerobot without videos).
 
-    Opening recovers from an interrupted commit when no writer holds the folder (:attr:`recovery` says what
-    was done); with a writer active it reads the last committed state and ignores the writer's temp files.
+    A reader sees committed episodes only, the files of one commit at a time, also while a writer (in this or
+    another process) commits: it holds the folder's commit lock shared while it reads files, and never takes
+    the writer lock, so that it never keeps a writer from opening the folder. It creates nothing: a path that
+    holds no dataset raises :class:`~dexshare.errors.DatasetNotFoundError`.
+
+    Opening finishes a commit whose writer was killed after its commit point, and deletes the temp files of
+    writers that are no longer running (:attr:`recovery` says what was done); a live writer's files are left
+    alone. A file that is missing, truncated or not in its format, or a ``meta/info.json`` that lacks a field,
+    has one of the wrong type or disagrees with the data, raises a
+    :class:`~dexshare.errors.DatasetCorruptError` naming the file and what is expected.
 
     Attributes:
         fps, robot_type, features (per-frame, index columns included), tasks, episodes (:class:`EpisodeInfo`).
@@ -45,15 +59,23 @@ class DexshareDataset:
     def __init__(self, root: str | Path, *, _recover: bool = True) -> None:
         self.root = Path(root)
         self.recovery = _atomic.Recovery()
-        if _recover:
-            with _atomic.locked_if_free(self.root) as held:
-                if held:
-                    self.recovery = _atomic.recover(self.root)
-        self._load()
+        _read_info(self.root)  # DatasetNotFoundError before anything else
+        check_pending = _recover
+        for _ in range(8):
+            with _atomic.reading(self.root) as locked:
+                recover = check_pending and _atomic.pending(self.root)
+                if not recover:
+                    self._load()
+            if recover:
+                self.recovery = _atomic.recover_as_reader(self.root)
+                check_pending = False
+                continue
+            if locked or not (self.root / _atomic.COMMIT_LOCK_NAME).exists():
+                return
+            # A writer opened the folder while it was read unlocked: read it again, under the lock.
+        raise DatasetCorruptError(str(self.root), "its lock files keep appearing and vanishing")
 
     def _load(self) -> None:
-        import pyarrow.parquet as pq
-
         root = str(self.root)
         info = _read_info(self.root)
         self.info = info
@@ -61,16 +83,8 @@ class DexshareDataset:
         self.robot_type: str | None = info.get("robot_type")
         self.features = _features_from_info(info)
         n_ep, n_fr = int(info["total_episodes"]), int(info["total_frames"])
-        tasks_path = self.root / fmt.TASKS_PATH
-        if tasks_path.exists():
-            t = pq.read_table(tasks_path)
-            task_col = "task" if "task" in t.column_names else "__index_level_0__"
-            order = np.argsort(t.column("task_index").to_numpy())
-            self.tasks: tuple[str, ...] = tuple(t.column(task_col).to_pylist()[i] for i in order)
-        else:
-            self.tasks = ()
-        stats_path = self.root / fmt.STATS_PATH
-        self.stats = fmt.stats_from_json(json.loads(stats_path.read_text())) if stats_path.exists() else {}
+        self.tasks: tuple[str, ...] = _read_tasks(self.root, info)
+        self.stats = _read_stats(self.root)
         cols = [
             "episode_index",
             "tasks",
@@ -91,21 +105,27 @@ class DexshareDataset:
         episodes = []
         start = 0
         for i, r in enumerate(rows):
-            missing_cols = [c for c in cols if c not in r]
+            missing_cols = [c for c in cols if c not in r or r[c] is None]
             if missing_cols:
-                raise DatasetCorruptError(root, f"meta/episodes lacks columns {missing_cols}")
+                raise DatasetCorruptError(root, f"meta/episodes row {i} lacks {missing_cols}")
             if r["episode_index"] != i or r["dataset_from_index"] != start:
                 raise DatasetCorruptError(root, f"episode row {i} is out of order (index {r['episode_index']})")
             start = r["dataset_to_index"]
             if start - r["dataset_from_index"] != r["length"]:
                 raise DatasetCorruptError(root, f"episode {i}: length disagrees with its index range")
             path = fmt.DATA_PATH.format(chunk_index=r["data/chunk_index"], file_index=r["data/file_index"])
-            extra = json.loads(r["extra"]) if r.get("extra") else {}
+            try:
+                extra = json.loads(r["extra"]) if r.get("extra") else {}
+            except ValueError:
+                raise DatasetCorruptError(root, f"episode {i}: its extra column is not JSON") from None
+            task = r["tasks"][0] if r["tasks"] else ""
+            if self.tasks and task not in self.tasks:
+                raise DatasetCorruptError(root, f"episode {i} names task {task!r}, which meta/tasks.parquet lacks")
             episodes.append(
                 EpisodeInfo(
                     index=i,
                     length=int(r["length"]),
-                    task=r["tasks"][0] if r["tasks"] else "",
+                    task=task,
                     success=None if r.get("success") is None else bool(r["success"]),
                     mode=r.get("mode"),
                     operator=r.get("operator"),
@@ -120,19 +140,17 @@ class DexshareDataset:
         if start != n_fr:
             raise DatasetCorruptError(root, f"info.json says {n_fr} frames, the episodes cover {start}")
         self.episodes: tuple[EpisodeInfo, ...] = tuple(episodes)
-        # Data files: each holds a contiguous run of episodes; check their row counts now (footers only).
+        # Data files: each holds a contiguous run of episodes; check their row counts and columns (footers only).
         self._file_start: dict[str, int] = {}
         per_file: dict[str, int] = {}
         for e in episodes:
             self._file_start.setdefault(e.data_file, e.from_index)
             per_file[e.data_file] = per_file.get(e.data_file, 0) + e.length
         for rel, count in per_file.items():
-            file_path = self.root / rel
-            if not file_path.is_file():
-                raise DatasetCorruptError(root, f"{rel} is missing")
-            rows_in_file = pq.read_metadata(file_path).num_rows
-            if rows_in_file != count:
-                raise DatasetCorruptError(root, f"{rel} holds {rows_in_file} frames, its episodes {count}")
+            meta = read_parquet_metadata(self.root, rel)
+            if meta.num_rows != count:
+                raise DatasetCorruptError(root, f"{rel} holds {meta.num_rows} frames, its episodes {count}")
+            check_data_schema(self.root, rel, meta.schema.to_arrow_schema(), self.features)
         self._starts = [e.from_index for e in episodes]
         self._cache: tuple[str, dict[str, np.ndarray]] | None = None
 
@@ -165,20 +183,26 @@ class DexshareDataset:
         return f"DexshareDataset({str(self.root)!r}, episodes={self.num_episodes}, frames={self.num_frames})"
 
     def _file_arrays(self, rel: str) -> dict[str, np.ndarray]:
-        import pyarrow.parquet as pq
+        import pyarrow as pa
 
         if self._cache is not None and self._cache[0] == rel:
             return self._cache[1]
-        table = pq.read_table(self.root / rel)
+        with _atomic.reading(self.root):
+            table = read_parquet(self.root, rel)
         arrays = {}
         for name, feat in self.features.items():
             if name not in table.column_names:
                 raise DatasetCorruptError(str(self.root), f"{rel} lacks column {name!r}")
-            col = table.column(name).combine_chunks()
-            if feat.shape == (1,):
-                arrays[name] = col.to_numpy(zero_copy_only=False)
-            else:
-                arrays[name] = col.flatten().to_numpy(zero_copy_only=False).reshape(len(col), feat.shape[0])
+            try:
+                col = table.column(name).combine_chunks()
+                if feat.shape == (1,):
+                    arrays[name] = col.to_numpy(zero_copy_only=False)
+                else:
+                    arrays[name] = col.flatten().to_numpy(zero_copy_only=False).reshape(len(col), feat.shape[0])
+            except (ValueError, TypeError, pa.ArrowException) as exc:
+                raise DatasetInfoError(
+                    str(self.root), f"features[{name!r}].shape", list(feat.shape), f"the shape {rel} stores ({exc})"
+                ) from None
         self._cache = (rel, arrays)
         return arrays
 
@@ -239,12 +263,17 @@ class DexshareDataset:
         success: bool | None = None,
         mode: str | None = None,
         operator: str | None = None,
-        round: int | Iterable[int] | None = None,
+        round_index: int | Iterable[int] | None = None,
     ) -> list[int]:
-        """Indices of the episodes matching every given criterion (``round`` an int or a set of rounds)."""
+        """Indices of the episodes matching every given criterion (``round_index`` a round or a set of rounds)."""
         if mode is not None and mode not in fmt.EPISODE_MODES:
             raise UnknownChoiceError("episode mode", mode, fmt.EPISODE_MODES)
-        rounds = None if round is None else ({round} if isinstance(round, int) else set(round))
+        if round_index is None:
+            rounds = None
+        elif isinstance(round_index, (int, np.integer)):
+            rounds = {int(round_index)}
+        else:
+            rounds = set(round_index)
         return [
             e.index
             for e in self.episodes
@@ -257,7 +286,8 @@ class DexshareDataset:
     def episode_stats(self, index: int) -> dict[str, dict[str, np.ndarray]]:
         """The per-episode statistics stored in ``meta/episodes`` (features with no valid frame are absent)."""
         e = self._check_episode(index)
-        table = _read_episode_rows(self.root)
+        with _atomic.reading(self.root):
+            table = _read_episode_rows(self.root)
         row = table.slice(e.index, 1).to_pylist()[0]
         out: dict[str, dict[str, np.ndarray]] = {}
         for key, value in row.items():

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from types import TracebackType
@@ -45,11 +46,14 @@ from dexshare.datasets._files import (
     _schema,
     _tasks_table,
     _write_parquet,
+    read_parquet,
 )
 from dexshare.datasets.lerobot_format import Feature
 from dexshare.datasets.reader import DexshareDataset
 from dexshare.errors import (
     DatasetError,
+    DatasetFileError,
+    DatasetLockedError,
     DatasetMismatchError,
     DatasetNotFoundError,
     EpisodeStateError,
@@ -77,8 +81,11 @@ class DatasetWriter:
         data_files_size_mb: a data or episodes file rolls over to the next one past this size [MiB].
         chunks_size: files per chunk folder.
 
-    Only one writer may hold a folder (:class:`~dexshare.errors.DatasetLockedError` otherwise). Opening runs
-    crash recovery; what it did is :attr:`recovery`.
+    Only one writer may hold a folder (:class:`~dexshare.errors.DatasetLockedError` otherwise); readers never
+    block it from opening. Opening runs crash recovery; what it did is :attr:`recovery`. A new dataset appears
+    complete (``meta/info.json`` and the lock files) or not at all, even if the process is killed while creating
+    it. Everything is checked before any file is written: the arguments, and that the folder (or the folder
+    it is to be created in) is writable (:class:`~dexshare.errors.DatasetPermissionError`).
 
     """
 
@@ -111,18 +118,18 @@ class DatasetWriter:
             if not given:
                 raise InvalidFieldError("features", features, "at least one feature")
         self._lock = _atomic.DatasetLock(self.root)
+        self._commit_lock: _atomic.CommitLock | None = None
+        self._failed: str | None = None
         if self.root.exists() and not self.root.is_dir():
-            raise DatasetError(f"{self.root} exists and is not a folder")
-        self._lock.acquire()
-        try:
-            self.recovery = _atomic.recover(self.root)
-            if (self.root / fmt.INFO_PATH).exists():
-                self._open_existing(fps, given, robot_type)
-            else:
-                self._create(fps, given, robot_type, data_files_size_mb, chunks_size)
-        except BaseException:
-            self._lock.release()
-            raise
+            raise DatasetError(f"{self.root} exists and is not a folder; give a folder path")
+        for _ in range(3):
+            try:
+                self._open(fps, given, robot_type, data_files_size_mb, chunks_size)
+                break
+            except _atomic.CreationRaceError:
+                continue  # another writer created the folder first: open it (and find its lock held)
+        else:
+            raise DatasetLockedError(str(self.root), "other writers keep creating it")
         self._buffer: list[dict[str, np.ndarray | None]] = []
         self._timestamps: list[float] = []
         self._closed = False
@@ -131,7 +138,7 @@ class DatasetWriter:
         self._before_apply: Any = None
 
     # ------------------------------------------------------------------------------------------- opening
-    def _create(
+    def _open(
         self,
         fps: int | None,
         features: dict[str, Feature] | None,
@@ -139,13 +146,67 @@ class DatasetWriter:
         size_mb: int,
         chunks_size: int,
     ) -> None:
-        others = [p.name for p in self.root.iterdir() if p.name != _atomic.LOCK_NAME]
-        if others:
-            raise DatasetNotFoundError(
-                str(self.root), hint=f"the folder is not empty ({', '.join(sorted(others)[:5])}); use an empty one"
-            )
+        """Open the dataset at root, or create it; holds the writer lock on success."""
+        info_path = self.root / fmt.INFO_PATH
+        if not info_path.exists() and self.root.is_dir():
+            remnants = _atomic.creation_remnants(self.root)
+            if remnants is None:
+                others = [p.name for p in self.root.iterdir() if p.name not in _atomic.LOCK_NAMES]
+                raise DatasetNotFoundError(
+                    str(self.root),
+                    hint=f"the folder is not empty ({', '.join(sorted(others)[:5])}); use an empty or a new folder",
+                )
+            if remnants:  # an interrupted creation (or an empty dataset-to-be) of an older writer
+                self._lock.acquire()
+                try:
+                    lock = _atomic.CommitLock(self.root)
+                    try:
+                        with lock.exclusive():
+                            _atomic.recover(self.root)
+                    finally:
+                        lock.close()
+                    if not info_path.exists():
+                        _atomic.remove_remnants(_atomic.creation_remnants(self.root) or [])
+                finally:
+                    self._lock.release()
+        if info_path.exists():
+            self._lock.acquire()
+            try:
+                self._commit_lock = _atomic.CommitLock(self.root)
+                with self._commit_lock.exclusive():
+                    self.recovery = _atomic.recover(self.root)
+                self._open_existing(fps, features, robot_type)
+            except BaseException:
+                self._release()
+                raise
+            return
         if fps is None or features is None:
             raise DatasetNotFoundError(str(self.root), hint="give fps= and features= to create a new dataset")
+        self._init_new(fps, features, robot_type, size_mb, chunks_size)
+        info = json.dumps(self._info(), indent=4).encode()
+
+        def populate(folder: Path) -> None:
+            (folder / "meta").mkdir()
+            _atomic.stage_bytes(folder / fmt.INFO_PATH, info, "new")
+            os.replace(_atomic.temp_path(folder / fmt.INFO_PATH, "new"), folder / fmt.INFO_PATH)
+
+        target = self.root.resolve() if self.root.is_symlink() else self.root  # keep a link, fill its folder
+        self._lock = _atomic.create_folder(target, populate)
+        try:
+            self._commit_lock = _atomic.CommitLock(self.root)
+        except BaseException:
+            self._release()
+            raise
+        self.recovery = _atomic.Recovery()
+
+    def _init_new(
+        self,
+        fps: int,
+        features: dict[str, Feature],
+        robot_type: str | None,
+        size_mb: int,
+        chunks_size: int,
+    ) -> None:
         self.fps = fps
         self.features = dict(features)
         self.robot_type = robot_type
@@ -156,13 +217,9 @@ class DatasetWriter:
         self.total_frames = 0
         self._stats: dict[str, dict[str, np.ndarray]] = {}
         self._last: dict[str, int] | None = None
-        info = self._info()
-        token = _atomic.new_token()
-        tmp = _atomic.stage_bytes(self.root / fmt.INFO_PATH, json.dumps(info, indent=4).encode(), token)
-        _atomic.commit(self.root, [(tmp, self.root / fmt.INFO_PATH)])
 
     def _open_existing(self, fps: int | None, features: dict[str, Feature] | None, robot_type: str | None) -> None:
-        info = _read_info(self.root)
+        info = _read_info(self.root, writer=True)
         self.fps = int(info["fps"])
         self.robot_type = info.get("robot_type")
         self.chunks_size = int(info["chunks_size"])
@@ -186,6 +243,12 @@ class DatasetWriter:
         self.total_frames = ds.num_frames
         self._stats = ds.stats
         self._last = ds._last_file_indices()
+
+    def _release(self) -> None:
+        if self._commit_lock is not None:
+            self._commit_lock.close()
+            self._commit_lock = None
+        self._lock.release()
 
     def _info(self) -> dict[str, Any]:
         info = fmt.info_dict(
@@ -216,8 +279,7 @@ class DatasetWriter:
         underscores and ``observation.`` may be left out (``observation_state=``, ``action_human=``,
         ``hand_keypoints=``). ``timestamp`` [s] defaults to ``frame_index / fps`` and must increase.
         """
-        if self._closed:
-            raise EpisodeStateError("the writer is closed")
+        self._check_usable()
         given: dict[str, Any] = dict(frame or {})
         spelling = {k: n for n in self.features for k in _kwarg_names(n)}
         for key, value in values.items():
@@ -264,7 +326,20 @@ class DatasetWriter:
                 raise InvalidFrameError(name, f"dtype {arr.dtype}", "integers (feature dtype int64)")
         elif not np.isfinite(arr).all():
             raise InvalidFrameError(name, "non-finite values", "finite numbers (give None for a missing value)")
+        if feat.bounds is not None and not ((arr >= feat.bounds[0]) & (arr <= feat.bounds[1])).all():
+            lo, hi = feat.bounds
+            shown = arr.tolist() if arr.size <= 4 else f"values in [{arr.min()}, {arr.max()}]"
+            raise InvalidFrameError(name, shown, f"values in [{lo:g}, {hi:g}]")
         return arr.reshape(feat.shape).astype(feat.dtype)
+
+    def _check_usable(self) -> None:
+        if self._closed:
+            raise EpisodeStateError("the writer is closed")
+        if self._failed is not None:
+            raise EpisodeStateError(
+                f"an earlier commit of this writer failed after its commit point ({self._failed}); close it and "
+                "open the folder again (that finishes the commit)"
+            )
 
     def discard_episode(self) -> int:
         """Drop the frames buffered for the current episode; return how many were dropped."""
@@ -281,7 +356,7 @@ class DatasetWriter:
         success: bool,
         mode: str,
         operator: str,
-        round: int = 0,
+        round_index: int = 0,
         extra: Mapping[str, Any] | None = None,
     ) -> EpisodeInfo:
         """Commit the buffered frames as one episode, atomically; return its :class:`EpisodeInfo`.
@@ -291,12 +366,11 @@ class DatasetWriter:
             success: whether the episode reached the task's goal.
             mode: ``"human"`` (the operator alone, γ = 0) or ``"shared"`` (the agent shared control).
             operator: the operator's name.
-            round: the joint-learning round the episode was collected in.
+            round_index: the joint-learning round the episode was collected in (stored as ``round``).
             extra: JSON-serialisable values stored with the episode (``extra`` column).
 
         """
-        if self._closed:
-            raise EpisodeStateError("the writer is closed")
+        self._check_usable()
         if not self._buffer:
             raise EpisodeStateError("end_episode() with no frames: add_frame() first (or discard_episode())")
         if not isinstance(task, str) or not task:
@@ -307,13 +381,13 @@ class DatasetWriter:
             raise UnknownChoiceError("episode mode", mode, fmt.EPISODE_MODES)
         if not isinstance(operator, str) or not operator:
             raise InvalidFieldError("operator", operator, "a non-empty operator name")
-        if isinstance(round, bool) or not isinstance(round, (int, np.integer)) or round < 0:
-            raise InvalidFieldError("round", round, "a non-negative integer")
+        if isinstance(round_index, bool) or not isinstance(round_index, (int, np.integer)) or round_index < 0:
+            raise InvalidFieldError("round_index", round_index, "a non-negative integer")
         try:
             extra_json = json.dumps(dict(extra or {}), sort_keys=True, allow_nan=False)
         except (TypeError, ValueError) as exc:
             raise InvalidFieldError("extra", extra, f"a JSON-serialisable mapping ({exc})") from None
-        record = self._commit(task, bool(success), mode, operator, int(round), extra_json)
+        record = self._commit(task, bool(success), mode, operator, int(round_index), extra_json)
         self.discard_episode()
         return record
 
@@ -363,13 +437,18 @@ class DatasetWriter:
             e_chunk, e_file = self._last["ep_chunk"], self._last["ep_file"]
         data_path = self.root / fmt.DATA_PATH.format(chunk_index=d_chunk, file_index=d_file)
         if self._last is not None and (
-            _mb(data_path) + new_data.nbytes / 2**20 > self.data_files_size_mb or not _same_schema(data_path, schema)
+            _mb(data_path) + new_data.nbytes / 2**20 > self.data_files_size_mb or not _same_schema(self.root, data_path, schema)
         ):
             d_chunk, d_file = _next_file(d_chunk, d_file, self.chunks_size)
             data_path = self.root / fmt.DATA_PATH.format(chunk_index=d_chunk, file_index=d_file)
         if data_path.exists():
-            old = pq.read_table(data_path).replace_schema_metadata(schema.metadata)
-            data_table = pa.concat_tables([old, new_data])
+            old = read_parquet(self.root, str(data_path.relative_to(self.root)))
+            try:
+                data_table = pa.concat_tables([old.replace_schema_metadata(schema.metadata), new_data])
+            except pa.ArrowException as exc:
+                raise DatasetFileError(
+                    str(self.root), str(data_path.relative_to(self.root)), f"columns differ ({exc})", str(schema)
+                ) from None
         else:
             data_table = new_data
 
@@ -396,13 +475,21 @@ class DatasetWriter:
             row[f"missing/{nm}"] = missing[nm]
         new_row = pa.Table.from_pylist([row], schema=ep_schema)
         if self._last is not None and (
-            _mb(ep_path) + new_row.nbytes / 2**20 > self.data_files_size_mb or not _same_schema(ep_path, ep_schema)
+            _mb(ep_path) + new_row.nbytes / 2**20 > self.data_files_size_mb or not _same_schema(self.root, ep_path, ep_schema)
         ):
             e_chunk, e_file = _next_file(e_chunk, e_file, self.chunks_size)
             ep_path = self.root / fmt.EPISODES_PATH.format(chunk_index=e_chunk, file_index=e_file)
             row["meta/episodes/chunk_index"], row["meta/episodes/file_index"] = e_chunk, e_file
             new_row = pa.Table.from_pylist([row], schema=ep_schema)
-        ep_table = pa.concat_tables([pq.read_table(ep_path), new_row]) if ep_path.exists() else new_row
+        ep_table = new_row
+        if ep_path.exists():
+            old_rows = read_parquet(self.root, str(ep_path.relative_to(self.root)))
+            try:
+                ep_table = pa.concat_tables([old_rows, new_row])
+            except pa.ArrowException as exc:
+                raise DatasetFileError(
+                    str(self.root), str(ep_path.relative_to(self.root)), f"columns differ ({exc})", str(ep_schema)
+                ) from None
 
         stats = dict(self._stats)
         for name, s in ep_stats.items():
@@ -423,11 +510,22 @@ class DatasetWriter:
         plan.append((self.root / fmt.STATS_PATH, lambda p: p.write_bytes(stats_bytes)))
         info_bytes = json.dumps(info, indent=4).encode()
         plan.append((self.root / fmt.INFO_PATH, lambda p: p.write_bytes(info_bytes)))
-        for target, write in plan:
-            staged.append((_atomic.stage(target, write, token), target))
-            if self._on_stage is not None:
-                self._on_stage(target)
-        _atomic.commit(self.root, staged, before_apply=self._before_apply)
+        if self._commit_lock is None:  # _open sets it; only a failed open leaves it unset
+            raise EpisodeStateError("the writer did not open its folder")
+        try:
+            for target, write in plan:
+                staged.append((_atomic.stage(target, write, token), target))
+                if self._on_stage is not None:
+                    self._on_stage(target)
+            _atomic.commit(self.root, staged, self._commit_lock, before_apply=self._before_apply)
+        except BaseException as exc:
+            if (self.root / _atomic.JOURNAL).exists():  # committed, not applied: the next open finishes it
+                self._failed = f"{type(exc).__name__}: {exc}"
+            else:  # nothing committed: drop this commit's temp files, the writer stays usable
+                for p in _atomic.temp_files(self.root):
+                    if p.name.endswith(token):
+                        p.unlink(missing_ok=True)
+            raise
 
         self.total_episodes, self.total_frames, self.tasks = ep + 1, self.total_frames + n, tasks
         self._stats = stats
@@ -458,7 +556,7 @@ class DatasetWriter:
             )
         self.discard_episode()
         self._closed = True
-        self._lock.release()
+        self._release()
 
     def __enter__(self) -> DatasetWriter:
         return self

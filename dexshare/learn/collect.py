@@ -90,6 +90,8 @@ def collect_episodes(
     """
     if isinstance(n, bool) or not isinstance(n, int) or n < 0:
         raise InvalidFieldError("n", n, "an integer >= 0 (attempts)")
+    if isinstance(round_index, bool) or not isinstance(round_index, int) or round_index < 0:
+        raise InvalidFieldError("round_index", round_index, "an integer >= 0 (the joint-learning round)")
     if mode is not None and mode not in ("human", "shared"):
         raise UnknownChoiceError("episode mode", mode, ("human", "shared"))
     if seeds is not None:
@@ -178,7 +180,7 @@ def _one_episode(
             success=success,
             mode=ep_mode,
             operator=operator_name,
-            round=rnd,
+            round_index=rnd,
             extra={"seed": seed, "gamma_mean": g_mean, "clipped_steps": clipped, "blender": blender.name},
         )
         index = rec.index
