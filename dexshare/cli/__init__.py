@@ -55,6 +55,7 @@ BENCHMARKS: dict[str, str] = {
     "autonomy": "dexshare.cli.bench_autonomy:bench_autonomy",
     "experts": "dexshare.cli.tasks:bench_experts",
     "dataset": "dexshare.cli.bench_dataset:bench_dataset",
+    "dataset-reads": "dexshare.cli.bench_dataset:bench_dataset_reads",
     "blend": "dexshare.cli.bench_blend:bench_blend",
     "fk": "dexshare.cli.bench:bench_fk",
     "influence": "dexshare.cli.bench_blend:bench_influence",

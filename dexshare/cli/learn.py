@@ -93,11 +93,13 @@ def collect(
 
     gamma 0 without --agent: the operator alone (identity blender). Otherwise the agent checkpoint
     (a DiffusionAgent: diffusion blending; another agent: linear blending) shares control at gamma.
+    The options, and that OUT can be written (and, if it holds a dataset, opened), are checked before the
+    first episode.
     """
     from dexshare.agents import DiffusionAgent, load_agent
     from dexshare.blend import DiffusionBlender, IdentityBlender, LinearBlender
     from dexshare.datasets.lerobot_format import dexshare_features
-    from dexshare.datasets.writer import DatasetWriter
+    from dexshare.datasets.writer import DatasetWriter, check_writable
     from dexshare.errors import InvalidFieldError
     from dexshare.learn.collect import collect_episodes, make_ratio
     from dexshare.learn.metrics import summarize
@@ -105,6 +107,11 @@ def collect(
     from dexshare.sim import make
 
     g = parse_gamma(gamma)
+    if rnd < 0:
+        raise InvalidFieldError("--round", rnd, "an integer >= 0 (the joint-learning round)")
+    if episodes < 0:
+        raise InvalidFieldError("--episodes", episodes, "an integer >= 0 (attempts)")
+    check_writable(Path(out))
     t = make(task)
     op = build_operator(operator, t, skill=skill, seed=seed)
     agent = None

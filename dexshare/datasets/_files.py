@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -148,17 +148,25 @@ def _is_int(value: Any) -> bool:
 
 
 def _parquet_error(root: Path, rel: str, exc: BaseException) -> DatasetFileError:
-    problem = "the file is missing" if isinstance(exc, FileNotFoundError) else f"unreadable ({exc})"
+    reason = " ".join(str(exc).split())  # pyarrow's messages span lines
+    problem = "the file is missing" if isinstance(exc, FileNotFoundError) else f"unreadable ({reason})"
     return DatasetFileError(str(root), rel, problem, PARQUET_EXPECTED)
 
 
-def read_parquet(root: Path, rel: str, columns: Sequence[str] | None = None) -> Any:
-    """``root / rel`` as an arrow table; a missing, truncated or garbled file raises :class:`DatasetFileError`."""
+def read_parquet(root: Path, rel: str, columns: Sequence[str] | Callable[[str], bool] | None = None) -> Any:
+    """``root / rel`` as an arrow table; a missing, truncated or garbled file raises :class:`DatasetFileError`.
+
+    ``columns``: the columns to read, or a predicate on column names; None: all.
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     try:
-        return pq.read_table(root / rel, columns=list(columns) if columns else None)
+        with pq.ParquetFile(root / rel) as f:
+            if callable(columns):
+                keep = columns
+                return f.read(columns=[c for c in f.schema_arrow.names if keep(c)])
+            return f.read(columns=list(columns) if columns is not None else None)
     except (OSError, pa.ArrowException) as exc:
         raise _parquet_error(root, rel, exc) from None
 
@@ -210,7 +218,7 @@ def _check_info(root: Path, info: Mapping[str, Any], *, writer: bool) -> None:
         ints |= {"chunks_size": 1, "data_files_size_in_mb": 1}
     for key, low in ints.items():
         value = info.get(key)
-        if key not in info or not _is_int(value) or value < low:
+        if not isinstance(value, int) or isinstance(value, bool) or value < low:
             raise DatasetInfoError(r, key, value, f"an integer >= {low}" + (" [Hz]" if key == "fps" else ""))
     if "total_tasks" in info and (not _is_int(info["total_tasks"]) or info["total_tasks"] < 0):
         raise DatasetInfoError(r, "total_tasks", info["total_tasks"], "an integer >= 0")
@@ -301,8 +309,11 @@ def _features_from_info(info: Mapping[str, Any]) -> dict[str, Feature]:
     return {n: fmt.feature_from_info(n, e, nullable=n in nullable) for n, e in info["features"].items()}
 
 
-def _read_episode_rows(root: Path, columns: Sequence[str] | None = None) -> Any:
-    """All rows of meta/episodes (every chunk and file, in order) as one arrow table, or None."""
+def _read_episode_rows(root: Path, columns: Sequence[str] | Callable[[str], bool] | None = None) -> Any:
+    """All rows of meta/episodes (every chunk and file, in order) as one arrow table, or None.
+
+    ``columns`` as in :func:`read_parquet`.
+    """
     import pyarrow as pa
 
     paths = sorted((root / fmt.EPISODES_DIR).glob("*/*.parquet"))

@@ -96,9 +96,8 @@ class DexshareDataset:
             "meta/episodes/chunk_index",
             "meta/episodes/file_index",
         ]
-        table = _read_episode_rows(self.root)
+        table = _read_episode_rows(self.root, lambda c: not c.startswith("stats/"))
         rows = [] if table is None else table.to_pylist()
-        rows = [{k: v for k, v in r.items() if not k.startswith("stats/")} for r in rows]
         if len(rows) != n_ep:
             raise DatasetCorruptError(root, f"info.json says {n_ep} episodes, meta/episodes holds {len(rows)}")
         self._rows = rows

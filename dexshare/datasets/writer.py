@@ -64,7 +64,9 @@ from dexshare.errors import (
     UnknownFeatureError,
 )
 
-__all__ = ["DatasetWriter"]
+__all__ = ["DatasetWriter", "check_writable"]
+
+check_writable = _atomic.check_writable
 
 
 class DatasetWriter:
@@ -393,7 +395,6 @@ class DatasetWriter:
 
     def _commit(self, task: str, success: bool, mode: str, operator: str, rnd: int, extra_json: str) -> EpisodeInfo:
         import pyarrow as pa
-        import pyarrow.parquet as pq
 
         n = len(self._buffer)
         ep = self.total_episodes
@@ -437,7 +438,8 @@ class DatasetWriter:
             e_chunk, e_file = self._last["ep_chunk"], self._last["ep_file"]
         data_path = self.root / fmt.DATA_PATH.format(chunk_index=d_chunk, file_index=d_file)
         if self._last is not None and (
-            _mb(data_path) + new_data.nbytes / 2**20 > self.data_files_size_mb or not _same_schema(self.root, data_path, schema)
+            _mb(data_path) + new_data.nbytes / 2**20 > self.data_files_size_mb
+            or not _same_schema(self.root, data_path, schema)
         ):
             d_chunk, d_file = _next_file(d_chunk, d_file, self.chunks_size)
             data_path = self.root / fmt.DATA_PATH.format(chunk_index=d_chunk, file_index=d_file)
@@ -475,7 +477,8 @@ class DatasetWriter:
             row[f"missing/{nm}"] = missing[nm]
         new_row = pa.Table.from_pylist([row], schema=ep_schema)
         if self._last is not None and (
-            _mb(ep_path) + new_row.nbytes / 2**20 > self.data_files_size_mb or not _same_schema(self.root, ep_path, ep_schema)
+            _mb(ep_path) + new_row.nbytes / 2**20 > self.data_files_size_mb
+            or not _same_schema(self.root, ep_path, ep_schema)
         ):
             e_chunk, e_file = _next_file(e_chunk, e_file, self.chunks_size)
             ep_path = self.root / fmt.EPISODES_PATH.format(chunk_index=e_chunk, file_index=e_file)
