@@ -392,14 +392,14 @@ class DatasetInfoError(DatasetCorruptError, ValueError):
 
 
 class DatasetBusyError(DatasetError, TimeoutError):
-    """A commit held the dataset's commit lock for longer than a reader or writer waits."""
+    """A reader or a commit waited too long for the dataset's commit lock (its holder does not release it)."""
 
     def __init__(self, root: str, waited_s: float, lock: str) -> None:
         self.root = root
         self.waited_s = waited_s
         super().__init__(
-            f"dataset {root}: waited {waited_s:.0f} s for {lock}, held by a commit that does not finish "
-            "(a stopped writer process?); resume or end that process and retry"
+            f"dataset {root}: waited {waited_s:.0f} s for {lock}, which a process holds and does not release "
+            "(a stopped process?); resume or end that process and retry"
         )
 
 

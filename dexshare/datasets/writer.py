@@ -175,8 +175,10 @@ class DatasetWriter:
             self._lock.acquire()
             try:
                 self._commit_lock = _atomic.CommitLock(self.root)
-                with self._commit_lock.exclusive():
-                    self.recovery = _atomic.recover(self.root)
+                self.recovery = _atomic.Recovery()
+                if (self.root / _atomic.JOURNAL).exists() or _atomic.temp_files(self.root):
+                    with self._commit_lock.exclusive():  # no other writer lives: every temp file is garbage
+                        self.recovery = _atomic.recover(self.root)
                 self._open_existing(fps, features, robot_type)
             except BaseException:
                 self._release()
