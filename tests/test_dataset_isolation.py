@@ -24,7 +24,7 @@ from dexshare.datasets import _atomic
 from dexshare.datasets.lerobot_format import dexshare_features
 from dexshare.datasets.reader import DexshareDataset
 from dexshare.datasets.writer import DatasetWriter
-from dexshare.errors import DatasetNotFoundError
+from dexshare.errors import DatasetNotFoundError, EpisodeStateError
 
 FEATS = dexshare_features(3, 2, hand_keypoints=False)
 
@@ -177,3 +177,42 @@ def test_sigkill_at_random_moments_during_creation_leaves_a_usable_folder(tmp_pa
         leftovers = [p.name for p in tmp_path.iterdir() if _atomic.NEW_MARK in p.name]
         assert leftovers == [], (trial, leftovers)
     assert len(outcomes) == 12, outcomes
+
+
+def test_a_commit_that_fails_after_its_commit_point_stops_the_writer_and_is_finished_on_reopen(tmp_path):
+    root = tmp_path / "ds"
+    w = DatasetWriter(root, fps=10, features=FEATS)
+    _episode(w)
+
+    def fail() -> None:
+        raise OSError("disk gone")
+
+    w._before_apply = fail
+    with pytest.raises(OSError, match="disk gone"):
+        _episode(w, value=1.0)
+    with pytest.raises(EpisodeStateError, match="failed after its commit point"):
+        _episode(w)
+    ds = DexshareDataset(root)  # the journaled commit is committed: the reader finishes it
+    assert ds.recovery.rolled_forward and ds.num_episodes == 2
+    w.close(discard=True)
+    with DatasetWriter(root) as w2:
+        _episode(w2, value=3.0)
+    assert DexshareDataset(root).num_episodes == 3
+
+
+def test_an_uncommitted_failure_leaves_the_writer_usable(tmp_path):
+    root = tmp_path / "ds"
+    w = DatasetWriter(root, fps=10, features=FEATS)
+
+    def fail(target) -> None:
+        raise OSError("no space left")
+
+    w._on_stage = fail
+    with pytest.raises(OSError, match="no space"):
+        _episode(w)
+    assert _atomic.temp_files(root) == []  # its temp files were removed
+    w._on_stage = None
+    w.discard_episode()
+    _episode(w)
+    w.close()
+    assert DexshareDataset(root).num_episodes == 1
