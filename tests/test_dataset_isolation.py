@@ -162,8 +162,9 @@ def test_sigkill_at_random_moments_during_creation_leaves_a_usable_folder(tmp_pa
         time.sleep(rng.uniform(0.0, 1.5 * create_s))
         proc.send_signal(signal.SIGKILL)
         proc.wait(30)
-        # The folder is absent, empty, or a whole dataset.
-        if not root.exists() or not any(root.iterdir()):
+        # The folder is absent, holds only what an interrupted creation leaves, or is a whole dataset.
+        if not (root / "meta/info.json").exists():
+            assert not root.exists() or _atomic.creation_remnants(root) is not None, sorted(root.rglob("*"))
             before = 0
             outcomes.append("nothing")
         else:

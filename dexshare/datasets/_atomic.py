@@ -32,8 +32,10 @@ A process killed at any point therefore leaves either the old dataset or the new
 recovery has run; readers never see the mix, since a journal can only be seen after its writer died.
 
 **Creation** (:func:`create_folder`): a new dataset is built in a hidden sibling folder
-``.<name>.dexshare-new-<pid>-<hex>`` and renamed onto its path (absent or an empty folder) in one step, so that
-a kill during creation leaves the path as it was; the next creation removes the sibling.
+``.<name>.dexshare-new-<pid>-<hex>`` and renamed onto its path in one step, so that a kill during creation
+leaves the path as it was; the next creation removes the sibling. An existing empty folder is filled in
+place, ``meta/info.json`` last; a kill before that leaves lock and temp files only, which the next writer
+recognises as an interrupted creation and removes.
 """
 
 from __future__ import annotations
@@ -456,9 +458,12 @@ def create_folder(root: Path, populate: Callable[[Path], None]) -> DatasetLock:
     """Create the dataset folder ``root`` complete or not at all; return its writer lock, held.
 
     ``populate(folder)`` writes the new dataset's files into the hidden build folder (fsync'ing them); the
-    folder is then renamed onto ``root``, which must be absent or empty. Raises :class:`CreationRaceError`
-    when another process created ``root`` meanwhile.
+    folder is then renamed onto ``root``. An existing (empty) ``root`` is filled in place instead
+    (:func:`_create_in_place`). Raises :class:`CreationRaceError` when another process created ``root``
+    meanwhile.
     """
+    if root.is_dir():
+        return _create_in_place(root, populate)
     parent = root.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
@@ -493,6 +498,32 @@ def create_folder(root: Path, populate: Callable[[Path], None]) -> DatasetLock:
         shutil.rmtree(build, ignore_errors=True)
         raise
     lock.root = root
+    return lock
+
+
+def _create_in_place(root: Path, populate: Callable[[Path], None]) -> DatasetLock:
+    """Create the dataset in the existing empty folder ``root`` (a mount point, say, whose parent is read-only).
+
+    The files appear in order: the lock files, then ``meta/info.json`` by one rename. A kill before that
+    rename leaves lock files and temps only, which :func:`creation_remnants` recognises and the next writer
+    removes.
+    """
+    lock = DatasetLock(root)
+    lock.acquire()
+    try:
+        if any(p.name not in LOCK_NAMES for p in root.iterdir()):
+            raise CreationRaceError(str(root))
+        CommitLock(root).close()
+        populate(root)
+        for sub in ("meta", ""):
+            if (root / sub).is_dir():
+                fsync_dir(root / sub)
+    except OSError as exc:
+        lock.release()
+        raise DatasetPermissionError(str(root), str(root), exc.strerror or str(exc)) from None
+    except BaseException:
+        lock.release()
+        raise
     return lock
 
 

@@ -84,9 +84,8 @@ class DatasetWriter:
         chunks_size: files per chunk folder.
 
     Only one writer may hold a folder (:class:`~dexshare.errors.DatasetLockedError` otherwise); readers never
-    block it from opening. Opening runs crash recovery; what it did is :attr:`recovery`. A new dataset appears
-    complete (``meta/info.json`` and the lock files) or not at all, even if the process is killed while creating
-    it. Everything is checked before any file is written: the arguments, and that the folder (or the folder
+    block it from opening. Opening runs crash recovery; what it did is :attr:`recovery`. A process killed while
+    creating a dataset leaves a folder that the next writer creates it in (see :mod:`dexshare.datasets._atomic`). Everything is checked before any file is written: the arguments, and that the folder (or the folder
     it is to be created in) is writable (:class:`~dexshare.errors.DatasetPermissionError`).
 
     """
@@ -190,9 +189,10 @@ class DatasetWriter:
         info = json.dumps(self._info(), indent=4).encode()
 
         def populate(folder: Path) -> None:
-            (folder / "meta").mkdir()
-            _atomic.stage_bytes(folder / fmt.INFO_PATH, info, "new")
-            os.replace(_atomic.temp_path(folder / fmt.INFO_PATH, "new"), folder / fmt.INFO_PATH)
+            (folder / "meta").mkdir(exist_ok=True)
+            token = _atomic.new_token()
+            _atomic.stage_bytes(folder / fmt.INFO_PATH, info, token)
+            os.replace(_atomic.temp_path(folder / fmt.INFO_PATH, token), folder / fmt.INFO_PATH)
 
         target = self.root.resolve() if self.root.is_symlink() else self.root  # keep a link, fill its folder
         self._lock = _atomic.create_folder(target, populate)
@@ -524,7 +524,8 @@ class DatasetWriter:
                     self._on_stage(target)
             _atomic.commit(self.root, staged, self._commit_lock, before_apply=self._before_apply)
         except BaseException as exc:
-            if (self.root / _atomic.JOURNAL).exists():  # committed, not applied: the next open finishes it
+            applied = bool(staged) and not any(tmp.exists() for tmp, _ in staged)
+            if applied or (self.root / _atomic.JOURNAL).exists():  # committed: the next open finishes it
                 self._failed = f"{type(exc).__name__}: {exc}"
             else:  # nothing committed: drop this commit's temp files, the writer stays usable
                 for p in _atomic.temp_files(self.root):
