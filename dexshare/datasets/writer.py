@@ -85,8 +85,9 @@ class DatasetWriter:
 
     Only one writer may hold a folder (:class:`~dexshare.errors.DatasetLockedError` otherwise); readers never
     block it from opening. Opening runs crash recovery; what it did is :attr:`recovery`. A process killed while
-    creating a dataset leaves a folder that the next writer creates it in (see :mod:`dexshare.datasets._atomic`). Everything is checked before any file is written: the arguments, and that the folder (or the folder
-    it is to be created in) is writable (:class:`~dexshare.errors.DatasetPermissionError`).
+    creating a dataset leaves a folder that the next writer creates it in (see :mod:`dexshare.datasets._atomic`).
+    Everything is checked before any file is written: the arguments, and that the folder (or the folder it is
+    to be created in) is writable (:class:`~dexshare.errors.DatasetPermissionError`).
 
     """
 
