@@ -123,6 +123,14 @@ def _pending_journal(root: Path) -> None:
     (root / JOURNAL).write_text(json.dumps({"renames": [["meta/info.json.tmp-1-dead", "meta/info.json"]]}))
 
 
+def _half_created(root: Path) -> None:
+    """Beside the dataset, what a creation killed while staging info.json leaves."""
+    half = root.parent / "half"
+    (half / "meta").mkdir(parents=True)
+    (half / LOCK_NAMES[0]).touch()
+    (half / "meta/info.json.tmp-1-dead").write_text('{"codebase')
+
+
 # ----------------------------------------------------------------------------------------- actions
 def _read(root: Path) -> None:
     DexshareDataset(root)
@@ -286,6 +294,8 @@ CASES = [
     Case("second-writer", _second_writer, DatasetLockedError),
     Case("closed-writer", _closed_writer, EpisodeStateError),
     Case("new-writer-no-fps", _new_writer("fresh"), DatasetNotFoundError),
+    Case("new-writer-no-fps-half-created", _new_writer("half"), DatasetNotFoundError, _half_created),
+    Case("reader-half-created", _reader_at("half"), DatasetNotFoundError, _half_created),
     Case("new-writer-not-empty", _new_writer("ds/meta", fps=20, features=FEATS), DatasetNotFoundError),
     Case(
         "new-writer-readonly-parent",

@@ -158,7 +158,10 @@ class DatasetWriter:
                     str(self.root),
                     hint=f"the folder is not empty ({', '.join(sorted(others)[:5])}); use an empty or a new folder",
                 )
-            if remnants:  # an interrupted creation (or an empty dataset-to-be) of an older writer
+            journal = (self.root / _atomic.JOURNAL).exists()
+            if (fps is None or features is None) and not journal:  # nothing to open: touch nothing
+                raise DatasetNotFoundError(str(self.root), hint="give fps= and features= to create a new dataset")
+            if remnants:  # an interrupted creation (or an empty dataset-to-be)
                 self._lock.acquire()
                 try:
                     lock = _atomic.CommitLock(self.root)
