@@ -2,7 +2,7 @@
 
 - :mod:`dexshare.datasets.writer`: :class:`DatasetWriter`; :mod:`dexshare.datasets.reader`: :class:`DexshareDataset`;
 - :mod:`dexshare.datasets.lerobot_format`: the on-disk format (features, info, stats, episode metadata);
-- :mod:`dexshare.datasets._atomic`: the lock and the atomic-commit primitives.
+- :mod:`dexshare.datasets._atomic`: the locks, atomic commits and atomic creation.
 
 Names are resolved on first use (pyarrow is imported only when dataset code runs).
 """
