@@ -37,7 +37,9 @@ def _columns() -> dict[str, list[Any]]:
 
 
 def _schema(metadata: dict[str, str]) -> Any:
-    import pyarrow as pa
+    from dexshare.extras import require
+
+    pa = require("pyarrow", extra="datasets")
 
     return pa.schema(
         [
@@ -79,7 +81,9 @@ def open_frames(
     kind, location = classify_source(input_)
     total: int | None = None
     if kind == "video":
-        import cv2
+        from dexshare.extras import require
+
+        cv2 = require("cv2", extra="vision")
 
         cap = cv2.VideoCapture(str(location))
         total = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) or None

@@ -33,6 +33,7 @@ from dexshare.errors import (
     UnknownChoiceError,
     UnknownFeatureError,
 )
+from dexshare.extras import require
 
 __all__ = ["DexshareDataset"]
 
@@ -58,6 +59,7 @@ class DexshareDataset:
     """
 
     def __init__(self, root: str | Path, *, _recover: bool = True) -> None:
+        require("pyarrow", extra="datasets")
         self.root = Path(root)
         self.recovery = _atomic.Recovery()
         _read_info(self.root)  # DatasetNotFoundError before anything else
