@@ -416,12 +416,10 @@ class DatasetLockedError(DatasetError):
     """Another writer holds the dataset's lock; only one writer may append at a time (readers never take it)."""
 
     def __init__(self, root: str, holder: str = "") -> None:
-        self.root = root
-        self.holder = holder
+        self.root, self.holder = root, holder
         by = f" ({holder})" if holder else ""
         super().__init__(
-            f"dataset {root} is open for writing by another DatasetWriter{by} (lock file .dexshare.lock); "
-            "close that writer, or write to another folder"
+            f"dataset {root} is open for writing by another DatasetWriter{by}; close it, or use another folder"
         )
 
 
@@ -429,8 +427,7 @@ class DatasetFileError(DatasetCorruptError):
     """A file of the dataset is missing, truncated, or not in its format (parquet, JSON)."""
 
     def __init__(self, root: str, path: str, problem: str, expected: str) -> None:
-        self.path = path
-        self.expected = expected
+        self.path, self.expected = path, expected
         super().__init__(root, f"{path}: {problem}; expected {expected}")
 
 
@@ -438,9 +435,7 @@ class DatasetInfoError(DatasetCorruptError, ValueError):
     """``meta/info.json`` lacks a field, has one of the wrong type, or disagrees with the data files."""
 
     def __init__(self, root: str, field: str, value: object, expected: str) -> None:
-        self.field = field
-        self.value = value
-        self.expected = expected
+        self.field, self.value, self.expected = field, value, expected
         super().__init__(root, f"meta/info.json {field} = {value!r} is invalid: expected {expected}")
 
 
@@ -448,35 +443,24 @@ class DatasetBusyError(DatasetError, TimeoutError):
     """A reader or a commit waited too long for the dataset's commit lock (its holder does not release it)."""
 
     def __init__(self, root: str, waited_s: float, lock: str) -> None:
-        self.root = root
-        self.waited_s = waited_s
-        super().__init__(
-            f"dataset {root}: waited {waited_s:.0f} s for {lock}, which a process holds and does not release "
-            "(a stopped process?); resume or end that process and retry"
-        )
+        self.root, self.waited_s = root, waited_s
+        super().__init__(f"dataset {root}: waited {waited_s:.0f} s for {lock}; end or resume its holder and retry")
 
 
 class DatasetPermissionError(DatasetError, PermissionError):
     """The dataset folder (or the folder it is to be created in) cannot be written."""
 
     def __init__(self, root: str, folder: str, reason: str) -> None:
-        self.root = root
-        self.folder = folder
-        super().__init__(
-            f"dataset {root} cannot be written: {folder} is not writable ({reason}); "
-            "give a folder this user can create files in"
-        )
+        self.root, self.folder = root, folder
+        super().__init__(f"dataset {root} cannot be written: {folder} is not writable ({reason}); give a writable one")
 
 
 class DatasetRecoveryError(DatasetError):
-    """A committed but unfinished commit cannot be completed, because the folder is read-only."""
+    """A commit whose writer was killed after its commit point cannot be finished (a read-only folder)."""
 
     def __init__(self, root: str, reason: str) -> None:
         self.root = root
-        super().__init__(
-            f"dataset {root} holds a commit that a killed writer did not finish, and finishing it failed "
-            f"({reason}); open it once with write access (DatasetWriter or DexshareDataset) to complete it"
-        )
+        super().__init__(f"dataset {root}: finishing a killed writer's commit failed ({reason}); open it writable once")
 
 
 class DatasetMismatchError(DatasetError, ValueError):
