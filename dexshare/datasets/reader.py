@@ -44,8 +44,8 @@ class DexshareDataset:
     A reader sees committed episodes only, the files of one commit at a time, also while a writer (in this or
     another process) commits: it holds the folder's commit lock shared while it reads files, and never takes
     the writer lock, so that it never keeps a writer from opening the folder. The episodes are those committed
-    when it was opened; their frames, read later, are the same in every newer commit (commits only append). It creates nothing: a path that
-    holds no dataset raises :class:`~dexshare.errors.DatasetNotFoundError`.
+    when it was opened; their frames, read later, are the same in every newer commit (commits only append).
+    It creates nothing: a path that holds no dataset raises :class:`~dexshare.errors.DatasetNotFoundError`.
 
     Opening finishes a commit whose writer was killed after its commit point, and deletes the temp files of
     writers that are no longer running (:attr:`recovery` says what was done); a live writer's files are left
