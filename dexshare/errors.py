@@ -455,14 +455,6 @@ class DatasetPermissionError(DatasetError, PermissionError):
         super().__init__(f"dataset {root} cannot be written: {folder} is not writable ({reason}); give a writable one")
 
 
-class DatasetRecoveryError(DatasetError):
-    """A commit whose writer was killed after its commit point cannot be finished (a read-only folder)."""
-
-    def __init__(self, root: str, reason: str) -> None:
-        self.root = root
-        super().__init__(f"dataset {root}: finishing a killed writer's commit failed ({reason}); open it writable once")
-
-
 class DatasetMismatchError(DatasetError, ValueError):
     """An existing dataset was reopened with a different fps, robot type or feature set."""
 

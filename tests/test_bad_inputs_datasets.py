@@ -30,7 +30,6 @@ from dexshare.errors import (
     DatasetLockedError,
     DatasetNotFoundError,
     DatasetPermissionError,
-    DatasetRecoveryError,
     DexshareError,
     EpisodeStateError,
     InvalidFieldError,
@@ -276,7 +275,7 @@ CASES = [
     Case("reader-typo-path", _reader_at("typo/path"), DatasetNotFoundError),
     Case("reader-file-path", _reader_at("ds/meta/info.json"), DatasetNotFoundError),
     Case("reader-empty-folder", _reader_at("ds/data"), DatasetNotFoundError),
-    Case("reader-unfinished-commit-readonly", _read, DatasetRecoveryError, _pending_journal, readonly="meta"),
+    Case("reader-unfinished-commit-readonly", _read, DatasetPermissionError, _pending_journal, readonly="meta"),
     # the writer appending to a damaged dataset
     Case("append-data-truncated", _append, DatasetFileError, _truncate(DATA)),
     Case("append-data-pages-garbled", _append, DatasetFileError, _garble_pages(DATA)),

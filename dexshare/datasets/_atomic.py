@@ -57,7 +57,6 @@ from dexshare.errors import (
     DatasetCorruptError,
     DatasetLockedError,
     DatasetPermissionError,
-    DatasetRecoveryError,
 )
 
 LOCK_NAME = ".dexshare.lock"
@@ -230,18 +229,17 @@ def recover(root: Path, *, as_reader: bool = False) -> Recovery:
 def recover_as_reader(root: Path) -> Recovery:
     """:func:`recover` for a reader: takes the commit lock exclusively (creating the lock files if needed).
 
-    Raises :class:`~dexshare.errors.DatasetRecoveryError` when a journal cannot be finished (read-only folder).
+    Raises :class:`~dexshare.errors.DatasetPermissionError` when a journal cannot be finished (a read-only
+    folder): open the folder once with write access to finish it.
     """
-    try:
-        lock = CommitLock(root)
-    except DatasetPermissionError as exc:
-        raise DatasetRecoveryError(str(root), str(exc)) from None
+    lock = CommitLock(root)
     try:
         with lock.exclusive():
             try:
                 return recover(root, as_reader=True)
             except OSError as exc:
-                raise DatasetRecoveryError(str(root), exc.strerror or str(exc)) from None
+                reason = f"finishing the commit of a killed writer needs write access: {exc.strerror or exc}"
+                raise DatasetPermissionError(str(root), str(root / "meta"), reason) from None
     finally:
         lock.close()
 
