@@ -27,8 +27,8 @@ one place. The list below is generated (``python tests/test_errors.py`` prints i
 - ``BlendError`` (dexshare.blend): BlendError, InvalidGammaError, IncompatibleAgentError, UnknownBlenderError
 - ``SimError`` (dexshare.sim): SimError, UnknownTaskError, InvalidActionError, TaskNotResetError
 - ``DatasetError`` (dexshare.datasets): DatasetError, DatasetNotFoundError, DatasetCorruptError, DatasetLockedError,
-  DatasetMismatchError, UnknownFeatureError, MissingFeatureError, InvalidFrameError, EpisodeStateError,
-  EpisodeNotFoundError
+  DatasetFileError, DatasetInfoError, DatasetBusyError, DatasetPermissionError, DatasetMismatchError,
+  UnknownFeatureError, MissingFeatureError, InvalidFrameError, EpisodeStateError, EpisodeNotFoundError
 - ``OperatorError`` (dexshare.operators): OperatorError, UnknownOperatorError, OperatorActionError, ReplayError
 - ``LoopError`` (dexshare.learn): LoopError, NoValidEpisodesError
 - ``ExperimentError`` (dexshare.experiments): ExperimentError, ResultFileError, ResultWithoutCommandError,
