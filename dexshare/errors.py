@@ -28,8 +28,8 @@ one place. The list below is generated (``python tests/test_errors.py`` prints i
 - ``BlendError`` (dexshare.blend): BlendError, InvalidGammaError, IncompatibleAgentError, UnknownBlenderError
 - ``SimError`` (dexshare.sim): SimError, UnknownTaskError, InvalidActionError, TaskNotResetError, InvalidSeedError
 - ``DatasetError`` (dexshare.datasets): DatasetError, DatasetNotFoundError, DatasetCorruptError, DatasetLockedError,
-  DatasetMismatchError, UnknownFeatureError, MissingFeatureError, InvalidFrameError, EpisodeStateError,
-  EpisodeNotFoundError
+  DatasetFileError, DatasetInfoError, DatasetBusyError, DatasetPermissionError, DatasetMismatchError,
+  UnknownFeatureError, MissingFeatureError, InvalidFrameError, EpisodeStateError, EpisodeNotFoundError
 - ``OperatorError`` (dexshare.operators): OperatorError, UnknownOperatorError, OperatorActionError, ReplayError
 - ``LoopError`` (dexshare.learn): LoopError, NoValidEpisodesError
 - ``ExperimentError`` (dexshare.experiments): ExperimentError, ResultFileError, ResultWithoutCommandError,
@@ -456,11 +456,46 @@ class DatasetCorruptError(DatasetError):
 
 
 class DatasetLockedError(DatasetError):
-    """Another writer holds the dataset's lock; only one writer may append at a time."""
+    """Another writer holds the dataset's lock; only one writer may append at a time (readers never take it)."""
 
-    def __init__(self, root: str) -> None:
-        self.root = root
-        super().__init__(f"dataset {root} is open for writing by another DatasetWriter (lock file .dexshare.lock)")
+    def __init__(self, root: str, holder: str = "") -> None:
+        self.root, self.holder = root, holder
+        by = f" ({holder})" if holder else ""
+        super().__init__(
+            f"dataset {root} is open for writing by another DatasetWriter{by}; close it, or use another folder"
+        )
+
+
+class DatasetFileError(DatasetCorruptError):
+    """A file of the dataset is missing, truncated, or not in its format (parquet, JSON)."""
+
+    def __init__(self, root: str, path: str, problem: str, expected: str) -> None:
+        self.path, self.expected = path, expected
+        super().__init__(root, f"{path}: {problem}; expected {expected}")
+
+
+class DatasetInfoError(DatasetCorruptError, ValueError):
+    """``meta/info.json`` lacks a field, has one of the wrong type, or disagrees with the data files."""
+
+    def __init__(self, root: str, field: str, value: object, expected: str) -> None:
+        self.field, self.value, self.expected = field, value, expected
+        super().__init__(root, f"meta/info.json {field} = {value!r} is invalid: expected {expected}")
+
+
+class DatasetBusyError(DatasetError, TimeoutError):
+    """A reader or a commit waited too long for the dataset's commit lock (its holder does not release it)."""
+
+    def __init__(self, root: str, waited_s: float, lock: str) -> None:
+        self.root, self.waited_s = root, waited_s
+        super().__init__(f"dataset {root}: waited {waited_s:.0f} s for {lock}; end or resume its holder and retry")
+
+
+class DatasetPermissionError(DatasetError, PermissionError):
+    """The dataset folder (or the folder it is to be created in) cannot be written."""
+
+    def __init__(self, root: str, folder: str, reason: str) -> None:
+        self.root, self.folder = root, folder
+        super().__init__(f"dataset {root} cannot be written: {folder} is not writable ({reason}); give a writable one")
 
 
 class DatasetMismatchError(DatasetError, ValueError):
