@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import inspect
 import textwrap
+from pathlib import Path
 
 import pytest
 
 import dexshare.errors as E
+
+DOCS_PAGE = Path(__file__).resolve().parents[1] / "docs" / "errors.md"
 
 # The layer bases, in the order of the layers. A class of the package is under exactly one of them, except the
 # generic classes that every layer raises. AgentError and BlendError split the shared-control layer.
@@ -70,7 +73,7 @@ def layer_of(cls: type) -> type | None:
 
 
 def table() -> str:
-    """The table of the module docstring, generated from the class tree."""
+    """The list of docs/errors.md, generated from the class tree."""
     rows: list[tuple[str, str, list[str]]] = [
         ("generic, raised by every layer", "", [c.__name__ for c in classes() if c in GENERIC])
     ]
@@ -109,10 +112,10 @@ def test_generic_classes_are_under_no_layer():
         assert layer_of(cls) is None, cls
 
 
-def test_docstring_table_lists_every_class():
-    doc = E.__doc__ or ""
+def test_docs_page_lists_every_class():
+    doc = DOCS_PAGE.read_text()
     expected = table()
-    assert expected in doc, f"update the table in dexshare/errors.py's docstring to:\n{expected}"
+    assert expected in doc, f"update the list in docs/errors.md to:\n{expected}"
     for cls in classes():
         assert cls.__name__ in doc, cls
 
