@@ -447,6 +447,47 @@ class OperatorActionError(DexshareError, ValueError):
         super().__init__(f"{what}: got {value}; expected {expected}")
 
 
+class OperatorCalibrationError(DexshareError, ValueError):
+    """An operator calibration cannot be fitted as asked, or has not been fitted for a task; names the task."""
+
+    def __init__(self, task: str, message: str) -> None:
+        self.task = task
+        super().__init__(f"task {task!r}: {message}")
+
+
+class CalibrationTargetError(OperatorCalibrationError):
+    """A calibration target success rate outside [0, 1]."""
+
+    def __init__(self, task: str, target: object) -> None:
+        self.target = target
+        super().__init__(task, f"target success {target!r} is not a rate; valid: a number in [0, 1]")
+
+
+class UnreachableTargetError(OperatorCalibrationError):
+    """The target success lies outside what the severity range gives (the bracket's measured ends say which)."""
+
+    def __init__(self, task: str, target: float, low: tuple[float, float], high: tuple[float, float]) -> None:
+        self.target = target
+        self.low, self.high = low, high
+        super().__init__(
+            task,
+            f"target success {target:g} is unreachable: severity {low[0]:g} gives {low[1]:.3f} and severity "
+            f"{high[0]:g} gives {high[1]:.3f}; valid: a target between them (or widen the severity range)",
+        )
+
+
+class OperatorNotCalibratedError(OperatorCalibrationError):
+    """A calibrated skill level was asked for a task the calibration file does not hold."""
+
+    def __init__(self, task: str, path: str, calibrated: list[str]) -> None:
+        self.calibrated = calibrated
+        super().__init__(
+            task,
+            f"no operator calibration in {path} (calibrated: {', '.join(calibrated) or 'none'}); run "
+            f"`dexshare calibrate operator --task {task} --write`, or use skill 'expert' or a SkillLevel",
+        )
+
+
 # ---------------------------------------------------------------------- learn: joint-learning loop, study
 class LoopError(DexshareError):
     """The collection loop, Algorithm 1, the study or the downstream comparison cannot run as asked."""

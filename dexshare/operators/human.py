@@ -2,16 +2,19 @@
 
 The operator produces a_h exactly as a real teleoperator reaches the SDK, so every layer is exercised:
 
-1. **Intent.** Each step the task's scripted expert (privileged state in ``info``) says what it would do next:
-   a wrist delta towards its next commanded pose and a finger command.
-2. **The operator's hand in the world.** The operator watches the robot: its belief of where the robot's
-   commanded wrist will be is ``info["T_world_wrist_cmd"]`` (the robot's actual command) advanced by the hand
-   motions it has already made that have not reached the robot yet (the vision lag and its own reaction delay:
-   an internal model of its own motions, a Smith predictor), seen through a per-episode *perceptual offset*.
-   The expert, asked from that belief, gives the motion the operator makes with its hand. So the loop is closed
-   on the robot's real command: vision noise, dropouts and clipping are corrected as a human would, by looking,
-   instead of integrating into drift. The hand pose also wanders by a smooth *motor drift* the operator does not
-   notice (an Ornstein-Uhlenbeck process), and every decision is carried out ``reaction_steps`` steps late.
+1. **Intent, from the perceived scene.** Each step the operator looks at the scene and decides: the task's
+   scripted expert is applied to the *perceived* observation (:meth:`SimulatedHuman.perceive`): ``obs`` with the
+   robot's wrist advanced by the hand motions the operator has made that have not reached the robot yet (the
+   vision lag and its own reaction delay: an internal model of its own motions, a Smith predictor), and with
+   the tracked objects' separation from the wrist misjudged in depth. An expert that reads ``info`` is given
+   the robot's command advanced the same way. Nothing is scripted ahead: whatever the shared command did, the
+   operator goes on from where the robot is, as a human would by looking, so vision noise, dropouts, clipping
+   and the tracker's drift are corrected instead of integrating.
+2. **The operator's failure modes** (:class:`~dexshare.operators.skill.SkillLevel`, one parameter each, with
+   its source): reaction time (every decision is carried out ``reaction_time_s`` late; it is also the late
+   reaction to a slip, which is seen, not felt), tracker drift of the estimated wrist pose, monocular depth
+   misjudgement, grasp closure misjudged and early release (no haptic feedback), lapses of attention (no new
+   decision for a while). The embodiment mismatch is the retargeting itself (step 5).
 3. **The hand shape.** Hand tasks: the expert's 16 Allegro finger targets are projected on the segment
    ``HAND_OPEN -> HAND_CLOSED`` to a closure ``c`` in [0, 1] and the ``human_hand`` is posed
    ``(1 - c) open + c power``. Gripper tasks: the expert's width is turned into the thumb-index aperture that the
@@ -31,15 +34,16 @@ The operator's hand workspace is registered to the robot's: the hand starts at t
 position, with the canonical wrist frame oriented as the robot's wrist (``R_wrist_human`` from the robot's
 ``R_palm_human``), so that a hand motion of 1 cm moves the robot 1 cm (``WristDelta``'s scale 1).
 
-Skill levels (:data:`SKILL_LEVELS`) are *assumed*, not calibrated (there is no recording of an operator's motor
-behaviour in this project); see :class:`SkillLevel` for each parameter. Only the vision noise is calibrated.
+Skill levels (:data:`SKILL_LEVELS`, :func:`resolve_skill`): the vision noise is calibrated from the real
+video; the failure modes' severity of ``typical`` is fitted per task, without assistance, to the measured
+success of human teleoperators without assistance (``dexshare calibrate operator``).
 """
 
 from __future__ import annotations
 
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -47,6 +51,7 @@ import numpy as np
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
 from dexshare.hand.synthetic import VisionNoise
 from dexshare.operators.base import Operator, OperatorAction
+from dexshare.operators.skill import EXPERT, MAX_SEVERITY, VIEW_DIR_WORLD, FailureModes, SkillLevel, at_severity
 
 if TYPE_CHECKING:
     from dexshare.retarget.base import Retargeter
@@ -58,6 +63,7 @@ __all__ = [
     "SimulatedHuman",
     "SkillLevel",
     "gripper_aperture_table",
+    "resolve_skill",
 ]
 
 #: Pose of the operator's camera in the world [m]: 0.9 m above the table origin, looking straight down
@@ -74,60 +80,26 @@ T_WORLD_CAMERA = np.array(
 )
 
 
-@dataclass(frozen=True)
-class SkillLevel:
-    """The operator's motor and perceptual imperfections (on top of the camera's vision noise).
-
-    Attributes:
-        name: label reported in ``info["skill"]``.
-        drift_pos_m: stationary standard deviation [m] per world axis of a smooth Ornstein-Uhlenbeck drift of
-            the hand's position that the operator does not perceive (an unsupported hand held in the air).
-        drift_rot_rad: the same for the hand's orientation [rad] per world axis (a rotation vector).
-        drift_tau_s: correlation time [s] of both drifts.
-        offset_xy_m: standard deviation [m] of a per-episode perceptual offset along world x and y: where the
-            operator believes the robot is relative to the scene, drawn at reset (e.g. judging depth on a
-            monitor); the operator's targets are off by minus this offset for the whole episode.
-        offset_z_m: the same along world z [m].
-        reaction_steps: control steps between a decision and the hand carrying it out (visuomotor delay); the
-            operator's internal model accounts for its own motions in flight, so this delays the whole
-            behaviour rather than making the loop oscillate.
-
-    """
-
-    name: str = "custom"
-    drift_pos_m: float = 0.0
-    drift_rot_rad: float = 0.0
-    drift_tau_s: float = 1.0
-    offset_xy_m: float = 0.0
-    offset_z_m: float = 0.0
-    reaction_steps: int = 0
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise InvalidFieldError("name", self.name, "a non-empty string")
-        for field_name in ("drift_pos_m", "drift_rot_rad", "offset_xy_m", "offset_z_m"):
-            value = getattr(self, field_name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not (np.isfinite(value) and value >= 0)
-            ):
-                raise InvalidFieldError(field_name, value, "a finite standard deviation >= 0")
-        tau = self.drift_tau_s
-        if isinstance(tau, bool) or not isinstance(tau, (int, float)) or not (np.isfinite(tau) and tau > 0):
-            raise InvalidFieldError("drift_tau_s", tau, "a positive correlation time [s]")
-        steps = self.reaction_steps
-        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
-            raise InvalidFieldError("reaction_steps", steps, "an integer >= 0 [control steps]")
+#: The named skill levels: ``expert`` (fixed, :data:`~dexshare.operators.skill.EXPERT`), ``typical`` (fitted
+#: per task to the unassisted human baseline, ``dexshare calibrate operator``) and ``novice`` (twice the typical
+#: severity); see :func:`resolve_skill`.
+SKILL_LEVELS: tuple[str, ...] = ("expert", "typical", "novice")
 
 
-#: The two named skill levels (assumed values, see the module docstring). ``expert``: a trained operator,
-#: steady hand (2 mm, 0.01 rad drift), 3 mm / 2 mm perceptual offset, 150 ms visuomotor delay at 20 Hz.
-#: ``novice``: a first-time operator, 8 mm / 0.04 rad drift, 1.5 cm / 8 mm offset, 250 ms delay.
-SKILL_LEVELS: dict[str, SkillLevel] = {
-    "expert": SkillLevel("expert", 0.002, 0.01, 1.0, 0.003, 0.002, 3),
-    "novice": SkillLevel("novice", 0.008, 0.04, 1.0, 0.015, 0.008, 5),
-}
+def resolve_skill(skill: str | SkillLevel, task_name: str) -> SkillLevel:
+    """The :class:`SkillLevel` a name stands for on ``task_name`` (a :class:`SkillLevel` is returned as is)."""
+    if isinstance(skill, SkillLevel):
+        return skill
+    if not isinstance(skill, str) or skill not in SKILL_LEVELS:
+        raise UnknownChoiceError("skill level", skill, SKILL_LEVELS)
+    if skill == "expert":
+        return EXPERT
+    from dexshare.operators.calibration import calibrated_severity
+
+    severity = calibrated_severity(task_name)
+    if skill == "typical":
+        return at_severity(severity, "typical")
+    return at_severity(min(2.0 * severity, MAX_SEVERITY), "novice", reaction_time_s=0.3)
 
 
 def gripper_aperture_table(n: int = 201) -> tuple[np.ndarray, np.ndarray]:
@@ -160,7 +132,8 @@ class SimulatedHuman(Operator):
     Args:
         task: the task (a :class:`~dexshare.sim.base.Task` or its registry name); the operator asks its expert
             (``task.make_expert()``) for the intent and retargets for ``task.spec.robot``.
-        skill: ``"expert"``, ``"novice"`` (:data:`SKILL_LEVELS`) or a :class:`SkillLevel`.
+        skill: ``"expert"``, ``"typical"``, ``"novice"`` (:data:`SKILL_LEVELS`, :func:`resolve_skill`) or a
+            :class:`SkillLevel`.
         noise: the camera's :class:`VisionNoise`, ``"calibrated"`` (the values measured on the real video,
             ``dexshare/learn/calibration.json``, lag converted to control steps), or ``None`` (a perfect camera).
         seed: the operator's own seed; ``reset(seed)`` mixes it with the episode seed.
@@ -168,11 +141,13 @@ class SimulatedHuman(Operator):
         blend_frames: frames over which the :class:`~dexshare.hand.filters.TrackingGuard` blends the fingers
             back after a dropout.
 
-    ``act(obs, info)`` needs the task's ``info`` (``T_world_wrist_cmd``, ``fingers_cmd`` and the privileged
-    ``state`` the expert plans from). ``info`` of the result: ``phase`` (the expert's), ``tracking_lost``,
-    ``lost_frames``, ``reacquiring``, ``intent`` (the expert's action from the operator's belief), ``closure``
-    (hand tasks) or ``aperture_m`` and ``aperture_saturated`` (gripper tasks), ``perceptual_offset_m``,
-    ``drift_m``, ``drift_rad``, ``retarget_error_m``, ``skill``, ``step``.
+    ``act(obs, info)`` needs the task's ``info`` (``T_world_wrist_cmd``, ``fingers_cmd``, ``state``). ``info`` of
+    the result: ``phase`` (the expert's), ``tracking_lost``, ``lost_frames``, ``reacquiring``, ``intent`` (the
+    expert's action on the perceived scene; zero motion during a lapse), ``attending`` (False in a lapse),
+    ``early_release``, ``closure_shortfall``, ``depth_error``, ``drift_m`` / ``drift_rad`` (the tracker drift,
+    camera axes), ``wrist_error_m`` (estimated minus true wrist position, camera frame [m]), ``closure`` (hand
+    tasks) or ``aperture_m`` and ``aperture_saturated`` (gripper tasks), ``retarget_error_m``, ``skill``,
+    ``step``.
 
     """
 
@@ -195,12 +170,9 @@ class SimulatedHuman(Operator):
             task = make(task)
         if not isinstance(task, Task):
             raise InvalidFieldError("task", type(task).__name__, "a dexshare.sim Task or a registered task name")
-        if isinstance(skill, str):
-            if skill not in SKILL_LEVELS:
-                raise UnknownChoiceError("skill level", skill, SKILL_LEVELS)
-            skill = SKILL_LEVELS[skill]
-        if not isinstance(skill, SkillLevel):
-            raise InvalidFieldError("skill", skill, f"one of {sorted(SKILL_LEVELS)} or a SkillLevel")
+        if not isinstance(skill, (str, SkillLevel)):
+            raise InvalidFieldError("skill", skill, f"one of {list(SKILL_LEVELS)} or a SkillLevel")
+        skill = resolve_skill(skill, task.spec.name)
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise InvalidFieldError("seed", seed, "a non-negative integer")
         super().__init__(task.spec.action_size)
@@ -208,6 +180,12 @@ class SimulatedHuman(Operator):
         self.control_hz = float(task.spec.control_hz)
         self.dt = 1.0 / self.control_hz
         self.skill = skill
+        self.failures = FailureModes(skill, self.control_hz)
+        self.reaction_steps = skill.reaction_steps(self.control_hz)
+        self._obs_layout = task.spec.obs_layout
+        names = {n for n, _ in task.spec.obs_layout}
+        #: tracked world points of ``obs`` (those with a ``<name>_from_wrist`` twin): what depth is misjudged on.
+        self._points = tuple(n for n, k in task.spec.obs_layout if k == 3 and f"{n}_from_wrist" in names)
         self.noise = self._noise(noise)
         self.seed = int(seed)
         self.expert: Expert = task.make_expert()
@@ -295,10 +273,7 @@ class SimulatedHuman(Operator):
         hand_ss, motor_ss = ss.spawn(2)
         self.hand = SyntheticHand("right", self.noise, seed=int(hand_ss.generate_state(1)[0]), fps=self.control_hz)
         self.rng = np.random.default_rng(motor_ss)
-        sk = self.skill
-        self.offset = self.rng.normal(0.0, 1.0, 3) * np.array([sk.offset_xy_m, sk.offset_xy_m, sk.offset_z_m])
-        self.drift_p = self.rng.normal(0.0, 1.0, 3) * sk.drift_pos_m  # start in the stationary distribution
-        self.drift_r = self.rng.normal(0.0, 1.0, 3) * sk.drift_rot_rad
+        self.failures.reset(self.rng)
         self.expert.reset()
         # A fresh retargeter per episode: its solver carries state between frames (e.g. the LM damping) that
         # ``Retargeter.reset`` does not clear, and an episode must depend on (seed, episode seed) only.
@@ -322,23 +297,87 @@ class SimulatedHuman(Operator):
                 self.guard.update(res.action[6:])
             else:
                 self.retargeter.wrist.reset()
+        self._last_fingers = np.asarray(info["fingers_cmd"], dtype=float).reshape(-1).copy()
         self._episode_ready = True
 
     def _camera_wrist(self) -> np.ndarray:
+        """The hand's wrist pose in the camera frame as the tracker estimates it: the true pose and its drift."""
         from dexshare.sim.rotations import so3_exp
 
-        T_world_hand = _pose(self.p_hand + self.drift_p, so3_exp(self.drift_r) @ self.R_hand)
-        return self.T_camera_world @ T_world_hand
+        T = self.T_camera_world @ _pose(self.p_hand, self.R_hand)
+        f = self.failures
+        T[:3, :3] = so3_exp(f.drift_r) @ T[:3, :3]
+        T[:3, 3] = T[:3, 3] + f.drift_p
+        return T
 
-    def _belief(self, T_cmd: np.ndarray) -> np.ndarray:
-        """Where the operator believes the robot's command will be once its motions in flight have arrived."""
+    def _true_camera_wrist(self) -> np.ndarray:
+        """(3,) the hand's true wrist position in the camera frame [m]."""
+        return (self.T_camera_world @ np.append(self.p_hand, 1.0))[:3]
+
+    def _grip(self, intent: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The intent as a hand without touch carries it out, and whether it let go early.
+
+        The finger command is moved towards open by the closure shortfall, or opened by an early release
+        (:meth:`~dexshare.operators.skill.FailureModes.grip`).
+        """
+        out = intent.copy()
+        cmd = intent[6:]
+        if self.is_hand:
+            seg = self._f_closed - self._f_open
+            c = float(np.clip((cmd - self._f_open) @ seg / (seg @ seg), 0.0, 1.0))
+            c2, released = self.failures.grip(c)
+            if c2 != c:
+                out[6:] = self._f_open + (cmd - self._f_open) * (c2 / c) if c > 0 else self._f_open
+            return out, released
+        span = self._w_max - self._w_min
+        c = float(np.clip(1.0 - (float(cmd[0]) - self._w_min) / span, 0.0, 1.0))
+        c2, released = self.failures.grip(c)
+        if c2 != c:
+            out[6] = self._w_min + (1.0 - c2) * span
+        return out, released
+
+    def _in_flight(self, p: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A wrist pose advanced by the operator's motions that have not reached the robot yet (its internal model)."""
         from dexshare.sim.rotations import so3_exp
 
-        p, R = T_cmd[:3, 3] + self.offset, T_cmd[:3, :3]
         for m in (*self._applied, *self._pending):
             p = p + m[:3]
             R = so3_exp(m[3:6]) @ R
+        return p, R
+
+    def _belief(self, T_cmd: np.ndarray) -> np.ndarray:
+        """Where the operator believes the robot's command will be once its motions in flight have arrived."""
+        p, R = self._in_flight(T_cmd[:3, 3].copy(), T_cmd[:3, :3].copy())
         return _pose(p, R)
+
+    def perceive(self, obs: Any) -> np.ndarray:
+        """The scene as the operator sees it: ``obs``, wrist advanced by the motions in flight, depth misjudged.
+
+        The tracked points' separation from the seen wrist along the line of sight is ``(1 + depth_e)`` times
+        the true one. Every ``<name>_from_wrist`` segment is recomputed from the perceived point and wrist, so
+        the perceived scene is a consistent observation of the task.
+        """
+        from dexshare.sim.rotations import mat_to_quat, quat_to_mat
+
+        o = np.asarray(obs, dtype=float).reshape(-1).copy()
+        at: dict[str, slice] = {}
+        i = 0
+        for name, size in self._obs_layout:
+            at[name] = slice(i, i + size)
+            i += size
+        if o.shape != (i,):
+            return o  # not this task's observation: the expert names the error
+        p_seen = o[at["wrist_pos"]].copy()
+        p, R = self._in_flight(p_seen.copy(), quat_to_mat(o[at["wrist_quat"]]))
+        o[at["wrist_pos"]] = p
+        o[at["wrist_quat"]] = mat_to_quat(R)
+        e, v = self.failures.depth_e, VIEW_DIR_WORLD
+        for name in self._points:
+            x = o[at[name]]
+            x = x + e * float((x - p_seen) @ v) * v
+            o[at[name]] = x
+            o[at[f"{name}_from_wrist"]] = x - p
+        return o
 
     def _act(self, obs: Any, info: Mapping[str, Any]) -> OperatorAction:
         from dexshare.sim.rotations import so3_exp
@@ -348,25 +387,32 @@ class SimulatedHuman(Operator):
                 raise InvalidFieldError("info", sorted(info), f"the task's step info with {key!r} (pass task info)")
         if not self._episode_ready:
             self._start(info)
-        # 1. intent, from the operator's belief of the robot's command
-        T_belief = self._belief(np.asarray(info["T_world_wrist_cmd"], dtype=float))
-        intent = np.asarray(self.expert.act(obs, {**info, "T_world_wrist_cmd": T_belief}), dtype=float)
-        self._pending.append(intent)
-        # 2. the hand carries out the decision of reaction_steps ago; the drift wanders on
+        f = self.failures
+        # 1. intent: the expert applied to the perceived scene (and, for an expert reading ``info``, to the
+        #    believed command), unless attention lapses: then the hand holds still and keeps its finger pose
+        attending = f.attending()
+        if attending:
+            T_belief = self._belief(np.asarray(info["T_world_wrist_cmd"], dtype=float))
+            scene = self.perceive(obs)
+            intent = np.asarray(self.expert.act(scene, {**info, "T_world_wrist_cmd": T_belief}), dtype=float)
+            decision, released = self._grip(intent)
+        else:
+            intent = np.concatenate([np.zeros(6), self._last_fingers])
+            decision, released = intent.copy(), False
+        self._last_fingers = decision[6:].copy()
+        self._pending.append(decision)
+        # 2. the hand carries out the decision of reaction_steps ago; the tracker drift wanders on
         moved = np.zeros(6)
-        if len(self._pending) > self.skill.reaction_steps:
-            decision = self._pending.popleft()
-            moved = decision[:6]
-            self.p_hand = self.p_hand + decision[:3]
-            self.R_hand = so3_exp(decision[3:6]) @ self.R_hand
-            self.q_hand, self._finger_info = self.finger_pose(decision[6:])
+        if len(self._pending) > self.reaction_steps:
+            done = self._pending.popleft()
+            moved = done[:6]
+            self.p_hand = self.p_hand + done[:3]
+            self.R_hand = so3_exp(done[3:6]) @ self.R_hand
+            self.q_hand, self._finger_info = self.finger_pose(done[6:])
         if self._applied.maxlen:
             self._applied.append(moved)
+        f.step_drift()
         sk = self.skill
-        rho = float(np.exp(-self.dt / sk.drift_tau_s))
-        kick = np.sqrt(1.0 - rho * rho)
-        self.drift_p = rho * self.drift_p + kick * sk.drift_pos_m * self.rng.normal(0.0, 1.0, 3)
-        self.drift_r = rho * self.drift_r + kick * sk.drift_rot_rad * self.rng.normal(0.0, 1.0, 3)
         # 3-4. the camera sees the hand (vision noise, lag, dropouts)
         kp = self.hand.observe(self.q_hand, self._camera_wrist(), self._t * self.dt)
         # 5. the SDK: canonicalise the estimated frame, retarget, hold on a dropout
@@ -387,6 +433,7 @@ class SimulatedHuman(Operator):
             delta = res.action[:6]
             wrist = kp.to_wrist()
             seen = wrist.positions
+            out["wrist_error_m"] = kp.positions[0] - self._true_camera_wrist()
             out["retarget_error_m"] = float(np.mean(res.error)) if res.error.size else 0.0
             out["degenerate_frame"] = bool(wrist.info.get("degenerate_frame", False))
             if "saturated" in res.info:
@@ -395,9 +442,12 @@ class SimulatedHuman(Operator):
         out.update(self._finger_info)
         out.update(
             intent=intent.copy(),
-            perceptual_offset_m=self.offset.copy(),
-            drift_m=self.drift_p.copy(),
-            drift_rad=self.drift_r.copy(),
+            attending=attending,
+            early_release=released,
+            closure_shortfall=f.closure_u if f.grasping else 0.0,
+            depth_error=f.depth_e,
+            drift_m=f.drift_p.copy(),
+            drift_rad=f.drift_r.copy(),
         )
         self._t += 1
         return OperatorAction(np.concatenate([delta, tail]), seen, out)
