@@ -234,7 +234,8 @@ def fit_severity(
     """The severity at which the unassisted ``SimulatedHuman`` succeeds ``target`` of the time on ``task_name``.
 
     Args:
-        task_name: a registered task; ``target``: the success to fit (default :data:`TARGET_SUCCESS`).
+        task_name: a registered task.
+        target: the success to fit (default :data:`TARGET_SUCCESS`).
         episodes: seeded episodes per evaluated severity (the same seeds each time).
         max_evals: the most severities evaluated, the two ends of ``severity_range`` included.
         severity_range: ``(low, high)`` within [0, MAX_SEVERITY].
@@ -243,6 +244,7 @@ def fit_severity(
 
     Raises :class:`CalibrationTargetError` for a target outside [0, 1] and :class:`UnreachableTargetError` when
     the range's ends do not bracket the target (both name the task), before or after the two end evaluations.
+
     """
     from dexshare.operators.human import SimulatedHuman
     from dexshare.sim import list_tasks, make

@@ -3,13 +3,14 @@
 The operator produces a_h exactly as a real teleoperator reaches the SDK, so every layer is exercised:
 
 1. **Intent, from the perceived scene.** Each step the operator looks at the scene and decides: the task's
-   scripted expert is applied to the *perceived* observation (:meth:`SimulatedHuman.perceive`): ``obs`` with the
-   robot's wrist advanced by the hand motions the operator has made that have not reached the robot yet (the
-   vision lag and its own reaction delay: an internal model of its own motions, a Smith predictor), and with
-   the tracked objects' separation from the wrist misjudged in depth. An expert that reads ``info`` is given
-   the robot's command advanced the same way. Nothing is scripted ahead: whatever the shared command did, the
-   operator goes on from where the robot is, as a human would by looking, so vision noise, dropouts, clipping
-   and the tracker's drift are corrected instead of integrating.
+   scripted expert, a policy of the observation, is applied to the *perceived* observation
+   (:meth:`SimulatedHuman.perceive`): the robot's wrist where it *is* (``obs``'s observed pose, not the
+   command) and the tracked objects with their separation from it misjudged in depth. The move is measured
+   from where the wrist will be once the hand motions already made but not yet reached the robot have landed
+   (the vision lag and its own reaction delay: an internal model of its own motions, a Smith predictor).
+   Nothing is scripted ahead: whatever the shared command did, the operator goes on from where the robot is,
+   as a human would by looking, so vision noise, dropouts, clipping, the tracker's drift and an assistant's
+   corrections are taken in instead of integrating.
 2. **The operator's failure modes** (:class:`~dexshare.operators.skill.SkillLevel`, one parameter each, with
    its source): reaction time (every decision is carried out ``reaction_time_s`` late; it is also the late
    reaction to a slip, which is seen, not felt), tracker drift of the estimated wrist pose, monocular depth
@@ -141,13 +142,13 @@ class SimulatedHuman(Operator):
         blend_frames: frames over which the :class:`~dexshare.hand.filters.TrackingGuard` blends the fingers
             back after a dropout.
 
-    ``act(obs, info)`` needs the task's ``info`` (``T_world_wrist_cmd``, ``fingers_cmd``, ``state``). ``info`` of
-    the result: ``phase`` (the expert's), ``tracking_lost``, ``lost_frames``, ``reacquiring``, ``intent`` (the
-    expert's action on the perceived scene; zero motion during a lapse), ``attending`` (False in a lapse),
-    ``early_release``, ``closure_shortfall``, ``depth_error``, ``drift_m`` / ``drift_rad`` (the tracker drift,
-    camera axes), ``wrist_error_m`` (estimated minus true wrist position, camera frame [m]), ``closure`` (hand
-    tasks) or ``aperture_m`` and ``aperture_saturated`` (gripper tasks), ``retarget_error_m``, ``skill``,
-    ``step``.
+    ``act(obs, info)`` needs the task's ``obs`` (the expert decides from it) and ``info`` (``T_world_wrist_cmd``
+    and ``fingers_cmd``, where the operator's hand starts). ``info`` of the result: ``phase`` (the expert's),
+    ``tracking_lost``, ``lost_frames``, ``reacquiring``, ``intent`` (the expert's action on the perceived scene;
+    zero motion during a lapse), ``attending`` (False in a lapse), ``early_release``, ``closure_shortfall``,
+    ``depth_error``, ``drift_m`` / ``drift_rad`` (the tracker drift, camera axes), ``wrist_error_m`` (estimated
+    minus true wrist position, camera frame [m]), ``closure`` (hand tasks) or ``aperture_m`` and
+    ``aperture_saturated`` (gripper tasks), ``retarget_error_m``, ``skill``, ``step``.
 
     """
 
@@ -177,6 +178,7 @@ class SimulatedHuman(Operator):
             raise InvalidFieldError("seed", seed, "a non-negative integer")
         super().__init__(task.spec.action_size)
         self.task_name = task.spec.name
+        self._spec = task.spec
         self.control_hz = float(task.spec.control_hz)
         self.dt = 1.0 / self.control_hz
         self.skill = skill
@@ -189,6 +191,9 @@ class SimulatedHuman(Operator):
         self.noise = self._noise(noise)
         self.seed = int(seed)
         self.expert: Expert = task.make_expert()
+        #: the box [m] the expert accepts tracked points in (perceived points are kept inside it).
+        self._space_lo = np.asarray(getattr(self.expert, "ws_lo", np.full(3, -np.inf)), dtype=float)
+        self._space_hi = np.asarray(getattr(self.expert, "ws_hi", np.full(3, np.inf)), dtype=float)
         self._retarget_args = (task.spec.robot, retarget_method)
         self.retargeter = self._make_retargeter()
         self.robot = self.retargeter.robot
@@ -351,13 +356,13 @@ class SimulatedHuman(Operator):
         return _pose(p, R)
 
     def perceive(self, obs: Any) -> np.ndarray:
-        """The scene as the operator sees it: ``obs``, wrist advanced by the motions in flight, depth misjudged.
+        """The scene as the operator sees it: ``obs`` with its depth misjudged (the wrist where it is seen).
 
         The tracked points' separation from the seen wrist along the line of sight is ``(1 + depth_e)`` times
-        the true one. Every ``<name>_from_wrist`` segment is recomputed from the perceived point and wrist, so
-        the perceived scene is a consistent observation of the task.
+        the true one (kept inside the task's object space). Every ``<name>_from_wrist`` segment is recomputed
+        from the perceived point, so the perceived scene is a consistent observation of the task.
         """
-        from dexshare.sim.rotations import mat_to_quat, quat_to_mat
+        from dexshare.sim.rotations import quat_to_mat
 
         o = np.asarray(obs, dtype=float).reshape(-1).copy()
         at: dict[str, slice] = {}
@@ -367,34 +372,39 @@ class SimulatedHuman(Operator):
             i += size
         if o.shape != (i,):
             return o  # not this task's observation: the expert names the error
-        p_seen = o[at["wrist_pos"]].copy()
-        p, R = self._in_flight(p_seen.copy(), quat_to_mat(o[at["wrist_quat"]]))
-        o[at["wrist_pos"]] = p
-        o[at["wrist_quat"]] = mat_to_quat(R)
+        self._seen_p = o[at["wrist_pos"]].copy()
+        self._seen_R = quat_to_mat(o[at["wrist_quat"]])
+        p = self._seen_p
         e, v = self.failures.depth_e, VIEW_DIR_WORLD
         for name in self._points:
-            x = o[at[name]]
-            x = x + e * float((x - p_seen) @ v) * v
-            o[at[name]] = x
-            o[at[f"{name}_from_wrist"]] = x - p
+            x = o[at[name]] + e * float((o[at[name]] - p) @ v) * v
+            o[at[name]] = np.clip(x, self._space_lo, self._space_hi)  # no object seen under the table
+            o[at[f"{name}_from_wrist"]] = o[at[name]] - p
         return o
 
     def _act(self, obs: Any, info: Mapping[str, Any]) -> OperatorAction:
         from dexshare.sim.rotations import so3_exp
 
-        for key in ("T_world_wrist_cmd", "fingers_cmd", "state"):
+        for key in ("T_world_wrist_cmd", "fingers_cmd"):
             if key not in info:
                 raise InvalidFieldError("info", sorted(info), f"the task's step info with {key!r} (pass task info)")
         if not self._episode_ready:
             self._start(info)
         f = self.failures
-        # 1. intent: the expert applied to the perceived scene (and, for an expert reading ``info``, to the
-        #    believed command), unless attention lapses: then the hand holds still and keeps its finger pose
+        # 1. intent: the expert applied to the perceived scene (the robot's wrist where it is, the objects'
+        #    separation from it misjudged in depth), its move measured from where the wrist will be once the
+        #    motions in flight land; unless attention lapses: then the hand holds still, fingers kept
+        from dexshare.sim.experts import ReactiveExpert
+
         attending = f.attending()
         if attending:
-            T_belief = self._belief(np.asarray(info["T_world_wrist_cmd"], dtype=float))
             scene = self.perceive(obs)
-            intent = np.asarray(self.expert.act(scene, {**info, "T_world_wrist_cmd": T_belief}), dtype=float)
+            if isinstance(self.expert, ReactiveExpert):
+                T_ahead = _pose(*self._in_flight(self._seen_p, self._seen_R))
+                intent = np.asarray(self.expert.act(scene, info, T_world_wrist=T_ahead), dtype=float)
+            else:  # an expert that reads the command from ``info``: the believed command
+                T_belief = self._belief(np.asarray(info["T_world_wrist_cmd"], dtype=float))
+                intent = np.asarray(self.expert.act(scene, {**info, "T_world_wrist_cmd": T_belief}), dtype=float)
             decision, released = self._grip(intent)
         else:
             intent = np.concatenate([np.zeros(6), self._last_fingers])
