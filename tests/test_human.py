@@ -11,7 +11,8 @@ from dexshare.errors import InvalidFieldError, UnknownChoiceError
 from dexshare.hand.calibration import CALIBRATION_PATH, calibrated_noise
 from dexshare.hand.synthetic import SyntheticHand, VisionNoise
 from dexshare.operators import make_operator
-from dexshare.operators.human import SKILL_LEVELS, T_WORLD_CAMERA, SimulatedHuman, SkillLevel, gripper_aperture_table
+from dexshare.operators.human import T_WORLD_CAMERA, SimulatedHuman, SkillLevel, gripper_aperture_table
+from dexshare.operators.skill import EXPERT, at_severity
 from dexshare.sim import list_tasks, make
 
 TASKS = list_tasks()
@@ -148,25 +149,26 @@ def test_gripper_aperture_inverts_the_retargeter(tasks):
     assert op.finger_pose(np.array([0.08]))[1]["aperture_saturated"]  # beyond the open hand's 8.4 cm
 
 
-def test_perceptual_offset_and_drift_follow_the_skill(tasks):
+def test_depth_error_and_drift_follow_the_skill(tasks):
+    """The per-episode depth error and the tracker drift are drawn with the skill's spreads."""
     task = tasks["gripper_push_cube"]
-    offsets = {}
-    for level in ("expert", "novice"):
+    spread = {}
+    for level in (EXPERT, at_severity(4.0, "severe")):
         op = SimulatedHuman(task, level, noise=None, seed=0)
-        vals = []
-        for seed in range(30):
+        depth, drift = [], []
+        for seed in range(60):
             op.reset(seed)
-            vals.append(op.offset)
-        offsets[level] = np.std(np.array(vals), axis=0)
-    sk = SKILL_LEVELS
-    assert offsets["expert"][0] == pytest.approx(sk["expert"].offset_xy_m, rel=0.5)
-    assert offsets["novice"][2] == pytest.approx(sk["novice"].offset_z_m, rel=0.5)
-    assert offsets["novice"][0] > 2 * offsets["expert"][0]
+            depth.append(op.failures.depth_e)
+            drift.append(op.failures.drift_p)
+        spread[level.name] = (float(np.std(depth)), float(np.std(drift)))
+        assert spread[level.name][0] == pytest.approx(level.depth_error, rel=0.3)
+        assert spread[level.name][1] == pytest.approx(level.tracker_drift_m, rel=0.3)
+    assert spread["severe"][0] > 10 * spread["expert"][0]
 
 
 def test_reaction_delay_delays_the_motion(tasks):
     task = tasks["gripper_drawer"]
-    delayed = SimulatedHuman(task, SkillLevel("slow", reaction_steps=4), noise=None)
+    delayed = SimulatedHuman(task, SkillLevel("slow", reaction_time_s=0.2), noise=None)  # 4 steps at 20 Hz
     outs, _ = run(task, delayed, seed=0, steps=6)
     for o in outs[:4]:
         assert np.allclose(o.action[:6], 0.0, atol=1e-9)  # nothing has reached the hand yet
@@ -193,14 +195,16 @@ def test_registry_and_describe(tasks):
 
 def test_bad_input_is_a_named_error_listing_choices(tasks):
     task = tasks["gripper_drawer"]
-    with pytest.raises(UnknownChoiceError, match="expert, novice"):
+    with pytest.raises(UnknownChoiceError, match="expert, novice, typical"):
         SimulatedHuman(task, "pro")
     with pytest.raises(InvalidFieldError, match="calibrated"):
         SimulatedHuman(task, noise="loud")
-    with pytest.raises(InvalidFieldError, match="drift_pos_m"):
-        SkillLevel(drift_pos_m=-0.1)
-    with pytest.raises(InvalidFieldError, match="reaction_steps"):
-        SkillLevel(reaction_steps=1.5)  # type: ignore[arg-type]
+    with pytest.raises(InvalidFieldError, match="tracker_drift_m"):
+        SkillLevel(tracker_drift_m=-0.1)
+    with pytest.raises(InvalidFieldError, match="reaction_time_s"):
+        SkillLevel(reaction_time_s="slow")  # type: ignore[arg-type]
+    with pytest.raises(InvalidFieldError, match="closure_error"):
+        SkillLevel(closure_error=1.5)
     with pytest.raises(InvalidFieldError, match="task"):
         SimulatedHuman(42)  # type: ignore[arg-type]
     op = SimulatedHuman(task, noise=None)

@@ -59,6 +59,7 @@ BENCHMARKS: dict[str, str] = {
     "fk": "dexshare.cli.bench:bench_fk",
     "influence": "dexshare.cli.bench_blend:bench_influence",
     "loop": "dexshare.cli.learn:bench_loop",
+    "operator": "dexshare.cli.calibrate:bench_operator",
     "operators": "dexshare.cli.calibrate:bench_operators",
     "train": "dexshare.cli.bench_blend:bench_train",
     "retarget": "dexshare.cli.bench_retarget:bench_retarget",

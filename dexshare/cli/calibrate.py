@@ -1,15 +1,39 @@
-"""``dexshare calibrate``: measure the vision noise of the SDK's MediaPipe estimator on a real video."""
+"""``dexshare calibrate``: the camera's vision noise and the simulated operator's severity; operator benchmarks.
+
+``calibrate [video] --video ...`` measures the vision noise on a real video; ``calibrate operator`` fits the
+simulated operator's failure-mode severity to the unassisted human baseline; ``bench operator`` measures an
+operator's unassisted success on seeded episodes.
+"""
 
 from __future__ import annotations
 
 import json
+from typing import TYPE_CHECKING
 
 import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json
 
+if TYPE_CHECKING:
+    from dexshare.operators.calibration import Rollouts
 
-@click.command()
+
+class _CalibrateGroup(click.Group):
+    """``calibrate video`` and ``calibrate operator``; ``calibrate --video ...`` (no sub-command) is ``video``."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        """Route arguments that name no sub-command to ``video``."""
+        if args and args[0] not in self.commands and args[0] not in ("-h", "--help"):
+            args = ["video", *args]
+        return super().parse_args(ctx, args)
+
+
+@click.group(cls=_CalibrateGroup)
+def calibrate() -> None:
+    """Calibrations: the camera's vision noise (``video``), the simulated operator's severity (``operator``)."""
+
+
+@calibrate.command("video")
 @click.option(
     "--video",
     required=True,
@@ -25,7 +49,7 @@ from dexshare.cli._util import dexshare_errors, one_core, print_json
 ))  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
 @dexshare_errors
-def calibrate(
+def calibrate_video_cmd(
     video: str,
     model_path: str | None,
     window: int,
@@ -170,4 +194,156 @@ def bench_operators(
         click.echo(
             f"{r['task']:20s} {r['operator']:16s} success {r['success']:6.1%}  steps {r['mean_steps']:6.1f}/"
             f"{r['horizon']}  clipped {r['clipped_steps']:.1%}  lost {r['lost_steps']:.1%}  {r['op_ms']:.2f} ms/step"
+        )
+
+
+def _rollouts_row(task: str, label: str, r: Rollouts) -> dict[str, object]:
+    return {"task": task, "operator": label, **r.to_dict()}
+
+
+@calibrate.command("operator")
+@click.option("--task", "task_names", multiple=True, help="Task name (repeatable; default: every task).")
+@click.option("--target", default=None, type=float, help=(
+    "Target unassisted success in [0, 1] (one task only; default: the measured human baseline of the task)."
+))  # fmt: skip
+@click.option("--episodes", default=30, show_default=True, help="Calibration episodes per evaluated severity.")
+@click.option("--max-evals", default=7, show_default=True, help="Most severities evaluated per task (ends included).")
+@click.option("--max-severity", default=4.0, show_default=True, help="High end of the severity range searched.")
+@click.option("--write", "write_path", is_flag=False, flag_value="", default=None, help=(
+    "Write the fitted tasks into the calibration JSON once all are fitted (no value: the committed "
+    "dexshare/operators/operator_calibration.json)."
+))  # fmt: skip
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
+@dexshare_errors
+def calibrate_operator(
+    task_names: tuple[str, ...],
+    target: float | None,
+    episodes: int,
+    max_evals: int,
+    max_severity: float,
+    write_path: str | None,
+    as_json: bool,
+) -> None:
+    """Fit the ``typical`` operator's severity per task, without assistance, to the unassisted human success.
+
+    The SimulatedHuman (vision noise calibrated from the video) runs alone, through IdentityBlender at γ = 0,
+    on the calibration seeds 2,000,000 + i; one severity per task scales every failure mode. Nothing is written
+    unless every asked task was fitted.
+    """
+    import sys
+    from pathlib import Path
+
+    from dexshare.errors import InvalidFieldError
+    from dexshare.operators.calibration import TARGET_SUCCESS, check_target, fit_severity, write_calibration
+    from dexshare.sim import list_tasks
+
+    one_core()
+    names = list(task_names) or list_tasks()
+    for name in names:
+        if name not in list_tasks():
+            from dexshare.errors import UnknownChoiceError
+
+            raise UnknownChoiceError("task", name, list_tasks())
+    if target is not None and len(names) != 1:
+        raise InvalidFieldError("--target", target, "one --task with it (each task has its own baseline)")
+    targets = {n: check_target(n, TARGET_SUCCESS.get(n, 0.5) if target is None else target) for n in names}
+
+    def progress(s: float, r: Rollouts) -> None:
+        sys.stderr.write(f"  severity {s:.3f}: {_rollouts_row('', '', r)['success']}\n")
+
+    fits = []
+    for name in names:
+        sys.stderr.write(f"{name}: target {targets[name]}\n")
+        fits.append(
+            fit_severity(
+                name,
+                targets[name],
+                episodes=episodes,
+                max_evals=max_evals,
+                severity_range=(0.0, max_severity),
+                progress=progress,
+            )
+        )
+    data: dict[str, object] = {"episodes": episodes, "fits": [f.to_dict() for f in fits]}
+    if write_path is not None:
+        command = "dexshare calibrate operator " + " ".join(f"--task {n}" for n in names)
+        command += f" --episodes {episodes} --max-evals {max_evals} --max-severity {max_severity:g}"
+        command += f" --target {target:g}" if target is not None else ""
+        out = write_calibration(fits, Path(write_path) if write_path else None, command=command + " --write")
+        data["written"] = str(out)
+    if as_json:
+        print_json(data)
+        return
+    for f in fits:
+        r = f.result
+        click.echo(
+            f"{f.task:20s} target {f.target:.2f}  severity {f.severity:.3f}  success {r.success:.3f} "
+            f"[{r.wilson95[0]:.2f}, {r.wilson95[1]:.2f}]  steps {r.mean_steps:.1f}/{r.horizon}"
+        )
+
+
+@click.command("operator")
+@click.option("--task", "task_names", multiple=True, help="Task name (repeatable; default: every task).")
+@click.option("--skill", default="typical", show_default=True, help="SimulatedHuman skill level.")
+@click.option("--pilot", default=None, help=(
+    "Instead of the SimulatedHuman: a literature pilot over the scripted expert, noisy:<ε> or laggy:<p>."
+))  # fmt: skip
+@click.option("--expert", "scripted", is_flag=True, help="Instead: the task's scripted expert itself.")
+@click.option("--episodes", default=30, show_default=True, help="Seeded episodes per task.")
+@click.option("--seed", "first_seed", default=1_000_000, show_default=True, help=(
+    "First task seed (default: the evaluation seeds, disjoint from the calibration's 2,000,000 + i)."
+))  # fmt: skip
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
+@dexshare_errors
+def bench_operator(
+    task_names: tuple[str, ...],
+    skill: str,
+    pilot: str | None,
+    scripted: bool,
+    episodes: int,
+    first_seed: int,
+    as_json: bool,
+) -> None:
+    """One operator alone (IdentityBlender, γ = 0) per task: success with its Wilson 95 % interval, steps."""
+    from dexshare.errors import InvalidFieldError, UnknownChoiceError
+    from dexshare.operators.calibration import TARGET_SUCCESS, make_pilot, run_unassisted
+    from dexshare.operators.expert import ExpertOperator
+    from dexshare.operators.human import SKILL_LEVELS, SimulatedHuman
+    from dexshare.sim import list_tasks, make
+
+    one_core()
+    if pilot is not None and scripted:
+        raise InvalidFieldError("--pilot", pilot, "either --pilot or --expert, not both")
+    if pilot is None and not scripted and skill not in SKILL_LEVELS:
+        raise UnknownChoiceError("skill level", skill, SKILL_LEVELS)
+    if isinstance(episodes, bool) or episodes < 1:
+        raise InvalidFieldError("--episodes", episodes, "an integer >= 1")
+    names = list(task_names) or list_tasks()
+    for name in names:
+        if name not in list_tasks():
+            raise UnknownChoiceError("task", name, list_tasks())
+    label = f"pilot {pilot}" if pilot else ("expert" if scripted else f"simulated_human {skill}")
+    rows = []
+    seeds = [first_seed + i for i in range(episodes)]
+    for name in names:
+        task = make(name)
+        if pilot is not None:
+            op = make_pilot(pilot, task, seed=0)
+        elif scripted:
+            op = ExpertOperator(task)
+        else:
+            op = SimulatedHuman(task, skill, seed=0)
+        row = _rollouts_row(name, label, run_unassisted(task, op, seeds))
+        row["target"] = TARGET_SUCCESS.get(name)
+        rows.append(row)
+        task.close()
+    if as_json:
+        print_json({"episodes": episodes, "operator": label, "rows": rows})
+        return
+    for r in rows:
+        ci = list(r["wilson95"])  # type: ignore[call-overload]
+        click.echo(
+            f"{r['task']:20s} {label:24s} success {r['success']:.3f} [{ci[0]:.2f}, {ci[1]:.2f}] "
+            f"(target {r['target']})  "
+            f"steps {r['mean_steps']}/{r['horizon']}"
         )

@@ -12,7 +12,8 @@ the :class:`~dexshare.operators.human.SimulatedHuman` runs *alone*, through
 :class:`~dexshare.blend.IdentityBlender` at γ = 0, on the calibration seeds
 ``CALIBRATION_SEED_OFFSET + i`` (disjoint from every collection seed and from the evaluation seeds
 ``1_000_000 + i``), the same seeds at every severity (common random numbers), and ``s`` is found by
-regula falsi (Illinois) on the success rate. Nothing here reads an assisted run.
+bisection on ``log s`` (success falls steeply at small severities), the evaluated severity nearest the target
+kept. Nothing here reads an assisted run.
 
 The result is written atomically (:func:`write_calibration`: a temporary file renamed over the committed
 :data:`CALIBRATION_PATH`) only after every asked task has been fitted; ``typical`` and ``novice`` read it.
@@ -73,6 +74,8 @@ TARGET_SUCCESS: dict[str, float] = {
 CALIBRATION_SEED_OFFSET = 2_000_000
 #: The committed calibration file (``dexshare calibrate operator --write``).
 CALIBRATION_PATH = Path(__file__).with_name("operator_calibration.json")
+#: Severity below which the log-bisection does not go (the range's low end, often 0, is evaluated itself).
+SEVERITY_FLOOR = 1.0 / 16.0
 #: The literature's pilots over the task's scripted expert: ``noisy:<ε>`` (NoisyPilot), ``laggy:<p>`` (LaggyPilot).
 PILOTS = ("noisy", "laggy")
 
@@ -226,8 +229,8 @@ def fit_severity(
     target: float | None = None,
     *,
     episodes: int = 30,
-    max_evals: int = 8,
-    severity_range: tuple[float, float] = (0.0, MAX_SEVERITY),
+    max_evals: int = 7,
+    severity_range: tuple[float, float] = (0.0, 4.0),
     noise: str | None = "calibrated",
     progress: Any = None,
 ) -> SeverityFit:
@@ -238,7 +241,8 @@ def fit_severity(
         target: the success to fit (default :data:`TARGET_SUCCESS`).
         episodes: seeded episodes per evaluated severity (the same seeds each time).
         max_evals: the most severities evaluated, the two ends of ``severity_range`` included.
-        severity_range: ``(low, high)`` within [0, MAX_SEVERITY].
+        severity_range: ``(low, high)`` within [0, MAX_SEVERITY]; success must fall from above the target at
+            ``low`` to below it at ``high``.
         noise: the vision noise (``"calibrated"``: from the video).
         progress: called with each ``(severity, Rollouts)`` evaluated, if given.
 
@@ -275,23 +279,17 @@ def fit_severity(
         f_lo, f_hi = success(lo) - target, success(hi) - target
         if f_lo < -tol or f_hi > tol:  # success falls with severity: the ends must straddle the target
             raise UnreachableTargetError(task_name, target, (lo, f_lo + target), (hi, f_hi + target))
-        side = 0
+        a, b = lo, hi  # success(a) >= target >= success(b)
         for _ in range(max_evals - 2):
-            if abs(f_lo) <= tol or abs(f_hi) <= tol:
+            if min(abs(results[a].success - target), abs(results[b].success - target)) <= tol:
                 break
-            s = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)  # regula falsi on the success rate
-            s = min(max(s, lo + 0.05 * (hi - lo)), hi - 0.05 * (hi - lo))  # keep strictly inside
-            f = success(s) - target
-            if f > 0:
-                lo, f_lo = s, f
-                if side == 1:
-                    f_hi /= 2  # Illinois: halve the stale end
-                side = 1
+            m = math.sqrt(max(a, SEVERITY_FLOOR) * b)  # bisection on the log of the severity
+            if not a < m < b:
+                break
+            if success(m) >= target:
+                a = m
             else:
-                hi, f_hi = s, f
-                if side == -1:
-                    f_lo /= 2
-                side = -1
+                b = m
     finally:
         task.close()
     best = min(results, key=lambda s: (abs(results[s].success - target), s))
@@ -318,7 +316,8 @@ def write_calibration(fits: Sequence[SeverityFit], path: Path | None = None, com
     data["method"] = (
         "severity s scales every SkillLevel failure-mode parameter (at_severity); the SimulatedHuman runs "
         "alone (IdentityBlender, gamma = 0) with the video-calibrated vision noise on seeds seed_offset + i; "
-        "s by regula falsi (Illinois) on the success rate, the same seeds at every s"
+        "s by bisection on log s between the range's ends, the same seeds at every s; the evaluated s nearest "
+        "the target kept"
     )
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     try:

@@ -145,10 +145,11 @@ class SimulatedHuman(Operator):
     ``act(obs, info)`` needs the task's ``obs`` (the expert decides from it) and ``info`` (``T_world_wrist_cmd``
     and ``fingers_cmd``, where the operator's hand starts). ``info`` of the result: ``phase`` (the expert's),
     ``tracking_lost``, ``lost_frames``, ``reacquiring``, ``intent`` (the expert's action on the perceived scene;
-    zero motion during a lapse), ``attending`` (False in a lapse), ``early_release``, ``closure_shortfall``,
-    ``depth_error``, ``drift_m`` / ``drift_rad`` (the tracker drift, camera axes), ``wrist_error_m`` (estimated
-    minus true wrist position, camera frame [m]), ``closure`` (hand tasks) or ``aperture_m`` and
-    ``aperture_saturated`` (gripper tasks), ``retarget_error_m``, ``skill``, ``step``.
+    zero motion during a lapse), ``decision`` (the intent as the hand will carry it out: closure shortfall,
+    early release), ``attending`` (False in a lapse), ``early_release``, ``closure_shortfall``, ``depth_error``,
+    ``drift_m`` / ``drift_rad`` (the tracker drift, camera axes), ``wrist_error_m`` (estimated minus true wrist
+    position, camera frame [m]), ``closure`` (hand tasks) or ``aperture_m`` and ``aperture_saturated`` (gripper
+    tasks), ``retarget_error_m``, ``skill``, ``step``.
 
     """
 
@@ -401,7 +402,7 @@ class SimulatedHuman(Operator):
             scene = self.perceive(obs)
             if isinstance(self.expert, ReactiveExpert):
                 T_ahead = _pose(*self._in_flight(self._seen_p, self._seen_R))
-                intent = np.asarray(self.expert.act(scene, info, T_world_wrist=T_ahead), dtype=float)
+                intent = np.asarray(self.expert.act(scene, dict(info), T_world_wrist=T_ahead), dtype=np.float64)
             else:  # an expert that reads the command from ``info``: the believed command
                 T_belief = self._belief(np.asarray(info["T_world_wrist_cmd"], dtype=float))
                 intent = np.asarray(self.expert.act(scene, {**info, "T_world_wrist_cmd": T_belief}), dtype=float)
@@ -452,6 +453,7 @@ class SimulatedHuman(Operator):
         out.update(self._finger_info)
         out.update(
             intent=intent.copy(),
+            decision=decision.copy(),
             attending=attending,
             early_release=released,
             closure_shortfall=f.closure_u if f.grasping else 0.0,

@@ -120,10 +120,14 @@ class ReactiveExpert(Expert):
             raise ExpertInputError(self.spec.name, f"obs must be numbers, got {type(obs).__name__}") from None
         layout = ", ".join(f"{n} ({k})" for n, k in self.spec.obs_layout)
         if o.shape != (self.spec.obs_size,):
-            raise ExpertInputError(self.spec.name, f"obs of shape {o.shape}; expected ({self.spec.obs_size},) = [{layout}]")
+            raise ExpertInputError(
+                self.spec.name, f"obs of shape {o.shape}; expected ({self.spec.obs_size},) = [{layout}]"
+            )
         bad = [n for n, k in self.spec.obs_layout if not np.all(np.isfinite(_segment(o, self.spec, n)))]
         if bad:
-            raise ExpertInputError(self.spec.name, f"non-finite values in {bad}; every segment of [{layout}] must be finite")
+            raise ExpertInputError(
+                self.spec.name, f"non-finite values in {bad}; every segment of [{layout}] must be finite"
+            )
         q = _segment(o, self.spec, "wrist_quat")
         if abs(float(np.linalg.norm(q)) - 1.0) > 0.05:
             raise ExpertInputError(self.spec.name, f"wrist_quat {q.round(3).tolist()} is not a unit quaternion")
@@ -142,9 +146,7 @@ class ReactiveExpert(Expert):
     def decide(self, s: Scene) -> Decision:
         """The task's rule: the scene -> what to do now."""
 
-    def act(
-        self, obs: Any, info: dict[str, Any] | None = None, T_world_wrist: np.ndarray | None = None
-    ) -> np.ndarray:
+    def act(self, obs: Any, info: dict[str, Any] | None = None, T_world_wrist: np.ndarray | None = None) -> np.ndarray:
         """The next action (float64, the task's action size) from ``obs`` alone.
 
         ``T_world_wrist`` (4, 4), optional: the wrist pose the move is measured from instead of ``obs``'s (an
