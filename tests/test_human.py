@@ -99,17 +99,22 @@ def test_expert_without_vision_noise_succeeds(tasks, name, seed):
 
 
 def test_expert_with_calibrated_noise_and_dropouts_closes_the_loop(tasks):
-    """30 % dropouts, 2 frames of lag: the operator watching the robot still completes the drawer.
+    """30 % dropouts, 2 frames of lag: the operator watching the robot still completes the drawer at times.
 
     The wrist motion made during a dropout is lost (the delta restarts without a jump); only feedback on the
-    robot's command makes it up. (Over seeds 0-9 this succeeds 7 times in 10; seed 2 is one of them.)
+    robot's observed wrist makes it up. Over seeds 0-9 this succeeds 4 times in 10 (without the failure modes
+    too: the dropouts decide), against 10 in 10 without dropouts.
     """
     task = tasks["gripper_drawer"]
     noise = VisionNoise(jitter_m=0.00106, dropout_prob=0.3, lag_frames=2)
     op = SimulatedHuman(task, "expert", noise=noise, seed=0)
-    outs, infos = run(task, op, seed=2)
-    assert infos[-1]["success"]
-    assert sum(o.info["tracking_lost"] for o in outs) > 0
+    wins, lost = 0, 0
+    for seed in range(10):
+        outs, infos = run(task, op, seed=seed)
+        wins += bool(infos[-1]["success"])
+        lost += sum(o.info["tracking_lost"] for o in outs)
+    assert wins >= 3
+    assert lost > 0
 
 
 def test_same_seed_same_actions_different_seed_different(tasks):

@@ -100,7 +100,7 @@ def calibrate_video_cmd(
     "--skill",
     "skills",
     multiple=True,
-    default=("expert", "novice"),
+    default=("expert", "typical", "novice"),
     show_default=True,
     help="Skill level (repeatable).",
 )

@@ -3,6 +3,8 @@
 - :mod:`dexshare.operators.base`: :class:`Operator`, :class:`OperatorAction`, the wrappers
   (:class:`NoisyPilot`, :class:`LaggyPilot`) and :class:`ActionReplayOperator`;
 - :mod:`dexshare.operators.expert`: the task's scripted expert as an operator;
+- :mod:`dexshare.operators.skill`: :class:`SkillLevel`, the human failure modes, one parameter each;
+- :mod:`dexshare.operators.calibration`: the ``typical`` severity fitted to the unassisted human baseline;
 - :mod:`dexshare.operators.human`: :class:`SimulatedHuman` (a simulated hand seen through measured camera
   noise, retargeted like a real one);
 - :mod:`dexshare.operators.proxy`: a behaviour-cloned proxy of a recorded human, and dataset replay;
@@ -24,7 +26,7 @@ _LAZY: dict[str, str] = {
     "OperatorWrapper": "dexshare.operators.base",
     "ExpertOperator": "dexshare.operators.expert",
     "SimulatedHuman": "dexshare.operators.human",
-    "SkillLevel": "dexshare.operators.human",
+    "SkillLevel": "dexshare.operators.skill",
     "BCProxyOperator": "dexshare.operators.proxy",
     "ReplayOperator": "dexshare.operators.proxy",
     "NOISY_EXPERT_SKILLS": "dexshare.operators.registry",

@@ -377,6 +377,8 @@ class SimulatedHuman(Operator):
         self._seen_R = quat_to_mat(o[at["wrist_quat"]])
         p = self._seen_p
         e, v = self.failures.depth_e, VIEW_DIR_WORLD
+        if e == 0.0:
+            return o  # seen as it is, bit for bit
         for name in self._points:
             x = o[at[name]] + e * float((o[at[name]] - p) @ v) * v
             o[at[name]] = np.clip(x, self._space_lo, self._space_hi)  # no object seen under the table
