@@ -88,6 +88,7 @@ class ReactiveExpert(Expert):
     ``act(obs, info=None)`` reads ``obs`` only; ``info`` is accepted for the :class:`Expert` interface and ignored.
     The expert keeps no state between calls: :meth:`reset` does nothing, and ``phase`` only reports the last
     decision.
+
     """
 
     def __init__(
@@ -223,12 +224,14 @@ def random_steps(task: Any, n: int, rng: np.random.Generator) -> tuple[np.ndarra
     """Apply ``n`` random in-bound actions to a reset ``task`` (a perturbed start); returns ``(obs, info, done)``.
 
     Each action is uniform in :func:`~dexshare.sim.bounds.action_bounds` (``dp`` per axis within ``max_dp``,
-    ``dr`` per axis within ``max_dr / sqrt(3)``, finger targets within their limits). ``done`` says the episode ended (success or horizon) on the way.
+    ``dr`` per axis within ``max_dr / sqrt(3)``, finger targets within their limits). ``done`` says the episode
+    ended (success or horizon) on the way.
     """
     from dexshare.sim.bounds import action_bounds
 
     lo, hi = action_bounds(task)
-    obs = info = None
+    obs: np.ndarray | None = None
+    info: dict[str, Any] = {}
     for _ in range(n):
         a = rng.uniform(lo, hi)
         obs, _, terminated, truncated, info = task.step(a)
@@ -240,8 +243,10 @@ def random_steps(task: Any, n: int, rng: np.random.Generator) -> tuple[np.ndarra
 
 
 def with_wrist(obs: Any, spec: TaskSpec, p: np.ndarray, R: np.ndarray | None = None) -> np.ndarray:
-    """``obs`` as it would read with the wrist at ``p`` (and ``R``, if given): ``wrist_pos``, ``wrist_quat`` and
-    every ``<point>_from_wrist`` segment (point - wrist) replaced; the rest (objects, fingers) unchanged.
+    """``obs`` as it would read with the wrist at ``p`` (and ``R``, if given).
+
+    ``wrist_pos``, ``wrist_quat`` and every ``<point>_from_wrist`` segment (point - wrist) are replaced; the rest
+    (objects, fingers) is unchanged.
 
     What an operator perceives when it sees the scene but misjudges where the robot's wrist is (a perceptual
     offset). A wrist position equal to the observed one leaves ``obs`` bit-for-bit unchanged.
