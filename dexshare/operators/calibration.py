@@ -34,6 +34,7 @@ import numpy as np
 
 from dexshare.errors import (
     CalibrationTargetError,
+    ExpertInputError,
     InvalidFieldError,
     OperatorNotCalibratedError,
     UnknownChoiceError,
@@ -102,6 +103,9 @@ class Rollouts:
             successful ones (None if none); ``horizon``: the task's horizon [steps].
         seeds: the first and last task seed.
         wall_s: wall time [s].
+        left_task: failed episodes ended early because an object left the task's space (the operator's expert
+            raised :class:`~dexshare.errors.ExpertInputError` on a finite observation, e.g. a cube knocked off
+            the table); counted as failures.
 
     """
 
@@ -114,6 +118,7 @@ class Rollouts:
     horizon: int
     seeds: tuple[int, int]
     wall_s: float
+    left_task: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (rounded)."""
@@ -128,21 +133,32 @@ class Rollouts:
 
 
 def run_unassisted(task: Task, operator: Operator, seeds: Sequence[int]) -> Rollouts:
-    """Run ``operator`` alone on ``task``: a_h through :class:`~dexshare.blend.IdentityBlender` at γ = 0."""
+    """Run ``operator`` alone on ``task``: a_h through :class:`~dexshare.blend.IdentityBlender` at γ = 0.
+
+    An episode in which an object leaves the task (see :attr:`Rollouts.left_task`) ends there as a failure; a
+    non-finite observation re-raises.
+    """
     from dexshare.blend import IdentityBlender
 
     if len(seeds) == 0:
         raise InvalidFieldError("seeds", list(seeds), "at least one episode seed")
     blender = IdentityBlender(task.action_size)
     t0 = time.perf_counter()
-    wins, steps, win_steps = 0, 0, 0
+    wins, steps, win_steps, ended = 0, 0, 0, 0
     for seed in seeds:
         obs, info = task.reset(seed=int(seed))
         operator.reset(int(seed))
         blender.reset()
         n = 0
         while True:
-            out = operator.act(obs, info)
+            try:
+                out = operator.act(obs, info)
+            except ExpertInputError:
+                if not np.all(np.isfinite(obs)):
+                    raise
+                ended += 1  # an object left the task (e.g. knocked off the table): the attempt has failed
+                info = {**info, "success": False}
+                break
             a_s = np.asarray(blender.blend(out.action, obs, 0.0).action, dtype=np.float64)
             obs, _, terminated, truncated, info = task.step(a_s)
             n += 1
@@ -163,6 +179,7 @@ def run_unassisted(task: Task, operator: Operator, seeds: Sequence[int]) -> Roll
         horizon=int(task.horizon),
         seeds=(int(seeds[0]), int(seeds[-1])),
         wall_s=time.perf_counter() - t0,
+        left_task=ended,
     )
 
 
