@@ -27,6 +27,7 @@ from dexshare.errors import (
     UnknownChoiceError,
     UnknownFeatureError,
 )
+from dexshare.extras import require
 
 __all__ = ["DexshareDataset"]
 
@@ -43,6 +44,7 @@ class DexshareDataset:
     """
 
     def __init__(self, root: str | Path, *, _recover: bool = True) -> None:
+        require("pyarrow", extra="datasets")
         self.root = Path(root)
         self.recovery = _atomic.Recovery()
         if _recover:
