@@ -507,7 +507,7 @@ class OperatorActionError(OperatorError, ValueError):
 
 
 class OperatorCalibrationError(OperatorError, ValueError):
-    """An operator calibration cannot be fitted as asked, or has not been fitted for a task; names the task."""
+    """An operator calibration cannot be fitted as asked, or was not fitted for a task; names the task."""
 
     def __init__(self, task: str, message: str) -> None:
         self.task = task
@@ -523,16 +523,12 @@ class CalibrationTargetError(OperatorCalibrationError):
 
 
 class UnreachableTargetError(OperatorCalibrationError):
-    """The target success lies outside what the severity range gives (the bracket's measured ends say which)."""
+    """The target success is not between the successes measured at the two ends of the severity range."""
 
     def __init__(self, task: str, target: float, low: tuple[float, float], high: tuple[float, float]) -> None:
-        self.target = target
-        self.low, self.high = low, high
-        super().__init__(
-            task,
-            f"target success {target:g} is unreachable: severity {low[0]:g} gives {low[1]:.3f} and severity "
-            f"{high[0]:g} gives {high[1]:.3f}; valid: a target between them (or widen the severity range)",
-        )
+        self.target, self.low, self.high = target, low, high
+        ends = f"severity {low[0]:g} gives {low[1]:.3f} and severity {high[0]:g} gives {high[1]:.3f}"
+        super().__init__(task, f"target success {target:g} is unreachable: {ends}; valid: a target between them")
 
 
 class OperatorNotCalibratedError(OperatorCalibrationError):
@@ -540,11 +536,9 @@ class OperatorNotCalibratedError(OperatorCalibrationError):
 
     def __init__(self, task: str, path: str, calibrated: list[str]) -> None:
         self.calibrated = calibrated
-        super().__init__(
-            task,
-            f"no operator calibration in {path} (calibrated: {', '.join(calibrated) or 'none'}); run "
-            f"`dexshare calibrate operator --task {task} --write`, or use skill 'expert' or a SkillLevel",
-        )
+        have = ", ".join(calibrated) or "none"
+        fix = f"run `dexshare calibrate operator --task {task} --write`, or use skill 'expert' or a SkillLevel"
+        super().__init__(task, f"no operator calibration in {path} (calibrated: {have}); {fix}")
 
 
 # ------------------------------------------------------------------------------- learn: joint-learning loop
