@@ -52,7 +52,15 @@ import numpy as np
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
 from dexshare.hand.synthetic import VisionNoise
 from dexshare.operators.base import Operator, OperatorAction
-from dexshare.operators.skill import EXPERT, MAX_SEVERITY, VIEW_DIR_WORLD, FailureModes, SkillLevel, at_severity
+from dexshare.operators.skill import (
+    EXPERT,
+    MAX_SEVERITY,
+    NOVICE_FACTOR,
+    VIEW_DIR_WORLD,
+    FailureModes,
+    SkillLevel,
+    at_severity,
+)
 
 if TYPE_CHECKING:
     from dexshare.retarget.base import Retargeter
@@ -82,8 +90,8 @@ T_WORLD_CAMERA = np.array(
 
 
 #: The named skill levels: ``expert`` (fixed, :data:`~dexshare.operators.skill.EXPERT`), ``typical`` (fitted
-#: per task to the unassisted human baseline, ``dexshare calibrate operator``) and ``novice`` (twice the typical
-#: severity); see :func:`resolve_skill`.
+#: per task to the unassisted human baseline, ``dexshare calibrate operator``) and ``novice`` (1.5 x the typical
+#: severity, reaction 300 ms); see :func:`resolve_skill`.
 SKILL_LEVELS: tuple[str, ...] = ("expert", "typical", "novice")
 
 
@@ -100,7 +108,7 @@ def resolve_skill(skill: str | SkillLevel, task_name: str) -> SkillLevel:
     severity = calibrated_severity(task_name)
     if skill == "typical":
         return at_severity(severity, "typical")
-    return at_severity(min(2.0 * severity, MAX_SEVERITY), "novice", reaction_time_s=0.3)
+    return at_severity(min(NOVICE_FACTOR * severity, MAX_SEVERITY), "novice", reaction_time_s=0.3)
 
 
 def gripper_aperture_table(n: int = 201) -> tuple[np.ndarray, np.ndarray]:

@@ -7,7 +7,8 @@ per-episode random state, stepped by :class:`~dexshare.operators.human.Simulated
 
 Skill levels by name: ``expert`` is fixed (:data:`EXPERT`); ``typical`` is :func:`at_severity` of the
 severity fitted per task to the measured unassisted human baseline (``dexshare calibrate operator``,
-:mod:`dexshare.operators.calibration`); ``novice`` is twice that severity, so the three bracket each other.
+:mod:`dexshare.operators.calibration`); ``novice`` is :data:`NOVICE_FACTOR` x that severity with a slower
+reaction, so the three bracket each other.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ __all__ = [
     "EXPERT",
     "LAPSE_S",
     "MAX_SEVERITY",
+    "NOVICE_FACTOR",
     "REACTION_TIME_S",
     "RELEASE_OPEN_S",
     "TRACKER_DRIFT_RAD_PER_M",
@@ -54,6 +56,8 @@ LAPSE_S = 0.5
 #: Simple visual reaction time [s] of a typical adult, 200-250 ms (e.g. Woods et al. 2015, "Factors influencing
 #: the latency of simple reaction time", Front. Hum. Neurosci. 9:131).
 REACTION_TIME_S = 0.25
+#: ``novice``'s severity as a multiple of ``typical``'s (a modelling choice: a clearly less skilled operator).
+NOVICE_FACTOR = 1.5
 #: Upper end of the severity range that :func:`at_severity` accepts (every parameter stays valid below it).
 MAX_SEVERITY = 8.0
 
