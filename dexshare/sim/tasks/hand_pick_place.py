@@ -21,7 +21,7 @@ GRASP_Z = 2 * BLOCK_HALF[2] + PALM_DEPTH
 CLEAR_Z = GRASP_Z + 0.05
 CARRY_Z = 0.2
 OPENED = 0.25  # finger closure below which the hand counts as open
-GRIPPED = 0.57  # finger closure of a power grasp that has squeezed the block
+GRIPPED = 0.53  # finger closure of a power grasp that has closed on the block
 
 
 class HandPickPlace(MujocoTask):
@@ -78,7 +78,7 @@ class HandPickPlaceExpert(ReactiveExpert):
     The grasp signal is the finger closure ``c`` (the observed joints projected on open -> power grasp, 0 open,
     1 closed on nothing). The block is *lifted in the hand* when it is off the table (its centre 8 mm above
     rest), within 10 cm of the grasp centre under the palm and ``c > 0.4``; it is *gripped* on the table when
-    ``c > 0.5`` (the fingers have closed on it) and it is within 4 cm of the grasp centre. Rules, first match:
+    ``c > 0.53`` (the fingers have closed on it) and it is within 8 cm of the grasp centre. Rules, first match:
 
     - in the container (inside the walls, centre below 6 cm): open while rising very slowly, faster once the
       fingers are opening (closure < 0.6) (``release``, ``retreat``);
@@ -86,12 +86,12 @@ class HandPickPlaceExpert(ReactiveExpert):
       container (2 cm), lower it to 1 cm over the floor (``lift``, ``carry``, ``lower``);
     - gripped: start lifting, slowly (``lift``);
     - the palm at the grasp pose (1.2 cm, heading within 0.1 rad) and not closed on nothing, or already
-      closing around it (``0.2 < c < 0.9``, block within 3 cm of the grasp centre): close (``close``).
+      closing around it (``0.2 < c < 0.9``, block within 3 cm of the grasp centre): close (``close``);
+    - else open and go to the grasp pose down a funnel: the goal height over it shrinks with the horizontal
+      offset and stays 2 cm up until the hand is open (``descend`` within 1.2 cm, ``approach``); more than
+      1 cm under the clearance height and more than 2 cm off, rise first.
 
     Low over the block and in contact the wrist's heading is corrected but not its tilt (:func:`yaw_only`).
-    - else open and go to the grasp pose down a funnel: the goal height over it shrinks with the horizontal
-      offset and stays 2 cm up until the hand is open (``descend`` within 1.2 cm, ``approach``); low and more
-      than 2 cm off, rise first.
     """
 
     def decide(self, s: Scene) -> Decision:
@@ -118,15 +118,15 @@ class HandPickPlaceExpert(ReactiveExpert):
             drop = s.p[2] - (block[2] - (FLOOR_Z + BLOCK_HALF[2] + 0.01))
             return Decision("lower", np.array([*(s.p[:2] - off_box), drop]), R, closed)
         soft = yaw_only(R, s.R, 2)
-        if c > GRIPPED and float(np.linalg.norm(block - centre)) < 0.04:
-            return Decision("lift", np.array([*s.p[:2], CARRY_Z]), soft, closed, speed=0.4)
+        if c > GRIPPED and float(np.linalg.norm(block - centre)) < 0.08:
+            return Decision("lift", np.array([*s.p[:2], CARRY_Z]), soft, closed, speed=0.25)
         grasp = np.array([*(block[:2] - PALM_REACH * f[:2]), GRASP_Z])
         off = float(np.linalg.norm(grasp[:2] - s.p[:2]))
         yaw_err = rot_error(soft, s.R)
         closing = 0.2 < c < 0.9 and float(np.linalg.norm(block - centre)) < 0.03
         if (off < 0.012 and s.p[2] < GRASP_Z + 0.012 and yaw_err < 0.1 and c < 0.9) or closing:
             return Decision("close", grasp + np.array([0.0, 0.0, 0.002]), soft, closed)
-        if off > 0.02 and s.p[2] < GRASP_Z + 0.02:
+        if off > 0.02 and s.p[2] < CLEAR_Z - 0.01:
             return Decision("approach", np.array([*s.p[:2], CLEAR_Z]), R, opened)
         low = s.p[2] < GRASP_Z + 0.04
         return Decision("descend" if off < 0.012 else "approach", funnel(grasp, off, c), soft if low else R, opened)
