@@ -208,6 +208,7 @@ def _rollouts_row(task: str, label: str, r: Rollouts) -> dict[str, object]:
 ))  # fmt: skip
 @click.option("--episodes", default=30, show_default=True, help="Calibration episodes per evaluated severity.")
 @click.option("--max-evals", default=7, show_default=True, help="Most severities evaluated per task (ends included).")
+@click.option("--min-severity", default=0.0, show_default=True, help="Low end of the severity range searched.")
 @click.option("--max-severity", default=4.0, show_default=True, help="High end of the severity range searched.")
 @click.option("--write", "write_path", is_flag=False, flag_value="", default=None, help=(
     "Write the fitted tasks into the calibration JSON once all are fitted (no value: the committed "
@@ -220,6 +221,7 @@ def calibrate_operator(
     target: float | None,
     episodes: int,
     max_evals: int,
+    min_severity: float,
     max_severity: float,
     write_path: str | None,
     as_json: bool,
@@ -260,14 +262,15 @@ def calibrate_operator(
                 targets[name],
                 episodes=episodes,
                 max_evals=max_evals,
-                severity_range=(0.0, max_severity),
+                severity_range=(min_severity, max_severity),
                 progress=progress,
             )
         )
     data: dict[str, object] = {"episodes": episodes, "fits": [f.to_dict() for f in fits]}
     if write_path is not None:
         command = "dexshare calibrate operator " + " ".join(f"--task {n}" for n in names)
-        command += f" --episodes {episodes} --max-evals {max_evals} --max-severity {max_severity:g}"
+        command += f" --episodes {episodes} --max-evals {max_evals}"
+        command += f" --min-severity {min_severity:g} --max-severity {max_severity:g}"
         command += f" --target {target:g}" if target is not None else ""
         out = write_calibration(fits, Path(write_path) if write_path else None, command=command + " --write")
         data["written"] = str(out)
