@@ -99,3 +99,15 @@ def test_the_committed_file_holds_every_task_fitted_on_calibration_seeds():
         assert entry["result"]["episodes"] >= 30
         assert "calibrate operator" in entry["command"]
         assert abs(entry["result"]["success"] - entry["target"]) <= 0.1
+
+
+def test_bench_operator_prints_success_with_its_wilson_interval():
+    args = ["bench", "operator", "--task", "gripper_drawer", "--pilot", "laggy:0.85", "--episodes", "2", "--json"]
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 0, res.output
+    row = json.loads(res.output.strip().splitlines()[-1])["rows"][0]
+    assert row["episodes"] == 2 and row["seeds"] == [1_000_000, 1_000_001]
+    assert row["wilson95"] == [round(v, 4) for v in wilson_interval(row["wins"], 2)]
+    for bad, name in ((["--pilot", "sticky:0.5"], "noisy:<probability>"), (["--skill", "pro"], "typical")):
+        res = CliRunner().invoke(main, ["bench", "operator", "--task", "gripper_drawer", *bad])
+        assert res.exit_code != 0 and name in res.output
