@@ -368,7 +368,8 @@ class SimulatedHuman(Operator):
         """The scene as the operator sees it: ``obs`` with its depth misjudged (the wrist where it is seen).
 
         The tracked points' separation from the seen wrist along the line of sight is ``(1 + depth_e)`` times
-        the true one (kept inside the task's object space). Every ``<name>_from_wrist`` segment is recomputed
+        the true one (kept inside the task's object space; a point truly outside it is left as it is, for the
+        expert to refuse). Every ``<name>_from_wrist`` segment is recomputed
         from the perceived point, so the perceived scene is a consistent observation of the task.
         """
         from dexshare.sim.rotations import quat_to_mat
@@ -388,9 +389,11 @@ class SimulatedHuman(Operator):
         if e == 0.0:
             return o  # seen as it is, bit for bit
         for name in self._points:
-            x = o[at[name]] + e * float((o[at[name]] - p) @ v) * v
-            o[at[name]] = np.clip(x, self._space_lo, self._space_hi)  # no object seen under the table
-            o[at[f"{name}_from_wrist"]] = o[at[name]] - p
+            x = o[at[name]]
+            if np.all(x >= self._space_lo) and np.all(x <= self._space_hi):  # else the expert names the error
+                x = np.clip(x + e * float((x - p) @ v) * v, self._space_lo, self._space_hi)  # none under the table
+            o[at[name]] = x
+            o[at[f"{name}_from_wrist"]] = x - p
         return o
 
     def _act(self, obs: Any, info: Mapping[str, Any]) -> OperatorAction:
