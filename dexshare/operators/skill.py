@@ -86,7 +86,8 @@ class SkillLevel:
             deviation [m] per camera axis of a slow Ornstein-Uhlenbeck error of the tracked wrist pose
             (correlation time :data:`TRACKER_DRIFT_TAU_S`, orientation :data:`TRACKER_DRIFT_RAD_PER_M` x it). The
             robot follows the estimate; the operator sees the robot, not the estimate. Its size is a modelling
-            choice, fitted by the calibration (monocular hand trackers' 3-D wrist errors are of centimetres).
+            choice, fitted by the calibration: the video calibration measures only the tracker's frame-to-frame
+            jitter, a high-pass measure that does not see slow error.
         depth_error: monocular depth misjudgement: standard deviation of a per-episode relative error ``e`` of
             how far apart the operator sees its robot's wrist and each tracked object along its line of sight
             (:data:`VIEW_DIR_WORLD`): the seen separation along it is ``(1 + e)`` times the true one. Source:
