@@ -23,7 +23,7 @@ from dexshare.cli.learn import OPERATOR_CHOICES, loop_options
 # The default demo: chosen so that the whole run takes <= 5 minutes on 2 cores (README "Quick start").
 DEMO_TASK = "gripper_drawer"
 DEMO_OPERATOR = "simulated_human"
-DEMO_SKILL = "novice"
+DEMO_SKILL = "typical"
 
 
 def retarget_motion(robot_name: str, frames: int, method: str | None = None) -> dict[str, Any]:
@@ -115,7 +115,7 @@ def _ratio(a: float | None, b: float | None) -> float | None:
 @click.command()
 @click.option("--task", default=DEMO_TASK, show_default=True, help="Simulated task (dexshare tasks).")
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default=DEMO_OPERATOR, show_default=True)
-@click.option("--skill", default=DEMO_SKILL, show_default=True, help="Operator skill level (expert, novice).")
+@click.option("--skill", default=DEMO_SKILL, show_default=True, help="Operator skill level (expert, typical, novice).")
 @loop_options
 @click.option("--quick", is_flag=True, help="Tiny sizes (a smoke run in well under a minute; figures meaningless).")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder (default runs/demo-<time>).")
