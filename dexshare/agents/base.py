@@ -111,9 +111,9 @@ class TrainConfig:
             raise InvalidFieldError("ema_decay", self.ema_decay, "a number in [0, 1) (0 = no EMA)")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise InvalidFieldError("seed", self.seed, "an integer")
-        v = self.state_min_range
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (np.isfinite(v) and v >= 0):
-            raise InvalidFieldError("state_min_range", v, "a finite number >= 0 (0 = the data's range)")
+        smr = self.state_min_range
+        if isinstance(smr, bool) or not isinstance(smr, (int, float)) or not (np.isfinite(smr) and smr >= 0):
+            raise InvalidFieldError("state_min_range", smr, "a finite number >= 0 (0 = the data's range)")
         if not isinstance(self.num_threads, int) or isinstance(self.num_threads, bool) or self.num_threads < 0:
             raise InvalidFieldError("num_threads", self.num_threads, "an integer >= 0 (0 = torch's default)")
 
