@@ -180,6 +180,14 @@ class InvalidSeedError(SimError, ValueError):
     """A reset seed is not ``None`` or a non-negative integer."""
 
 
+class ExpertInputError(SimError, ValueError):
+    """A scripted expert was given an observation that is not a state of its task (NaN, object out of reach)."""
+
+    def __init__(self, task: str, message: str) -> None:
+        self.task = task
+        super().__init__(f"task {task!r} expert: {message}")
+
+
 # ------------------------------------------------------------------------------------ hand and retargeting
 class HandError(DexshareError):
     """Base of the hand layer (``dexshare.hand``): keypoints, estimators, filters or the calibration failed."""
@@ -541,6 +549,41 @@ class OperatorActionError(OperatorError, ValueError):
         self.value = value
         self.expected = expected
         super().__init__(f"{what}: got {value}; expected {expected}")
+
+
+class OperatorCalibrationError(OperatorError, ValueError):
+    """An operator calibration cannot be fitted as asked, or was not fitted for a task; names the task."""
+
+    def __init__(self, task: str, message: str) -> None:
+        self.task = task
+        super().__init__(f"task {task!r}: {message}")
+
+
+class CalibrationTargetError(OperatorCalibrationError):
+    """A calibration target success rate outside [0, 1]."""
+
+    def __init__(self, task: str, target: object) -> None:
+        self.target = target
+        super().__init__(task, f"target success {target!r} is not a rate; valid: a number in [0, 1]")
+
+
+class UnreachableTargetError(OperatorCalibrationError):
+    """The target success is not between the successes measured at the two ends of the severity range."""
+
+    def __init__(self, task: str, target: float, low: tuple[float, float], high: tuple[float, float]) -> None:
+        self.target, self.low, self.high = target, low, high
+        ends = f"severity {low[0]:g} gives {low[1]:.3f} and severity {high[0]:g} gives {high[1]:.3f}"
+        super().__init__(task, f"target success {target:g} is unreachable: {ends}; valid: a target between them")
+
+
+class OperatorNotCalibratedError(OperatorCalibrationError):
+    """A calibrated skill level was asked for a task the calibration file does not hold."""
+
+    def __init__(self, task: str, path: str, calibrated: list[str]) -> None:
+        self.calibrated = calibrated
+        have = ", ".join(calibrated) or "none"
+        fix = f"run `dexshare calibrate operator --task {task} --write`, or use skill 'expert' or a SkillLevel"
+        super().__init__(task, f"no operator calibration in {path} (calibrated: {have}); {fix}")
 
 
 # ------------------------------------------------------------------------------- learn: joint-learning loop
