@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from dexshare.errors import MissingDependencyError
+from dexshare.errors import MissingDependencyError, OutputNotWritableError
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -53,3 +53,70 @@ def example_robot_data_share() -> Path:
     raise MissingDependencyError(
         "example-robot-data", "pip install example-robot-data (it ships the Allegro and Panda URDFs dexshare uses)"
     )
+
+
+def _probe_folder(folder: Path, target: Path, what: str) -> None:
+    """Create and remove a temporary file in ``folder``: the one test of writability that holds for root too."""
+    import tempfile
+
+    try:
+        fd, name = tempfile.mkstemp(prefix=".dexshare-probe-", dir=folder)
+    except OSError as exc:
+        reason = f"cannot create files in {folder} ({exc.strerror})"
+        raise OutputNotWritableError(str(target), reason, what=what) from None
+    os.close(fd)
+    os.unlink(name)
+
+
+def check_output_writable(path: str | os.PathLike[str], *, what: str = "output", folder: bool = False) -> Path:
+    """``path`` as a :class:`Path` if an output can be written there; call it before any work starts.
+
+    The nearest existing folder on the way to ``path`` must take a new file (files are written next to their
+    target and renamed into place, so that folder is where writing happens); a ``folder=True`` output that
+    exists must be a folder and take a new file too. Nothing is created or left behind.
+
+    Raises:
+        OutputNotWritableError: ``path`` exists and is of the other kind (a folder for a file output, or a file
+            for a folder output), a parent is a file, or a folder on the way refuses a new file (read-only,
+            no permission).
+
+    """
+    target = Path(path).expanduser()
+    if folder and target.exists() and not target.is_dir():
+        raise OutputNotWritableError(str(target), "it exists and is not a folder", what=what)
+    if not folder and target.is_dir():
+        raise OutputNotWritableError(str(target), "it is a folder, not a file", what=what)
+    parent = target.absolute().parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise OutputNotWritableError(str(target), f"{parent} is a file, not a folder", what=what)
+    _probe_folder(parent, target, what)
+    if folder and target.is_dir():
+        _probe_folder(target, target, what)
+    return target
+
+
+def special_file_kind(path: str | os.PathLike[str]) -> str | None:
+    """What ``path`` is when it exists but is neither a regular file nor a folder (``None`` if it does not exist).
+
+    E.g. ``"a FIFO (named pipe)"`` or ``"a character device"`` (``/dev/zero``): sources that have no end or no
+    frame count, which the readers do not accept.
+    """
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return "a broken symbolic link" if os.path.islink(path) else None
+    except OSError as exc:
+        return f"not accessible ({exc.strerror})"
+    for test, name in (
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return None if stat.S_ISREG(mode) or stat.S_ISDIR(mode) else "not a regular file"

@@ -14,6 +14,7 @@ dataset (the demonstrations are small); only the batch is split.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import time
 from abc import ABC, abstractmethod
@@ -24,6 +25,15 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 import numpy as np
 
 from dexshare.agents._arrays import RngLike, as_generator, as_states, training_arrays
+from dexshare.agents._checkpoint import (
+    CONFIG_FILE,
+    WEIGHTS_FILE,
+    check_checkpoint_target,
+    check_finite_tensors,
+    check_weights_hash,
+    read_checkpoint_files,
+    write_checkpoint_folder,
+)
 from dexshare.agents.normalizer import MinMaxNormalizer
 from dexshare.config import from_mapping, to_dict
 from dexshare.errors import (
@@ -43,9 +53,7 @@ if TYPE_CHECKING:
     import torch
 
 FORMAT = "dexshare.agent"
-FORMAT_VERSION = 1
-CONFIG_FILE = "config.json"
-WEIGHTS_FILE = "model.safetensors"
+FORMAT_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -62,8 +70,7 @@ class TrainConfig:
         finetune_steps: optimisation steps of :meth:`Agent.finetune`.
         warmup_steps: linear learning-rate warm-up at the start of every fit / finetune call.
         lr_schedule: ``constant`` (after the warm-up; the EMA smooths the weights) or ``cosine`` (decays to 10 %
-            of lr over the call). On the 2-D test task, 10,000 steps at lr 1e-3 reached a noise-prediction
-            loss of 0.07 with ``constant`` and 0.2 with ``cosine`` (which decays while the fit is still fast).
+            of lr over the call).
         ema_decay: decay of the exponential moving average of the weights used for inference (0 = off);
             the effective decay warms up as min(ema_decay, (1 + t) / (10 + t)) over the steps t trained.
         seed: seeds the weights' initialisation, the batches and the agent's own sampling stream.
@@ -72,8 +79,8 @@ class TrainConfig:
             object's quaternion) is normalised over ``centre ± state_min_range``, so that a small deviation at
             run time stays a small input instead of a huge one; 0 = the data's own range.
         num_threads: torch intra-op threads while training (restored afterwards); 0 = leave torch's setting.
-            The default 1 is fastest for these small networks (on 2 shared cores, 2 threads were ~3x slower
-            per step); scale out with processes (DDP) instead.
+            The default 1 suits these small networks, whose steps are too short to split over threads; scale
+            out with processes (DDP) instead.
 
     """
 
@@ -111,9 +118,9 @@ class TrainConfig:
             raise InvalidFieldError("ema_decay", self.ema_decay, "a number in [0, 1) (0 = no EMA)")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise InvalidFieldError("seed", self.seed, "an integer")
-        floor = self.state_min_range
-        if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not (np.isfinite(floor) and floor >= 0):
-            raise InvalidFieldError("state_min_range", floor, "a finite number >= 0 (0 = the data's range)")
+        smr = self.state_min_range
+        if isinstance(smr, bool) or not isinstance(smr, (int, float)) or not (np.isfinite(smr) and smr >= 0):
+            raise InvalidFieldError("state_min_range", smr, "a finite number >= 0 (0 = the data's range)")
         if not isinstance(self.num_threads, int) or isinstance(self.num_threads, bool) or self.num_threads < 0:
             raise InvalidFieldError("num_threads", self.num_threads, "an integer >= 0 (0 = torch's default)")
 
@@ -434,16 +441,30 @@ class Agent(ABC):
         return out
 
     def save(self, directory: str | Path) -> Path:
-        """Write ``config.json`` (kind, config, dims) and ``model.safetensors`` (weights, EMA, normalisers).
+        """Write ``config.json`` (kind, config, dims, the weights' SHA-256) and ``model.safetensors`` atomically.
 
         No pickle: the checkpoint loads without executing code. The optimiser state is not saved
         (:meth:`finetune` starts a new optimiser each call).
+
+        The checkpoint is built in a temporary folder beside ``directory`` (``.<name>.tmp-*``): the weights,
+        then ``config.json`` recording their SHA-256, each fsynced; the folder is then put in place with one
+        rename (an atomic exchange with the previous checkpoint where Linux offers ``renameat2``; elsewhere
+        the previous folder is renamed aside first) and the previous checkpoint removed. A reader, or a process
+        killed at any point, therefore sees the previous checkpoint, the new one, or (only on that fallback,
+        between its two renames) none, never the config of one save with the weights of another. Temporary
+        folders left by a killed save are removed by the next save of the same checkpoint (one saver per
+        checkpoint at a time).
+
+        Raises:
+            NotFittedError: the agent was never fitted or loaded.
+            CheckpointError, OutputNotWritableError: see :func:`~dexshare.agents._checkpoint.check_checkpoint_target`.
+
         """
-        from safetensors.torch import save_file
+        from safetensors.torch import save as save_bytes
 
         self._require_fitted("save")
-        path = Path(directory)
-        path.mkdir(parents=True, exist_ok=True)
+        path = check_checkpoint_target(directory)
+        data = save_bytes(self._tensors(), metadata={"format": FORMAT, "kind": self.kind})
         meta = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
@@ -453,32 +474,46 @@ class Agent(ABC):
             "action_dim": self.action_dim,
             "rounds": self.rounds,
             "steps_trained": self.steps_trained,
+            "weights_sha256": hashlib.sha256(data).hexdigest(),
         }
-        (path / CONFIG_FILE).write_text(json.dumps(meta, indent=2) + "\n")
-        save_file(self._tensors(), str(path / WEIGHTS_FILE), metadata={"format": FORMAT, "kind": self.kind})
+        write_checkpoint_folder(path, {WEIGHTS_FILE: data, CONFIG_FILE: (json.dumps(meta, indent=2) + "\n").encode()})
         return path
 
     @classmethod
     def load(cls, directory: str | Path, *, expected_config: TrainConfig | None = None) -> Agent:
         """Load a checkpoint written by :meth:`save`; ``Agent.load`` dispatches on the stored kind.
 
+        Both files are read from the same folder (opened once, so a concurrent save cannot swap it between the
+        two reads); the weights must have the SHA-256 that ``config.json`` records (checkpoints of format
+        version 1 record none and are loaded without that check) and finite values only.
+
         Raises:
-            CheckpointError: the folder or a file is missing or unreadable.
+            CheckpointError: the folder or a file is missing or unreadable, or ``directory`` is a file.
+            CheckpointCorruptError: the weights are not those ``config.json`` was saved with (files of two
+                different saves), or hold NaN or infinite values.
             CheckpointMismatchError: the stored kind is not ``cls``'s, the stored config does not parse, differs
                 from ``expected_config``, or the tensors do not match the shapes the config implies.
 
         """
-        from safetensors.torch import load_file
+        from safetensors.torch import load as load_bytes
 
         path = Path(directory)
+        config_bytes, weights_bytes = read_checkpoint_files(path, CONFIG_FILE, WEIGHTS_FILE)
         try:
-            meta = json.loads((path / CONFIG_FILE).read_text())
-        except FileNotFoundError:
-            raise CheckpointError(f"no {CONFIG_FILE} (is this a dexshare agent checkpoint?)", path=str(path)) from None
-        except json.JSONDecodeError as exc:
+            meta = json.loads(config_bytes)
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise CheckpointError(f"{CONFIG_FILE} is not valid JSON: {exc}", path=str(path)) from None
         if not isinstance(meta, dict) or meta.get("format") != FORMAT:
             raise CheckpointError(f"{CONFIG_FILE} is not a {FORMAT} checkpoint", path=str(path))
+        version = meta.get("format_version")
+        if version not in (1, FORMAT_VERSION):
+            raise CheckpointError(
+                f"{CONFIG_FILE} has format_version {version!r}; valid: 1, {FORMAT_VERSION}", path=str(path)
+            )
+        if weights_bytes is None:
+            raise CheckpointError(f"no {WEIGHTS_FILE}", path=str(path))
+        if version != 1:
+            check_weights_hash(meta.get("weights_sha256"), weights_bytes, path, CONFIG_FILE, WEIGHTS_FILE)
         import dexshare.agents  # noqa: F401  (registers every agent kind)
 
         kind = meta.get("kind")
@@ -507,11 +542,10 @@ class Agent(ABC):
                 raise CheckpointMismatchError(f"{key} = {v!r} in {CONFIG_FILE}; expected an integer >= 1")
         agent.state_dim, agent.action_dim = meta["state_dim"], meta["action_dim"]
         try:
-            tensors = load_file(str(path / WEIGHTS_FILE))
-        except FileNotFoundError:
-            raise CheckpointError(f"no {WEIGHTS_FILE}", path=str(path)) from None
+            tensors = load_bytes(weights_bytes)
         except Exception as exc:  # safetensors raises its own error types on a corrupt file
             raise CheckpointError(f"{WEIGHTS_FILE} is unreadable: {exc}", path=str(path)) from None
+        check_finite_tensors(tensors, path, WEIGHTS_FILE)
         net = agent._build_net()
         expected = {f"net.{k}": tuple(v.shape) for k, v in net.state_dict().items()}
         if config.ema_decay > 0:
@@ -545,5 +579,12 @@ class Agent(ABC):
 
 
 def load_agent(directory: str | Path) -> Agent:
-    """Load any agent checkpoint (dispatches on the kind stored in ``config.json``)."""
+    """Load any agent checkpoint (dispatches on the kind stored in ``config.json``); see :meth:`Agent.load`.
+
+    Raises:
+        CheckpointError: ``directory`` is missing, a file, or not a readable checkpoint folder.
+        CheckpointCorruptError: config and weights of different saves, or non-finite weights.
+        CheckpointMismatchError: the config and the tensors disagree.
+
+    """
     return Agent.load(directory)

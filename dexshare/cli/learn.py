@@ -93,11 +93,13 @@ def collect(
 
     gamma 0 without --agent: the operator alone (identity blender). Otherwise the agent checkpoint
     (a DiffusionAgent: diffusion blending; another agent: linear blending) shares control at gamma.
+    The options, and that OUT can be written (and, if it holds a dataset, opened), are checked before the
+    first episode.
     """
     from dexshare.agents import DiffusionAgent, load_agent
     from dexshare.blend import DiffusionBlender, IdentityBlender, LinearBlender
     from dexshare.datasets.lerobot_format import dexshare_features
-    from dexshare.datasets.writer import DatasetWriter
+    from dexshare.datasets.writer import DatasetWriter, check_writable
     from dexshare.errors import InvalidFieldError
     from dexshare.learn.collect import collect_episodes, make_ratio
     from dexshare.learn.metrics import summarize
@@ -105,6 +107,11 @@ def collect(
     from dexshare.sim import make
 
     g = parse_gamma(gamma)
+    if rnd < 0:
+        raise InvalidFieldError("--round", rnd, "an integer >= 0 (the joint-learning round)")
+    if episodes < 0:
+        raise InvalidFieldError("--episodes", episodes, "an integer >= 0 (attempts)")
+    check_writable(Path(out))
     t = make(task)
     op = build_operator(operator, t, skill=skill, seed=seed)
     agent = None
@@ -155,11 +162,19 @@ def collect(
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @dexshare_errors
 def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, as_json: bool) -> None:
-    """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint."""
+    """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint.
+
+    --steps and --out (writable, not a file, no foreign files) are checked before any data is read.
+    """
     from dexshare.agents import AGENTS, load_agent
+    from dexshare.agents.base import check_checkpoint_target
     from dexshare.datasets.reader import DexshareDataset
+    from dexshare.errors import InvalidFieldError
     from dexshare.learn.collect import valid_training_data
 
+    if steps < 0:
+        raise InvalidFieldError("steps", steps, "an integer >= 0 (0: the agent's default)")
+    check_checkpoint_target(out)  # before any training: a read-only or occupied --out fails now
     single_core()
     ds = DexshareDataset(dataset)
     s, a, ends, valid = valid_training_data(ds)

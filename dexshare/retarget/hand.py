@@ -98,7 +98,9 @@ def hand_correspondence(robot: RobotModel, scaling: float) -> HandCorrespondence
     bases = {e.finger: (e.p_base, human0[e.base_keypoint]) for e in entries}
     offset = np.mean([pr - scaling * R @ ph for pr, ph in bases.values()], axis=0)
     frames = tuple(dict.fromkeys(e.frame for e in entries))
-    return HandCorrespondence(robot.name, tuple(entries), frames, scaling, R, offset, human0)
+    # The round-trip keypoints start from the model of the robot's side: a left robot's are a left hand (mirrored).
+    human_side = human0 * np.array([1.0, -1.0, 1.0]) if robot.side == "left" else human0
+    return HandCorrespondence(robot.name, tuple(entries), frames, scaling, R, offset, human_side)
 
 
 class HandRetargeter(Retargeter):
