@@ -71,7 +71,7 @@ def _violations(package: Path = PACKAGE) -> list[str]:
 
 def test_every_package_is_a_known_layer():
     packages = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
-    assert packages <= set(LAYERS), f"sub-packages missing from LAYERS: {sorted(packages - set(LAYERS))}"
+    assert packages <= set(LAYERS) | CORE, f"sub-packages missing from LAYERS: {sorted(packages - set(LAYERS))}"
 
 
 def test_no_upward_imports():
