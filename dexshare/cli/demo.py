@@ -115,7 +115,12 @@ def _ratio(a: float | None, b: float | None) -> float | None:
 @click.command()
 @click.option("--task", default=DEMO_TASK, show_default=True, help="Simulated task (dexshare tasks).")
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default=DEMO_OPERATOR, show_default=True)
-@click.option("--skill", default=DEMO_SKILL, show_default=True, help="Operator skill level (expert, typical, novice).")
+@click.option(
+    "--skill",
+    default=None,
+    help=f"Operator skill level (simulated_human: expert, typical, novice; default {DEMO_SKILL}; noisy_expert: "
+    "expert, novice; default novice).",
+)
 @loop_options
 @click.option("--quick", is_flag=True, help="Tiny sizes (a smoke run in well under a minute; figures meaningless).")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder (default runs/demo-<time>).")
@@ -127,7 +132,7 @@ def _ratio(a: float | None, b: float | None) -> float | None:
 def demo(
     task: str,
     operator: str,
-    skill: str,
+    skill: str | None,
     rounds: int,
     episodes: int,
     gamma: str,
@@ -154,6 +159,8 @@ def demo(
     if retarget_only:
         retarget_demo(frames, as_json)
         return
+    if skill is None:
+        skill = DEMO_SKILL if operator == "simulated_human" else "novice"
     from dexshare.cli.learn import parse_gamma, single_core
     from dexshare.experiments.report import (
         COMPARISON_HEADER,
