@@ -4,6 +4,11 @@ Every agent maps a state (S,) or (B, S) to an action (D,) or (B, D); states and 
 [-1, 1] with :class:`~dexshare.agents.normalizer.MinMaxNormalizer` fitted on the data of the first ``fit``
 and kept (saved with the weights) afterwards, because the weights depend on it.
 
+An agent may also be given the action box of its task (``fit(..., action_bounds=(low, high))``, per action
+dimension, e.g. :func:`~dexshare.sim.bounds.action_bounds`). It is kept and saved like the normalisers; every
+action the agent returns then lies within it, and the diffusion sampler clips its x0 estimate to it instead of
+to the demonstrations' range.
+
 Training draws the *global* batch (indices and any noise) from one seeded torch generator, identically on
 every process. Launched with ``torchrun`` (``WORLD_SIZE > 1``), :meth:`Agent.fit` joins the process group
 (gloo on CPU, nccl on CUDA) and each rank takes its contiguous slice of the global batch; DDP averages the
@@ -46,6 +51,38 @@ FORMAT = "dexshare.agent"
 FORMAT_VERSION = 1
 CONFIG_FILE = "config.json"
 WEIGHTS_FILE = "model.safetensors"
+BOUNDS_LOW = "bounds.action.low"
+BOUNDS_HIGH = "bounds.action.high"
+
+
+def check_action_bounds(bounds: Any, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` as two finite float64 (D,) arrays with low <= high (copies), or a named error.
+
+    Raises:
+        ShapeMismatchError: not a pair of (D,) arrays.
+        InvalidFieldError: a non-finite value, or a low above its high.
+
+    """
+    try:
+        low, high = (np.array(b, dtype=np.float64) for b in bounds)
+    except (TypeError, ValueError):
+        raise ShapeMismatchError("action_bounds", (), [f"(low ({dim},), high ({dim},))"]) from None
+    if low.shape != (dim,) or high.shape != (dim,):
+        raise ShapeMismatchError("action_bounds", low.shape, [f"(low ({dim},), high ({dim},))"])
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+        raise InvalidFieldError("action_bounds", (low.tolist(), high.tolist()), "finite numbers")
+    if np.any(low > high):
+        bad = np.flatnonzero(low > high).tolist()
+        raise InvalidFieldError("action_bounds", (low.tolist(), high.tolist()), f"low <= high (not in dims {bad})")
+    low.setflags(write=False)
+    high.setflags(write=False)
+    return low, high
+
+
+def out_of_bounds_fraction(actions: np.ndarray, bounds: tuple[np.ndarray, np.ndarray]) -> float:
+    """The fraction of the rows of ``actions`` (N, D) with a component outside the box (1e-9 tolerance)."""
+    low, high = bounds
+    return float(np.mean(np.any((actions < low - 1e-9) | (actions > high + 1e-9), axis=1)))
 
 
 @dataclass(frozen=True)
@@ -179,6 +216,8 @@ class Agent(ABC):
         self.action_dim: int | None = None
         self.state_norm: MinMaxNormalizer | None = None
         self.action_norm: MinMaxNormalizer | None = None
+        #: (low (D,), high (D,)) the task's action box given to :meth:`fit`, or None (no box: unclipped output)
+        self.action_bounds: tuple[np.ndarray, np.ndarray] | None = None
         self.rounds = 0
         self.steps_trained = 0
         self.version = 0  # bumped whenever the weights change (caches such as the numpy path key on it)
@@ -234,7 +273,14 @@ class Agent(ABC):
 
     # ------------------------------------------------------------------------------------------ training
     def fit(
-        self, states: Any, actions: Any, episode_ends: Any = None, *, steps: int | None = None, seed: int | None = None
+        self,
+        states: Any,
+        actions: Any,
+        episode_ends: Any = None,
+        *,
+        steps: int | None = None,
+        seed: int | None = None,
+        action_bounds: tuple[Any, Any] | None = None,
     ) -> TrainResult:
         """Fit from scratch: normalisers from the data, fresh weights, ``config.steps`` optimisation steps.
 
@@ -245,20 +291,32 @@ class Agent(ABC):
                 History and chunk windows never cross an episode boundary.
             steps: overrides ``config.steps``.
             seed: overrides ``config.seed`` for the initialisation and the batches.
+            action_bounds: (low (D,), high (D,)) the task's action box in action units, low <= high, or None.
+                Kept with the weights: every action the agent returns lies within it (see the module docstring).
+                ``TrainResult.info["actions_out_of_bounds"]`` is the fraction of training actions outside it.
+
+        Raises:
+            ShapeMismatchError: ``action_bounds`` is not two (D,) arrays (checked before any training).
+            InvalidFieldError: ``action_bounds`` holds a non-finite value or a low above its high.
 
         """
         import torch
 
         s, a, ends = training_arrays(states, actions, episode_ends)
+        bounds = None if action_bounds is None else check_action_bounds(action_bounds, a.shape[1])
         self.state_dim, self.action_dim = s.shape[1], a.shape[1]
         self.state_norm, self.action_norm = MinMaxNormalizer.fit(s), MinMaxNormalizer.fit(a)
+        self.action_bounds = bounds
+        info: dict[str, Any] = {}
+        if bounds is not None:
+            info["actions_out_of_bounds"] = out_of_bounds_fraction(a, bounds)
         seed = self.config.seed if seed is None else seed
         torch.manual_seed(seed)
         self._net = self._build_net()
         self._ema = self._copy_net(self._net) if self.config.ema_decay > 0 else None
         self.rounds = 0
         self.steps_trained = 0
-        return self._train(s, a, ends, self.config.steps if steps is None else steps, seed, {})
+        return self._train(s, a, ends, self.config.steps if steps is None else steps, seed, info)
 
     def finetune(
         self, states: Any, actions: Any, episode_ends: Any = None, *, steps: int | None = None, seed: int | None = None
@@ -281,6 +339,8 @@ class Agent(ABC):
             "states_out_of_range": float(np.mean(np.any(np.abs(self.state_norm.normalize(s)) > 1 + 1e-9, axis=1))),
             "actions_out_of_range": float(np.mean(np.any(np.abs(self.action_norm.normalize(a)) > 1 + 1e-9, axis=1))),
         }
+        if self.action_bounds is not None:
+            info["actions_out_of_bounds"] = out_of_bounds_fraction(a, self.action_bounds)
         self.rounds += 1
         seed = self.config.seed + 7919 * self.rounds if seed is None else seed
         return self._train(s, a, ends, self.config.finetune_steps if steps is None else steps, seed, info)
@@ -405,8 +465,15 @@ class Agent(ABC):
 
         """
         x, single = self.check_state(state)
-        out = self._act(x, as_generator(rng, self._rng), deterministic)
+        out = self.clip_to_bounds(self._act(x, as_generator(rng, self._rng), deterministic))
         return out[0] if single else out
+
+    def clip_to_bounds(self, actions: np.ndarray) -> np.ndarray:
+        """``actions`` (..., D) clipped to :attr:`action_bounds` (float64, exact); unchanged without a box."""
+        if self.action_bounds is None:
+            return actions
+        low, high = self.action_bounds
+        return np.minimum(np.maximum(np.asarray(actions, dtype=np.float64), low), high)
 
     def reset(self) -> None:
         """Forget any per-episode memory (history-based agents); a no-op for memoryless agents."""
@@ -422,10 +489,13 @@ class Agent(ABC):
             out |= {f"ema.{k}": v.detach().contiguous() for k, v in self._ema.state_dict().items()}
         for prefix, norm in (("norm.state", self.state_norm), ("norm.action", self.action_norm)):
             out |= {k: torch.from_numpy(v) for k, v in norm.tensors(prefix).items()}
+        if self.action_bounds is not None:
+            low, high = self.action_bounds
+            out |= {BOUNDS_LOW: torch.from_numpy(low.copy()), BOUNDS_HIGH: torch.from_numpy(high.copy())}
         return out
 
     def save(self, directory: str | Path) -> Path:
-        """Write ``config.json`` (kind, config, dims) and ``model.safetensors`` (weights, EMA, normalisers).
+        """Write ``config.json`` (kind, config, dims) and ``model.safetensors`` (weights, EMA, normalisers, box).
 
         No pickle: the checkpoint loads without executing code. The optimiser state is not saved
         (:meth:`finetune` starts a new optimiser each call).
@@ -529,6 +599,15 @@ class Agent(ABC):
         np_t = {k: v.numpy() for k, v in tensors.items() if k.startswith("norm.")}
         agent.state_norm = MinMaxNormalizer.from_tensors(np_t, "norm.state", agent.state_dim)
         agent.action_norm = MinMaxNormalizer.from_tensors(np_t, "norm.action", agent.action_dim)
+        has_low, has_high = BOUNDS_LOW in tensors, BOUNDS_HIGH in tensors
+        if has_low != has_high:
+            raise CheckpointMismatchError(f"only one of {BOUNDS_LOW} / {BOUNDS_HIGH} is stored", path=str(path))
+        if has_low:
+            low, high = tensors[BOUNDS_LOW].double().numpy(), tensors[BOUNDS_HIGH].double().numpy()
+            try:
+                agent.action_bounds = check_action_bounds((low, high), agent.action_dim)
+            except (ShapeMismatchError, InvalidFieldError) as exc:
+                raise CheckpointMismatchError(f"stored action box is invalid: {exc}", path=str(path)) from None
         agent.rounds = int(meta.get("rounds", 0))
         agent.steps_trained = int(meta.get("steps_trained", 0))
         agent.version += 1

@@ -38,7 +38,8 @@ class DiffusionConfig(TrainConfig):
         beta_start: beta of step 1.
         beta_end: beta of step K.
         emb_dim: width of the sinusoidal step embedding and of its two-layer MLP.
-        clip_sample: clip the predicted x0 to [-1, 1] (the normalised data range) at every reverse step.
+        clip_sample: clip the predicted x0 at every reverse step: to the normalised action box where the agent
+            was given one (``fit(..., action_bounds=...)``), else to [-1, 1] (the demonstrations' range).
         obs_horizon: number of past states the policy sees (1 = the current state only).
         action_horizon: number of future actions predicted per sample (1 = no chunking).
         fast_dtype: precision of the numpy inference path (``float32`` or ``float64``).
@@ -215,13 +216,33 @@ class DiffusionAgent(Agent):
         return self.state_norm.normalize(cond.reshape(B, self.config.obs_horizon, -1)).reshape(B, -1)
 
     # ------------------------------------------------------------------------------------------ sampling
+    def clip_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low (X,), high (X,)) the normalised box the sampler clips x0 to (``clip_sample``).
+
+        The action box given to :meth:`fit`, normalised with the action normaliser (per dimension, so it need
+        not be symmetric), repeated over the action horizon; [-1, 1] (the demonstrations' range) without a box.
+        """
+        self._require_fitted("clip_box")
+        assert self.action_norm is not None
+        H = self.config.action_horizon
+        if self.action_bounds is None:
+            return -np.ones(self.x_dim), np.ones(self.x_dim)
+        low, high = (np.tile(self.action_norm.normalize(b), H) for b in self.action_bounds)
+        return low, high
+
     def fast_denoiser(self) -> FastDenoiser:
         """The numpy reverse process of the current inference weights (rebuilt after the weights change)."""
         from dexshare.agents.fast import FastDenoiser
 
         if self._fast is None or self._fast_version != self.version:
+            low, high = self.clip_box()
             self._fast = FastDenoiser(
-                self.inference_net, self.schedule, clip_sample=self.config.clip_sample, dtype=self.config.fast_dtype
+                self.inference_net,
+                self.schedule,
+                clip_sample=self.config.clip_sample,
+                dtype=self.config.fast_dtype,
+                clip_low=low,
+                clip_high=high,
             )
             self._fast_version = self.version
         return self._fast
@@ -288,12 +309,13 @@ class DiffusionAgent(Agent):
         x = torch.as_tensor(x_k, dtype=torch.float32)
         c = torch.as_tensor(cond, dtype=torch.float32)
         zt = None if z is None else torch.as_tensor(z, dtype=torch.float32)
+        lo, hi = (torch.as_tensor(v, dtype=torch.float32) for v in self.clip_box())
         with torch.no_grad():
             for j in range(int(k_arr.max()), 0, -1):
                 eps = net(x, torch.full((x.shape[0],), j, dtype=torch.long), c)
                 x0 = a[j] * x - b[j] * eps
                 if self.config.clip_sample:
-                    x0 = x0.clamp(-1.0, 1.0)
+                    x0 = torch.clamp(x0, lo, hi)
                 x_new = c0[j] * x0 + ck[j] * x
                 if zt is not None:
                     x_new = x_new + sigma[j] * zt[j - 1]
@@ -321,7 +343,7 @@ class DiffusionAgent(Agent):
         c = np.repeat(self.normalize_cond(cond), n, axis=0)
         x_K = gen.standard_normal((B * n, self.x_dim))
         x0 = self.denoise(x_K, self.steps, c, gen, deterministic=deterministic, backend=backend)
-        out = self.unnormalize_x(x0).reshape(B, n, *self._action_shape())
+        out = self.clip_to_bounds(self.unnormalize_x(x0)).reshape(B, n, *self._action_shape())
         return out[0] if single else out
 
     def _action_shape(self) -> tuple[int, ...]:

@@ -34,12 +34,22 @@ class FastDenoiser:
     Args:
         net: the torch network (its current weights are copied; rebuild after training).
         schedule: the agent's noise schedule.
-        clip_sample: clip x0_hat to [-1, 1] at every step (as the torch path does).
+        clip_sample: clip x0_hat at every step (as the torch path does) to [clip_low, clip_high].
         dtype: ``float32`` (fast) or ``float64``.
+        clip_low, clip_high: (X,) the normalised box x0_hat is clipped to, per component; default [-1, 1].
 
     """
 
-    def __init__(self, net: Any, schedule: NoiseSchedule, *, clip_sample: bool, dtype: str = "float32") -> None:
+    def __init__(
+        self,
+        net: Any,
+        schedule: NoiseSchedule,
+        *,
+        clip_sample: bool,
+        dtype: str = "float32",
+        clip_low: np.ndarray | None = None,
+        clip_high: np.ndarray | None = None,
+    ) -> None:
         import torch
 
         self.dtype = np.dtype(dtype)
@@ -67,7 +77,7 @@ class FastDenoiser:
         # middle layers with the bias as an extra input row (the input buffers carry a constant 1 column)
         self.mid_aug = [np.vstack([w, b[None, :]]).astype(self.dtype) for w, b in self.mid]
         # the last layer, per step k and reverse kind, fused with x0_hat = a x - b eps and with c0 (> 0):
-        # c0 * x0_hat = [h, 1, x] @ c0 * [[-b W_last], [-b b_last], [a I]], so the clip becomes [-c0, c0].
+        # c0 * x0_hat = [h, 1, x] @ c0 * [[-b W_last], [-b b_last], [a I]], so the clip becomes [c0 lo, c0 hi].
         self.last_aug: dict[bool, np.ndarray] = {}
         for det in (False, True):
             c0 = schedule.coefficients(det)[0]
@@ -79,6 +89,13 @@ class FastDenoiser:
                 tab[k] *= c0[k]
             self.last_aug[det] = tab.astype(self.dtype)
         self.tables = {det: tuple(t.astype(self.dtype) for t in schedule.coefficients(det)) for det in (False, True)}
+        lo = -np.ones(x_dim) if clip_low is None else np.asarray(clip_low, dtype=np.float64).reshape(x_dim)
+        hi = np.ones(x_dim) if clip_high is None else np.asarray(clip_high, dtype=np.float64).reshape(x_dim)
+        # (K + 1, X) per reverse kind: the clip box scaled by c0[k] (c0 > 0, so the order is kept)
+        self.clip_tables = {
+            det: tuple((schedule.coefficients(det)[0][:, None] * b[None, :]).astype(self.dtype) for b in (lo, hi))
+            for det in (False, True)
+        }
         self.x_dim, self.cond_dim, self.hidden = x_dim, cond_dim, H
         self._local = threading.local()
 
@@ -139,7 +156,7 @@ class FastDenoiser:
         if k_max == 0:
             return np.array(x_in, dtype=np.float64)
         B = x_in.shape[0]
-        c0, ck, sigma = self.tables[deterministic]
+        _c0, ck, sigma = self.tables[deterministic]
         last = self.last_aug[deterministic]
         # state block of the first layer once, plus the per-step table: (k_max, B, H)
         pre = (cond.astype(dt) @ self.w_c)[None, :, :] + self.step_table[1 : k_max + 1, None, :]
@@ -148,7 +165,8 @@ class FastDenoiser:
         x[...] = x_in
         k_rows = np.asarray(k)[:, None] if per_row else None
         w_x, clip = self.w_x, self.clip_sample
-        c0l, ckl = c0.tolist(), ck.tolist()  # python floats: cheaper to index, and keep float32 arrays float32
+        ckl = ck.tolist()  # python floats: cheaper to index, and keep float32 arrays float32
+        clip_lo, clip_hi = self.clip_tables[deterministic]
         for j in range(k_max, 0, -1):
             np.matmul(x, w_x, out=first_out)
             first_out += pre[j - 1]
@@ -158,8 +176,8 @@ class FastDenoiser:
                 softplus(dst)
             np.matmul(u, last[j], out=x0)  # = c0[j] * x0_hat before clipping
             if clip:
-                np.minimum(x0, c0l[j], out=x0)
-                np.maximum(x0, -c0l[j], out=x0)
+                np.minimum(x0, clip_hi[j], out=x0)
+                np.maximum(x0, clip_lo[j], out=x0)
             if k_rows is not None:
                 x_prev = x.copy()
             x *= ckl[j]

@@ -27,7 +27,7 @@ class BlendResult:
         gamma: the control ratio used: a float, or (B,) for per-row ratios. For diffusion blending it is
             the *effective* ratio k / K (the requested one is ``info["gamma_requested"]``).
         info: facts about the call, e.g. ``k`` (diffusion steps) or ``human_out_of_range`` (rows whose
-            normalised human action left [-1, 1], which the diffusion sampler's x0 clipping pulls back).
+            human action left the diffusion sampler's clip box, which its x0 clipping pulls back).
 
     """
 

@@ -113,8 +113,10 @@ class DiffusionBlender(Blender):
 
     The returned ``gamma`` is the effective k / K. ``deterministic=True`` uses DDIM (η = 0) reverse steps, so
     the only randomness left is ε, drawn from ``rng``: with a fixed seed runs are reproducible either way.
-    ``info["human_out_of_range"]`` counts rows whose normalised human action lies outside [-1, 1] (the data
-    range), which the sampler's x0 clipping pulls into the range. ``rng=None`` draws from the agent's own
+    ``info["human_out_of_range"]`` counts rows whose normalised human action lies outside the sampler's clip box
+    (:meth:`~dexshare.agents.DiffusionAgent.clip_box`: the agent's action box where it was given one, else the
+    demonstrations' range), which the x0 clipping pulls into the box. With an action box, every blended action
+    (k > 0) lies within it. ``rng=None`` draws from the agent's own
     generator, which is not thread-safe: give each thread its own ``rng``. With an agent that keeps a state
     history (``obs_horizon`` > 1) give the current state (S,) at every step and call :meth:`reset` at every
     episode start; the state joins the history at k = 0 too.
@@ -208,7 +210,8 @@ class DiffusionBlender(Blender):
             return BlendResult(self._shape_out(a_h.copy(), single), 0.0 if not per_row else np.zeros(B), info)
         gen = as_generator(rng, agent._rng)
         x0 = agent.normalize_x(a_h)
-        info["human_out_of_range"] = int(np.count_nonzero((np.abs(x0) > 1.0).any(axis=1)))
+        box_lo, box_hi = agent.clip_box()
+        info["human_out_of_range"] = int(np.count_nonzero(((x0 < box_lo) | (x0 > box_hi)).any(axis=1)))
         # one draw for everything: noise[0] the forward-diffusion noise, noise[1:] the DDPM steps' z
         noise = gen.standard_normal((k_max if self.deterministic else k_max + 1, B, x0.shape[1]))
         eps = noise[0]
@@ -221,7 +224,7 @@ class DiffusionBlender(Blender):
         c = agent.normalize_cond(cond)
         z = None if self.deterministic else noise[1:]
         x0_hat = agent.denoise(x_k, k, c, gen, deterministic=self.deterministic, backend=self.backend, z=z)
-        out = agent.unnormalize_x(x0_hat)
+        out = agent.clip_to_bounds(agent.unnormalize_x(x0_hat))
         if per_row:
             zero = k == 0
             out[zero] = a_h[zero]

@@ -113,10 +113,20 @@ def bench_train(demos: int, length: int, steps: int | None, as_json: bool) -> No
 @click.option("--states", default=40, show_default=True, help="Valid-episode frames used (evenly spaced).")
 @click.option("--draws", default=5, show_default=True, help="Noise draws per state.")
 @click.option("--train-steps", default=0, show_default=True, help="Fit steps without --agent (0: 10000).")
+@click.option(
+    "--task", "task_name", default=None, help="Without --agent: the dataset's task, whose action box the fit keeps."
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line per γ.")
 @dexshare_errors
 def bench_influence(
-    dataset: str, agent_dir: str | None, gammas: str, states: int, draws: int, train_steps: int, as_json: bool
+    dataset: str,
+    agent_dir: str | None,
+    gammas: str,
+    states: int,
+    draws: int,
+    train_steps: int,
+    task_name: str | None,
+    as_json: bool,
 ) -> None:
     """How much of the human's action survives diffusion blending at each γ (linear blending keeps 1 - γ).
 
@@ -146,8 +156,14 @@ def bench_influence(
         if not isinstance(agent, DiffusionAgent):
             raise InvalidFieldError("--agent", agent_dir, "a DiffusionAgent checkpoint")
     else:
+        box = None
+        if task_name is not None:
+            from dexshare.learn.bounds import agent_action_bounds
+            from dexshare.sim import make
+
+            box = agent_action_bounds(make(task_name))
         agent = DiffusionAgent(DiffusionConfig(obs_horizon=AGENT_OBS_HORIZON))
-        agent.fit(s, a, ends, steps=train_steps or None)
+        agent.fit(s, a, ends, steps=train_steps or None, action_bounds=box)
     human = ds.frames(valid, ["action.human"])["action.human"]
     idx = np.linspace(0, len(s) - 1, min(states, len(s))).round().astype(int)
     blender = DiffusionBlender(agent)

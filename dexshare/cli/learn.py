@@ -152,14 +152,25 @@ def collect(
 )
 @click.option("--steps", default=0, show_default=True, help="Optimisation steps (0: the agent's default).")
 @click.option("--seed", default=0, show_default=True)
+@click.option(
+    "--task",
+    "task_name",
+    default=None,
+    help="The dataset's task: a fit keeps its action box (dexshare.learn.bounds). Default: no box.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @dexshare_errors
-def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, as_json: bool) -> None:
+def train(
+    dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, task_name: str | None, as_json: bool
+) -> None:
     """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint."""
     from dexshare.agents import AGENTS, load_agent
     from dexshare.datasets.reader import DexshareDataset
+    from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.collect import valid_training_data
+    from dexshare.sim import make
 
+    box = None if task_name is None else agent_action_bounds(make(task_name))
     single_core()
     ds = DexshareDataset(dataset)
     s, a, ends, valid = valid_training_data(ds)
@@ -170,7 +181,7 @@ def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed:
     else:
         cls = AGENTS.get(kind)
         agent = cls(cls.config_cls(seed=seed))
-        res = agent.fit(s, a, ends, steps=steps or None)
+        res = agent.fit(s, a, ends, steps=steps or None, action_bounds=box)
         mode = "fit"
     agent.save(out)
     result = {
@@ -393,6 +404,7 @@ def bench_loop(
     from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
+    from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.collect import valid_training_data
     from dexshare.operators.registry import build_operator
     from dexshare.sim import make
@@ -453,7 +465,7 @@ def bench_loop(
         rows = [timed(f"{tmp}/human", "human", IdentityBlender(task.action_size), 0.0)]
         s, a, ends, _ = valid_training_data(DexshareDataset(f"{tmp}/human"))
         agent = DiffusionAgent(DiffusionConfig())
-        agent.fit(s, a, ends, steps=train_steps)
+        agent.fit(s, a, ends, steps=train_steps, action_bounds=agent_action_bounds(task))
         rows.append(timed(f"{tmp}/shared", "shared", DiffusionBlender(agent), float(gamma)))
     result = {"task": task_name, "operator": f"{operator}:{skill}", "episodes": episodes, "results": rows}
     if as_json:

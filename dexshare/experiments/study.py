@@ -388,6 +388,7 @@ def run_downstream(
     from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
+    from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.collect import make_ratio
     from dexshare.operators.expert import ExpertOperator
     from dexshare.sim import make
@@ -443,8 +444,9 @@ def run_downstream(
     if seeds_m != seeds_h:
         notes.append("10H: the human episodes differ from the first ones of 40H (a non-deterministic operator)")
     s, a, ends, _ = valid_training_data(ds_m)
+    box = agent_action_bounds(task)
     assistant = DiffusionAgent(DiffusionConfig(seed=cfg.seed, obs_horizon=cfg.obs_horizon))
-    assistant.fit(s, a, ends, steps=cfg.train_steps or None)
+    assistant.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=box)
     with writer("10H+30S") as w:
         attempts_m += collect(
             w,
@@ -472,7 +474,7 @@ def run_downstream(
         for name, ds in (("40H", ds_h), ("10H+30S", ds_m)):
             s, a, ends, _ = valid_training_data(ds)
             agent = _make_agent(kind, cfg.seed, cfg.obs_horizon)
-            res = agent.fit(s, a, ends, steps=cfg.train_steps or None)
+            res = agent.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=box)
             recs = collect_episodes(
                 task,
                 dummy,

@@ -265,6 +265,7 @@ class JointLearning:
     def _train(self, rnd: int) -> tuple[dict[str, Any] | None, int, list[str]]:
         from dexshare.agents import DiffusionAgent, DiffusionConfig
         from dexshare.datasets.reader import DexshareDataset
+        from dexshare.learn.bounds import agent_action_bounds
 
         cfg = self.config
         ds = DexshareDataset(self.dataset_dir)
@@ -279,7 +280,7 @@ class JointLearning:
                 seed=cfg.agent_seed, obs_horizon=cfg.obs_horizon, hidden=cfg.agent_hidden or DiffusionConfig.hidden
             )
             agent = DiffusionAgent(agent_cfg)
-            res = agent.fit(s, a, ends, steps=cfg.train_steps or None)
+            res = agent.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=agent_action_bounds(self.task))
             self.agent = agent
             summary = _train_summary(res, "fit")
         else:
