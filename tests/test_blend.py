@@ -194,10 +194,10 @@ def test_chunking_agent_is_refused_by_blenders():
 
 
 def test_registry(agent):
-    assert BLENDERS.names() == ["diffusion", "identity", "linear"]
+    assert BLENDERS.names() == ["confidence", "diffusion", "identity", "linear"]
     assert isinstance(make_blender("diffusion", agent), DiffusionBlender)
     assert isinstance(make_blender("identity"), IdentityBlender)
-    with pytest.raises(UnknownBlenderError, match="diffusion, identity, linear"):
+    with pytest.raises(UnknownBlenderError, match="confidence, diffusion, identity, linear"):
         make_blender("mean", agent)
     with pytest.raises(IncompatibleAgentError):
         make_blender("linear")
@@ -299,3 +299,42 @@ def test_share_table_maps_gamma_to_the_share_the_human_keeps(agent, data):
         DiffusionBlender(agent, share_table=table[::-1])
     with pytest.raises(InvalidFieldError):
         share_table(by_share, s[idx], a[idx])
+
+
+# ---------------------------------------------------------------------------------------------- confidence
+def test_confidence_blender_returns_the_human_action_where_it_is_one_the_agent_would_take(agent, data):
+    from dexshare.blend import ConfidenceBlender
+
+    s, a, _ = data
+    blender = ConfidenceBlender(agent, z_low=1e6, z_high=2e6)  # no human action is that far: weight 0
+    r = blender.blend(a[:16], s[:16], 1.0, rng=0)
+    assert np.array_equal(r.action, a[:16]) and np.all(r.info["weight"] == 0.0) and np.all(r.gamma == 0.0)
+    single = blender.blend(a[0], s[0], 1.0, rng=0)
+    assert isinstance(single.gamma, float) and np.array_equal(single.action, a[0])
+    zero = ConfidenceBlender(agent).blend(a[:4] + 5.0, s[:4], 0.0, rng=0)
+    assert np.array_equal(zero.action, a[:4] + 5.0)
+
+
+def test_confidence_blender_takes_over_where_the_human_is_far_from_a_confident_agent(agent, data):
+    from dexshare.blend import ConfidenceBlender
+
+    s, a, _ = data
+    blender = ConfidenceBlender(agent, z_low=0.0, z_high=1e-9)  # any distance: the full requested share
+    far = a[:8] + 3.0 * agent.action_norm.scale
+    r = blender.blend(far, s[:8], 0.5, rng=0)
+    assert np.all(r.info["weight"] == 1.0) and np.allclose(r.gamma, 0.5)
+    assert np.all(r.info["z"] > 0) and np.all(r.info["spread"] >= 0)
+    cond = blender._condition(s[np.r_[0:8, 0:8]], 16)
+    w = ConfidenceBlender(agent).weight(np.vstack([a[:8], far]), cond, np.random.default_rng(1))
+    assert w["z"][8:].mean() > w["z"][:8].mean()  # the far actions are the less likely ones
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"samples": 1}, {"z_low": 3.0, "z_high": 2.0}, {"z_low": -1.0}, {"spread_floor": 0.0}, {"z_high": float("nan")}],
+)
+def test_confidence_blender_refuses_bad_settings(agent, kwargs):
+    from dexshare.blend import ConfidenceBlender
+
+    with pytest.raises(InvalidFieldError):
+        ConfidenceBlender(agent, **kwargs)

@@ -6,7 +6,14 @@
 from __future__ import annotations
 
 from dexshare.blend.base import Blender, BlendResult, check_gamma
-from dexshare.blend.blenders import BLENDERS, DiffusionBlender, IdentityBlender, LinearBlender, make_blender
+from dexshare.blend.blenders import (
+    BLENDERS,
+    ConfidenceBlender,
+    DiffusionBlender,
+    IdentityBlender,
+    LinearBlender,
+    make_blender,
+)
 from dexshare.blend.influence import human_influence
 from dexshare.blend.ratio import AdaptiveRatio, ControlRatio, FixedRatio, ManualRatio, RatioUpdate
 
@@ -15,6 +22,7 @@ __all__ = [
     "AdaptiveRatio",
     "BlendResult",
     "Blender",
+    "ConfidenceBlender",
     "ControlRatio",
     "DiffusionBlender",
     "FixedRatio",

@@ -1,4 +1,8 @@
-"""The blenders: identity (human only), linear, and diffusion (partial forward diffusion + denoising)."""
+"""The blenders: identity (human only), linear, diffusion (partial forward diffusion + denoising), confidence.
+
+The confidence blender is diffusion blending at a share that reads the agent's confidence and the human's
+distance from it.
+"""
 
 from __future__ import annotations
 
@@ -193,13 +197,25 @@ class DiffusionBlender(Blender):
         """Reset the agent's state history (an agent with ``obs_horizon`` > 1); call at every episode start."""
         self.agent.reset()
 
-    def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:
+    def _condition(self, state: Any, batch: int) -> np.ndarray:
+        """The validated (B, C) unnormalised condition of ``state``; the state joins the agent's history."""
         agent = self.agent
         # the current state joins the agent's history at every step, k = 0 included, so that it stays current
         cond, _ = agent.check_state(agent.observe(state))
+        if cond.shape[0] != batch:
+            raise ShapeMismatchError("state", np.shape(state), [f"a batch of {batch} matching a_h"])
+        return cond
+
+    def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:
+        cond = self._condition(state, a_h.shape[0])
+        return self._blend_cond(a_h, cond, gamma, as_generator(rng, self.agent._rng), single)
+
+    def _blend_cond(
+        self, a_h: np.ndarray, cond: np.ndarray, gamma: Any, gen: np.random.Generator, single: bool
+    ) -> BlendResult:
+        """The diffusion blend of validated (B, D) ``a_h`` given the (B, C) unnormalised condition."""
+        agent = self.agent
         B = a_h.shape[0]
-        if cond.shape[0] != B:
-            raise ShapeMismatchError("state", np.shape(state), [f"a batch of {B} matching a_h"])
         K = self.steps
         k = self.k_of(gamma)
         per_row = not isinstance(gamma, float)
@@ -208,7 +224,6 @@ class DiffusionBlender(Blender):
         if k_max == 0:
             info["human_out_of_range"] = 0
             return BlendResult(self._shape_out(a_h.copy(), single), 0.0 if not per_row else np.zeros(B), info)
-        gen = as_generator(rng, agent._rng)
         x0 = agent.normalize_x(a_h)
         box_lo, box_hi = agent.clip_box()
         info["human_out_of_range"] = int(np.count_nonzero(((x0 < box_lo) | (x0 > box_hi)).any(axis=1)))
@@ -231,8 +246,95 @@ class DiffusionBlender(Blender):
         return BlendResult(self._shape_out(out, single), self.effective_gamma(k), info)
 
 
+@BLENDERS.decorator("confidence")
+class ConfidenceBlender(DiffusionBlender):
+    """Diffusion blending whose share per step reads the agent's confidence and the human's distance from it.
+
+    At every call the agent draws ``samples`` actions for the state (pure noise through all K reverse steps, in
+    its normalised action space). With μ_d and σ_d their mean and spread in dimension d (the dimensions that
+    were not constant in the demonstrations), the human action's standardised distance from them is
+
+        z = sqrt(mean_d ((n(a_h)_d − μ_d) / (σ_d + ``spread_floor``))²)
+
+    large only where the agent is confident (small σ) *and* the human is far from it. The weight
+    w = clip((z − ``z_low``) / (``z_high`` − ``z_low``), 0, 1) scales the requested γ: the row is blended as
+    :class:`DiffusionBlender` at γ w (k = round(γ w K)). Below ``z_low`` the human action is one the agent
+    might have taken itself and is returned bit for bit (k = 0); at ``z_high`` and beyond the requested γ is
+    used. γ = 0 returns a_h without calling the network (the state still joins the agent's history).
+
+    ``info`` adds ``z`` (B,), ``weight`` (B,) and ``spread`` (B,) (the RMS of σ_d). The returned ``gamma`` is
+    the effective share of the blend (a float for a single action, (B,) for a batch).
+
+    Args:
+        agent: a fitted :class:`~dexshare.agents.DiffusionAgent` (``action_horizon`` 1).
+        samples: agent samples per call (>= 2).
+        z_low, z_high: the ramp of the weight, 0 <= z_low < z_high.
+        spread_floor: added to σ_d [normalised units, the demonstrations' range is 2], > 0.
+        deterministic, backend, share_table: as for :class:`DiffusionBlender`.
+
+    """
+
+    name = "confidence"
+
+    def __init__(
+        self,
+        agent: Agent,
+        *,
+        samples: int = 8,
+        z_low: float = 2.0,
+        z_high: float = 6.0,
+        spread_floor: float = 0.05,
+        deterministic: bool = False,
+        backend: Backend = "numpy",
+        share_table: np.ndarray | None = None,
+    ) -> None:
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
+            raise InvalidFieldError("samples", samples, "an integer >= 2")
+        for name, v in (("z_low", z_low), ("z_high", z_high), ("spread_floor", spread_floor)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+                raise InvalidFieldError(name, v, "a finite number")
+        if not 0.0 <= z_low < z_high:
+            raise InvalidFieldError("z_low/z_high", (z_low, z_high), "0 <= z_low < z_high")
+        if spread_floor <= 0.0:
+            raise InvalidFieldError("spread_floor", spread_floor, "a number > 0")
+        super().__init__(agent, deterministic=deterministic, backend=backend, share_table=share_table)
+        self.samples, self.z_low, self.z_high, self.spread_floor = samples, float(z_low), float(z_high), spread_floor
+
+    def weight(self, a_h: np.ndarray, cond: np.ndarray, gen: np.random.Generator) -> dict[str, np.ndarray]:
+        """``z``, ``weight`` and ``spread`` (each (B,)) of validated (B, D) ``a_h`` in the (B, C) condition."""
+        agent = self.agent
+        assert agent.action_norm is not None
+        B, n, X = a_h.shape[0], self.samples, agent.x_dim
+        c = np.repeat(agent.normalize_cond(cond), n, axis=0)
+        x = agent.denoise(gen.standard_normal((B * n, X)), self.steps, c, gen, backend=self.backend)
+        x = x.reshape(B, n, X)
+        keep = ~agent.action_norm.constant
+        if not np.any(keep):
+            zeros = np.zeros(B)
+            return {"z": zeros, "weight": zeros.copy(), "spread": zeros.copy()}
+        mu, sigma = x.mean(axis=1)[:, keep], x.std(axis=1, ddof=1)[:, keep]
+        d = (agent.normalize_x(a_h)[:, keep] - mu) / (sigma + self.spread_floor)
+        z = np.sqrt(np.mean(d**2, axis=1))
+        w = np.clip((z - self.z_low) / (self.z_high - self.z_low), 0.0, 1.0)
+        return {"z": z, "weight": w, "spread": np.sqrt(np.mean(sigma**2, axis=1))}
+
+    def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:
+        cond = self._condition(state, a_h.shape[0])
+        if np.all(np.asarray(gamma) == 0.0):
+            res = self._blend_cond(a_h, cond, gamma, as_generator(rng, self.agent._rng), single)
+            return BlendResult(res.action, res.gamma, res.info | {"weight": np.zeros(a_h.shape[0])})
+        gen = as_generator(rng, self.agent._rng)
+        facts = self.weight(a_h, cond, gen)
+        g = np.asarray(gamma, dtype=np.float64) * facts["weight"]
+        res = self._blend_cond(a_h, cond, g, gen, single)
+        eff = res.gamma
+        if single:
+            eff = float(np.asarray(eff).reshape(-1)[0])
+        return BlendResult(res.action, eff, res.info | facts)
+
+
 def make_blender(name: str, agent: Agent | None = None, **kwargs: Any) -> Blender:
-    """A blender by registered name: ``identity``, ``linear`` or ``diffusion`` (the last two need an agent)."""
+    """A blender by registered name: ``identity``, or ``linear``, ``diffusion``, ``confidence`` (with an agent)."""
     cls = BLENDERS.get(name)
     if cls is IdentityBlender:
         return IdentityBlender(agent.action_dim if agent is not None else None)

@@ -53,6 +53,7 @@ COMMANDS: dict[str, str] = {
 
 # Sub-commands of `dexshare bench`, one line each; every benchmark prints one JSON line with --json.
 BENCHMARKS: dict[str, str] = {
+    "assist": "dexshare.cli.bench_assist:bench_assist",
     "autonomy": "dexshare.cli.bench_autonomy:bench_autonomy",
     "experts": "dexshare.cli.tasks:bench_experts",
     "dataset": "dexshare.cli.bench_dataset:bench_dataset",

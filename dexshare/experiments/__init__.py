@@ -2,6 +2,7 @@
 
 - :mod:`dexshare.experiments.study`: :func:`run_study` (unassisted vs assisted, per skill level) and
   :func:`run_downstream` (policies trained on human-only vs shared-control data);
+- :mod:`dexshare.experiments.assist`: :func:`run_assist` (assistance arms on the same held-out seeds);
 - :mod:`dexshare.experiments.report`: the HTML report and figures of a run.
 
 Nothing below this layer imports it.
@@ -12,6 +13,8 @@ from __future__ import annotations
 from dexshare._lazy import lazy_exports
 
 _LAZY: dict[str, str] = {
+    "AssistConfig": "dexshare.experiments.assist",
+    "run_assist": "dexshare.experiments.assist",
     "DownstreamConfig": "dexshare.experiments.study",
     "StudyConfig": "dexshare.experiments.study",
     "run_downstream": "dexshare.experiments.study",

@@ -1,0 +1,277 @@
+"""Assistance arms side by side: one operator, one agent, the same held-out seeds for every arm (paired).
+
+:func:`run_assist` fits a default :class:`~dexshare.agents.DiffusionAgent` (the loop's state history, the task's
+action box) on episodes of the task's scripted expert, then runs the operator on ``episodes`` held-out seeds
+(``EVAL_SEED_OFFSET + i``, the same for every arm) through :func:`~dexshare.learn.collect.collect_episodes`
+once per arm. An arm is written as text:
+
+- ``0``: the operator alone (:class:`~dexshare.blend.IdentityBlender`);
+- a number γ in (0, 1): :class:`~dexshare.blend.DiffusionBlender` at the fixed γ (k = round(γ K));
+- ``1``: the agent alone (the operator's action ignored), reported beside every assisted figure;
+- ``auto``: :class:`~dexshare.blend.AdaptiveRatio` (γ = ½ (1 + cos θ)) through the diffusion blender;
+- ``confidence`` or ``confidence:G``: :class:`~dexshare.blend.ConfidenceBlender` with the ceiling γ = G
+  (default 1).
+
+The agent is fitted on expert episodes (:data:`DEMO_SOURCES`), or given.
+
+Every arm reports its success with a Wilson 95 % interval and its paired difference from the operator alone
+(``0``) and from the agent alone (``1``) where those arms are run, with a 95 % normal interval of the mean of
+the per-seed differences.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from dexshare.errors import InvalidFieldError, UnknownChoiceError
+
+if TYPE_CHECKING:
+    from dexshare.agents import DiffusionAgent
+    from dexshare.blend import Blender, ControlRatio
+    from dexshare.operators.base import Operator
+    from dexshare.sim.base import Task
+
+__all__ = ["ASSIST_OPERATORS", "DEMO_SOURCES", "AssistConfig", "fit_expert_agent", "parse_arms", "run_assist"]
+
+ASSIST_OPERATORS = ("expert", "noisy_expert", "simulated_human", "noisy_pilot")
+"""Operators of :func:`run_assist`: the task operators, and ``noisy_pilot`` (the scripted expert behind a
+:class:`~dexshare.operators.base.NoisyPilot` of ``epsilon``, random actions uniform in the task's action box)."""
+
+
+def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
+    """The arms of a comma-separated list (see the module docstring), validated; duplicates are refused."""
+    items = [a.strip() for a in (text.split(",") if isinstance(text, str) else text) if a.strip()]
+    if not items:
+        raise InvalidFieldError("arms", text, "a comma-separated list, e.g. 0,0.1,0.25,0.5,auto,confidence,1")
+    out: list[str] = []
+    for a in items:
+        if a == "auto":
+            key = a
+        elif a == "confidence" or a.startswith("confidence:"):
+            g = _number(a.split(":", 1)[1], a) if ":" in a else 1.0
+            if not 0.0 < g <= 1.0:
+                raise InvalidFieldError("arms", a, "confidence:G with G in (0, 1]")
+            key = "confidence" if g == 1.0 else f"confidence:{g:g}"
+        else:
+            g = _number(a, a)
+            if not 0.0 <= g <= 1.0:
+                raise InvalidFieldError("arms", a, "γ in [0, 1], 'auto', 'confidence' or 'confidence:G'")
+            key = f"{g:g}"
+        if key in out:
+            raise InvalidFieldError("arms", text, f"each arm once ({key!r} is repeated)")
+        out.append(key)
+    return tuple(out)
+
+
+def _number(text: str, arm: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise UnknownChoiceError("arm", arm, ("a number in [0, 1]", "auto", "confidence", "confidence:G")) from None
+    if not math.isfinite(v):
+        raise InvalidFieldError("arms", arm, "a finite number")
+    return v
+
+
+@dataclass(frozen=True)
+class AssistConfig:
+    """Settings of :func:`run_assist`.
+
+    Attributes:
+        task: the simulated task.
+        operator: one of :data:`ASSIST_OPERATORS`.
+        skill: the operator's skill level (``simulated_human``, ``noisy_expert``; None: its default).
+        epsilon: ε of the ``noisy_pilot`` operator.
+        arms: the arms (see the module docstring), as :func:`parse_arms` gives them.
+        episodes: held-out seeds per arm (the same seeds in every arm).
+        demos: expert episodes the agent is fitted on (seeds 0 .. demos - 1; the successful ones).
+        demo_source: one of :data:`DEMO_SOURCES`.
+        train_steps: the agent's optimisation steps (0: its default).
+        seed: the agent's seed and the operator's.
+
+    """
+
+    task: str = "gripper_pick_place"
+    operator: str = "simulated_human"
+    skill: str | None = "typical"
+    epsilon: float = 0.6
+    arms: tuple[str, ...] = ("0", "0.1", "0.25", "0.5", "auto", "confidence", "1")
+    episodes: int = 30
+    demos: int = 20
+    demo_source: str = "scripted"
+    train_steps: int = 0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.operator not in ASSIST_OPERATORS:
+            raise UnknownChoiceError("operator", self.operator, ASSIST_OPERATORS)
+        if self.demo_source not in DEMO_SOURCES:
+            raise UnknownChoiceError("demo source", self.demo_source, DEMO_SOURCES)
+        object.__setattr__(self, "arms", parse_arms(self.arms))
+        for name, lo in (("episodes", 1), ("demos", 1), ("train_steps", 0), ("seed", 0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise InvalidFieldError(name, v, f"an integer >= {lo}")
+        e = self.epsilon
+        if isinstance(e, bool) or not isinstance(e, (int, float)) or not 0.0 <= e <= 1.0:
+            raise InvalidFieldError("epsilon", e, "a probability in [0, 1]")
+
+
+def make_operator(cfg: AssistConfig, task: Task) -> tuple[Operator, str]:
+    """The operator of ``cfg`` for ``task`` and its label."""
+    from dexshare.operators.registry import build_operator
+
+    if cfg.operator == "noisy_pilot":
+        from dexshare.operators.base import NoisyPilot
+        from dexshare.operators.expert import ExpertOperator
+        from dexshare.sim.bounds import action_bounds
+
+        low, high = action_bounds(task)
+        return NoisyPilot(ExpertOperator(task), cfg.epsilon, low, high, seed=cfg.seed), f"noisy_pilot:{cfg.epsilon:g}"
+    skill = None if cfg.operator == "expert" else cfg.skill
+    label = cfg.operator + ("" if skill is None else f":{skill}")
+    return build_operator(cfg.operator, task, skill=skill, seed=cfg.seed), label
+
+
+DEMO_SOURCES = ("scripted", "simulated_human")
+"""Where the agent's demonstrations come from: the task's scripted expert, or the ``SimulatedHuman`` at skill
+``expert`` (its successful episodes, recorded as any collection is)."""
+
+
+def expert_training_data(task: Task, demos: int, source: str, seed: int = 0) -> tuple[Any, Any, Any, int]:
+    """(states, actions, episode ends, successes) of ``demos`` expert episodes from ``source``."""
+    if source not in DEMO_SOURCES:
+        raise UnknownChoiceError("demo source", source, DEMO_SOURCES)
+    if source == "scripted":
+        from dexshare.learn.quick_agent import expert_demos
+
+        return expert_demos(task, demos, seed)
+    import tempfile
+    from pathlib import Path
+
+    from dexshare.blend import FixedRatio, IdentityBlender
+    from dexshare.datasets.lerobot_format import dexshare_features
+    from dexshare.datasets.reader import DexshareDataset
+    from dexshare.datasets.writer import DatasetWriter
+    from dexshare.learn.collect import collect_episodes, valid_training_data
+    from dexshare.operators.registry import build_operator
+
+    op = build_operator("simulated_human", task, skill="expert", seed=seed)
+    spec = task.spec
+    with tempfile.TemporaryDirectory(prefix="dexshare-assist-") as tmp:
+        root = Path(tmp) / "demos"
+        features = dexshare_features(task.obs_size, task.action_size)
+        with DatasetWriter(root, fps=round(spec.control_hz), features=features, robot_type=spec.robot) as w:
+            recs = collect_episodes(
+                task, op, IdentityBlender(task.action_size), FixedRatio(0.0), demos, writer=w, seed=seed, progress=False
+            )
+        s, a, ends, _ = valid_training_data(DexshareDataset(root))
+    return s, a, ends, sum(r.success for r in recs)
+
+
+def fit_expert_agent(
+    task: Task, demos: int, *, source: str = "scripted", train_steps: int = 0, seed: int = 0
+) -> tuple[DiffusionAgent, dict[str, Any]]:
+    """A default diffusion agent (the loop's state history, the task's action box) on expert episodes."""
+    from dexshare.agents import DiffusionAgent, DiffusionConfig
+    from dexshare.learn.bounds import agent_action_bounds
+    from dexshare.learn.loop import AGENT_OBS_HORIZON
+
+    s, a, ends, wins = expert_training_data(task, demos, source, seed)
+    agent = DiffusionAgent(DiffusionConfig(obs_horizon=AGENT_OBS_HORIZON, seed=seed))
+    t0 = time.perf_counter()
+    res = agent.fit(s, a, ends, steps=train_steps or None, action_bounds=agent_action_bounds(task))
+    facts = {
+        "demo_source": source,
+        "demos": demos,
+        "demo_successes": wins,
+        "frames": int(s.shape[0]),
+        "train_steps": res.steps,
+        "fit_s": round(time.perf_counter() - t0, 1),
+        "loss_last": round(float(res.loss_last), 4),
+    }
+    return agent, facts
+
+
+def arm_blender(arm: str, agent: DiffusionAgent, action_dim: int) -> tuple[Blender, ControlRatio]:
+    """The blender and control-ratio policy of one arm."""
+    from dexshare.blend import ConfidenceBlender, DiffusionBlender, FixedRatio, IdentityBlender
+    from dexshare.learn.collect import make_ratio
+
+    if arm == "0":
+        return IdentityBlender(action_dim), FixedRatio(0.0)
+    if arm == "auto":
+        return DiffusionBlender(agent), make_ratio("auto", agent)
+    if arm.startswith("confidence"):
+        g = float(arm.split(":", 1)[1]) if ":" in arm else 1.0
+        return ConfidenceBlender(agent), FixedRatio(g)
+    return DiffusionBlender(agent), FixedRatio(float(arm))
+
+
+def _paired(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
+    d = a.astype(float) - b.astype(float)
+    n = d.size
+    se = float(d.std(ddof=1) / math.sqrt(n)) if n > 1 else float("nan")
+    m = float(d.mean())
+    return {"diff": round(m, 4), "ci95": [round(m - 1.96 * se, 4), round(m + 1.96 * se, 4)]}
+
+
+def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progress: bool = False) -> dict[str, Any]:
+    """Run every arm of ``cfg`` on the same held-out seeds; a JSON-ready dict (see the module docstring).
+
+    ``agent``: use this fitted agent instead of fitting one (the ``agent`` facts are then ``{"given": True}``).
+    """
+    from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes
+    from dexshare.operators.calibration import wilson_interval
+    from dexshare.sim import make
+
+    t0 = time.perf_counter()
+    task = make(cfg.task)
+    operator, label = make_operator(cfg, task)
+    facts: dict[str, Any] = {"given": True}
+    if agent is None:
+        agent, facts = fit_expert_agent(
+            task, cfg.demos, source=cfg.demo_source, train_steps=cfg.train_steps, seed=cfg.seed
+        )
+    seeds = [EVAL_SEED_OFFSET + i for i in range(cfg.episodes)]
+    outcomes: dict[str, np.ndarray] = {}
+    rows: list[dict[str, Any]] = []
+    for arm in cfg.arms:
+        blender, ratio = arm_blender(arm, agent, task.action_size)
+        t1 = time.perf_counter()
+        recs = collect_episodes(task, operator, blender, ratio, len(seeds), seeds=seeds, progress=progress, desc=arm)
+        wins = np.array([r.success for r in recs], dtype=bool)
+        outcomes[arm] = wins
+        ok = [r.steps for r in recs if r.success]
+        rows.append(
+            {
+                "arm": arm,
+                "success": round(float(wins.mean()), 4),
+                "wins": int(wins.sum()),
+                "wilson95": [round(v, 4) for v in wilson_interval(int(wins.sum()), wins.size)],
+                "gamma_mean": round(float(np.mean([r.gamma_mean for r in recs])), 4),
+                "success_steps": round(float(np.mean(ok)), 1) if ok else None,
+                "wall_s": round(time.perf_counter() - t1, 1),
+            }
+        )
+    for row in rows:
+        for ref, key in (("0", "vs_operator_alone"), ("1", "vs_agent_alone")):
+            if ref in outcomes and row["arm"] != ref:
+                row[key] = _paired(outcomes[row["arm"]], outcomes[ref])
+    return {
+        "task": cfg.task,
+        "operator": label,
+        "episodes": cfg.episodes,
+        "seeds": [seeds[0], seeds[-1]],
+        "operator_alone": rows[cfg.arms.index("0")]["success"] if "0" in cfg.arms else None,
+        "agent_alone": rows[cfg.arms.index("1")]["success"] if "1" in cfg.arms else None,
+        "agent": facts,
+        "arms": rows,
+        "wall_s": round(time.perf_counter() - t0, 1),
+    }
