@@ -17,16 +17,16 @@ from dexshare.experiments.assist import ASSIST_OPERATORS, DEMO_SOURCES
     "--arms",
     default="0,0.1,0.25,0.5,auto,confidence,1",
     show_default=True,
-    help="Comma-separated arms: γ in [0, 1], auto, confidence, confidence:G.",
+    help="Comma-separated arms: γ in [0, 1], auto, confidence, confidence:G, share:G.",
 )
 @click.option("--episodes", default=30, show_default=True, help="Held-out seeds per arm (the same in every arm).")
 @click.option("--demos", default=20, show_default=True, help="Expert episodes the agent is fitted on.")
 @click.option(
     "--demo-source",
     type=click.Choice(DEMO_SOURCES),
-    default="scripted",
+    default="auto",
     show_default=True,
-    help="The task's scripted expert, or the SimulatedHuman at skill expert.",
+    help="The task's scripted expert, the SimulatedHuman at skill expert, or auto (the operator's kind).",
 )
 @click.option(
     "--agent",
@@ -86,7 +86,7 @@ def bench_assist(
             raise InvalidFieldError("--agent", agent_dir, "a DiffusionAgent checkpoint")
         agent = loaded
     elif save_agent is not None:
-        agent, facts = fit_expert_agent(make(task), demos, source=demo_source, train_steps=train_steps, seed=seed)
+        agent, facts = fit_expert_agent(make(task), demos, source=cfg.demo_source, train_steps=train_steps, seed=seed)
         agent.save(save_agent)
         facts["checkpoint"] = save_agent
     result = run_assist(cfg, agent=agent)

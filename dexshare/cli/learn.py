@@ -17,11 +17,11 @@ OPERATOR_CHOICES = TASK_OPERATORS
 
 
 def parse_gamma(value: str, *, allow_zero: bool = True) -> float | str:
-    """A γ option: a number in [0, 1] (or (0, 1] without ``allow_zero``), or ``auto``."""
+    """A γ option: a number in [0, 1] (or (0, 1] without ``allow_zero``), ``auto`` or ``confidence``."""
     from dexshare.errors import InvalidGammaError
 
-    if value == "auto":
-        return "auto"
+    if value in ("auto", "confidence"):
+        return value
     try:
         g = float(value)
     except ValueError:

@@ -10,7 +10,11 @@ once per arm. An arm is written as text:
 - ``1``: the agent alone (the operator's action ignored), reported beside every assisted figure;
 - ``auto``: :class:`~dexshare.blend.AdaptiveRatio` (γ = ½ (1 + cos θ)) through the diffusion blender;
 - ``confidence`` or ``confidence:G``: :class:`~dexshare.blend.ConfidenceBlender` with the ceiling γ = G
-  (default 1).
+  (default 1);
+- ``share:G``: the diffusion blender at γ = G with the ``share`` map (``gamma_map="share"``: k is the step that
+  leaves the human 1 − G of the wrist motion, :func:`~dexshare.blend.influence.share_table` measured on
+  :data:`~dexshare.learn.loop.SHARE_TABLE_STATES` evenly spaced frames of 5 scripted-expert episodes, their
+  actions as the human's).
 
 The agent is fitted on expert episodes (:data:`DEMO_SOURCES`), or given.
 
@@ -58,6 +62,11 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
             if not 0.0 < g <= 1.0:
                 raise InvalidFieldError("arms", a, "confidence:G with G in (0, 1]")
             key = "confidence" if g == 1.0 else f"confidence:{g:g}"
+        elif a.startswith("share:"):
+            g = _number(a.split(":", 1)[1], a)
+            if not 0.0 < g < 1.0:
+                raise InvalidFieldError("arms", a, "share:G with G in (0, 1)")
+            key = f"share:{g:g}"
         else:
             g = _number(a, a)
             if not 0.0 <= g <= 1.0:
@@ -104,7 +113,7 @@ class AssistConfig:
     arms: tuple[str, ...] = ("0", "0.1", "0.25", "0.5", "auto", "confidence", "1")
     episodes: int = 30
     demos: int = 20
-    demo_source: str = "scripted"
+    demo_source: str = "auto"
     train_steps: int = 0
     seed: int = 0
 
@@ -113,6 +122,9 @@ class AssistConfig:
             raise UnknownChoiceError("operator", self.operator, ASSIST_OPERATORS)
         if self.demo_source not in DEMO_SOURCES:
             raise UnknownChoiceError("demo source", self.demo_source, DEMO_SOURCES)
+        if self.demo_source == "auto":
+            source = "simulated_human" if self.operator == "simulated_human" else "scripted"
+            object.__setattr__(self, "demo_source", source)
         object.__setattr__(self, "arms", parse_arms(self.arms))
         for name, lo in (("episodes", 1), ("demos", 1), ("train_steps", 0), ("seed", 0)):
             v = getattr(self, name)
@@ -139,15 +151,16 @@ def make_operator(cfg: AssistConfig, task: Task) -> tuple[Operator, str]:
     return build_operator(cfg.operator, task, skill=skill, seed=cfg.seed), label
 
 
-DEMO_SOURCES = ("scripted", "simulated_human")
+DEMO_SOURCES = ("auto", "scripted", "simulated_human")
 """Where the agent's demonstrations come from: the task's scripted expert, or the ``SimulatedHuman`` at skill
-``expert`` (its successful episodes, recorded as any collection is)."""
+``expert`` (its successful episodes, recorded as any collection is); ``auto``: the ``SimulatedHuman`` for a
+``simulated_human`` operator (its actions pass through the hand retargeting), the scripted expert otherwise."""
 
 
 def expert_training_data(task: Task, demos: int, source: str, seed: int = 0) -> tuple[Any, Any, Any, int]:
-    """(states, actions, episode ends, successes) of ``demos`` expert episodes from ``source``."""
-    if source not in DEMO_SOURCES:
-        raise UnknownChoiceError("demo source", source, DEMO_SOURCES)
+    """(states, actions, episode ends, successes) of ``demos`` expert episodes from ``source`` (not ``auto``)."""
+    if source not in DEMO_SOURCES[1:]:
+        raise UnknownChoiceError("demo source", source, DEMO_SOURCES[1:])
     if source == "scripted":
         from dexshare.learn.quick_agent import expert_demos
 
@@ -199,8 +212,22 @@ def fit_expert_agent(
     return agent, facts
 
 
-def arm_blender(arm: str, agent: DiffusionAgent, action_dim: int) -> tuple[Blender, ControlRatio]:
-    """The blender and control-ratio policy of one arm."""
+def measured_share_table(task: Task, agent: DiffusionAgent) -> np.ndarray:
+    """(K + 1,) the human's share at every k, measured as the loop's ``share`` map does (see the module docstring)."""
+    from dexshare.blend import DiffusionBlender
+    from dexshare.blend.influence import share_table
+    from dexshare.learn.loop import SHARE_TABLE_STATES
+    from dexshare.learn.quick_agent import expert_demos
+
+    s, a, _, _ = expert_demos(task, 5, seed=500)
+    idx = np.linspace(0, len(s) - 1, min(SHARE_TABLE_STATES, len(s))).round().astype(int)
+    return share_table(DiffusionBlender(agent), s[idx], a[idx])
+
+
+def arm_blender(
+    arm: str, agent: DiffusionAgent, action_dim: int, table: np.ndarray | None = None
+) -> tuple[Blender, ControlRatio]:
+    """The blender and control-ratio policy of one arm (``table``: the share table of a ``share:G`` arm)."""
     from dexshare.blend import ConfidenceBlender, DiffusionBlender, FixedRatio, IdentityBlender
     from dexshare.learn.collect import make_ratio
 
@@ -211,6 +238,10 @@ def arm_blender(arm: str, agent: DiffusionAgent, action_dim: int) -> tuple[Blend
     if arm.startswith("confidence"):
         g = float(arm.split(":", 1)[1]) if ":" in arm else 1.0
         return ConfidenceBlender(agent), FixedRatio(g)
+    if arm.startswith("share:"):
+        if table is None:
+            raise InvalidFieldError("table", None, "the measured share table of a share:G arm")
+        return DiffusionBlender(agent, share_table=table), FixedRatio(float(arm.split(":", 1)[1]))
     return DiffusionBlender(agent), FixedRatio(float(arm))
 
 
@@ -227,6 +258,7 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
 
     ``agent``: use this fitted agent instead of fitting one (the ``agent`` facts are then ``{"given": True}``).
     """
+    from dexshare.blend import DiffusionBlender
     from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes
     from dexshare.operators.calibration import wilson_interval
     from dexshare.sim import make
@@ -242,8 +274,13 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
     seeds = [EVAL_SEED_OFFSET + i for i in range(cfg.episodes)]
     outcomes: dict[str, np.ndarray] = {}
     rows: list[dict[str, Any]] = []
+    table = None
+    extra: dict[str, Any] = {}
+    if any(a.startswith("share:") for a in cfg.arms):
+        table = measured_share_table(task, agent)
+        extra["share_table"] = [round(float(x), 4) for x in table]
     for arm in cfg.arms:
-        blender, ratio = arm_blender(arm, agent, task.action_size)
+        blender, ratio = arm_blender(arm, agent, task.action_size, table)
         t1 = time.perf_counter()
         recs = collect_episodes(task, operator, blender, ratio, len(seeds), seeds=seeds, progress=progress, desc=arm)
         wins = np.array([r.success for r in recs], dtype=bool)
@@ -260,6 +297,8 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
                 "wall_s": round(time.perf_counter() - t1, 1),
             }
         )
+        if arm.startswith("share:"):
+            rows[-1]["k"] = int(DiffusionBlender(agent, share_table=table).k_of(float(arm.split(":", 1)[1])))
     for row in rows:
         for ref, key in (("0", "vs_operator_alone"), ("1", "vs_agent_alone")):
             if ref in outcomes and row["arm"] != ref:
@@ -273,5 +312,6 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
         "agent_alone": rows[cfg.arms.index("1")]["success"] if "1" in cfg.arms else None,
         "agent": facts,
         "arms": rows,
+        **extra,
         "wall_s": round(time.perf_counter() - t0, 1),
     }

@@ -384,12 +384,12 @@ def run_downstream(
 ) -> DownstreamResult:
     """Collect the two datasets into ``out/40H`` and ``out/10H+30S``, train every agent kind on each, evaluate."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
-    from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender, LinearBlender
+    from dexshare.blend import FixedRatio, IdentityBlender, LinearBlender
     from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
     from dexshare.learn.bounds import agent_action_bounds
-    from dexshare.learn.collect import make_ratio
+    from dexshare.learn.collect import make_assist
     from dexshare.operators.expert import ExpertOperator
     from dexshare.sim import make
 
@@ -450,8 +450,7 @@ def run_downstream(
     with writer("10H+30S") as w:
         attempts_m += collect(
             w,
-            DiffusionBlender(assistant),
-            make_ratio(cfg.gamma, assistant),
+            *make_assist(cfg.gamma, assistant),
             cfg.mixed_shared,
             cfg.seed + ROUND_SEED_STRIDE,
             1,

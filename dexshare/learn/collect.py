@@ -35,7 +35,18 @@ if TYPE_CHECKING:
     from dexshare.datasets.writer import DatasetWriter
     from dexshare.sim import Task
 
-__all__ = ["EVAL_SEED_OFFSET", "collect_episodes", "evaluate", "make_ratio", "valid_training_data"]
+__all__ = [
+    "ARBITRATIONS",
+    "EVAL_SEED_OFFSET",
+    "collect_episodes",
+    "evaluate",
+    "make_assist",
+    "make_ratio",
+    "valid_training_data",
+]
+
+ARBITRATIONS = ("auto", "confidence")
+"""The γ settings that are not a number: the adaptive ratio, and the confidence-reading blender."""
 
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""
@@ -214,22 +225,43 @@ def _one_episode(
 def make_ratio(gamma: float | str, agent: DiffusionAgent | None = None, action_dim: int | None = None) -> ControlRatio:
     """A control-ratio policy: a number -> :class:`FixedRatio`; ``"auto"`` -> :class:`AdaptiveRatio`.
 
+    ``"confidence"`` -> ``FixedRatio(1.0)``: the ceiling of the :class:`~dexshare.blend.ConfidenceBlender`, which
+    chooses each step's share itself (see :func:`make_assist`).
+
     The adaptive policy measures the angle between a_h and a_s in units of the agent's action normaliser
     (half-range per component), so metres, radians and joint angles weigh comparably.
     """
     from dexshare.blend import AdaptiveRatio, FixedRatio
 
+    if gamma == "confidence":
+        return FixedRatio(1.0)
     if isinstance(gamma, str):
         if gamma != "auto":
             try:
                 return FixedRatio(float(gamma))
             except ValueError:
-                raise UnknownChoiceError("gamma", gamma, ("a number in [0, 1]", "auto")) from None
+                raise UnknownChoiceError("gamma", gamma, ("a number in [0, 1]", *ARBITRATIONS)) from None
         scale = None
         if agent is not None and agent.action_norm is not None:
             scale = np.maximum(np.asarray(agent.action_norm.scale, dtype=np.float64).reshape(-1), 1e-6)
         return AdaptiveRatio(0.5, smoothing=0.5, scale=scale)
     return FixedRatio(float(gamma))
+
+
+def make_assist(
+    gamma: float | str, agent: DiffusionAgent, *, share_table: np.ndarray | None = None
+) -> tuple[Blender, ControlRatio]:
+    """The blender and control-ratio policy of an assisted γ with a diffusion agent.
+
+    ``"confidence"``: a :class:`~dexshare.blend.ConfidenceBlender` under ``FixedRatio(1.0)``; a number or
+    ``"auto"``: a :class:`~dexshare.blend.DiffusionBlender` under :func:`make_ratio`. ``share_table``: the
+    ``share`` map of k (:class:`~dexshare.blend.DiffusionBlender`).
+    """
+    from dexshare.blend import ConfidenceBlender, DiffusionBlender
+
+    if gamma == "confidence":
+        return ConfidenceBlender(agent, share_table=share_table), make_ratio(gamma, agent)
+    return DiffusionBlender(agent, share_table=share_table), make_ratio(gamma, agent)
 
 
 def evaluate(

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
-from dexshare.learn.collect import collect_episodes, evaluate, make_ratio, valid_training_data
+from dexshare.learn.collect import ARBITRATIONS, collect_episodes, evaluate, make_assist, valid_training_data
 from dexshare.learn.metrics import RESET_TIME_S, CollectionStats, summarize
 from dexshare.operators.registry import TASK_OPERATORS, build_operator
 
@@ -65,7 +65,8 @@ class JointLearningConfig:
         skill: the operator's skill level (None: the operator's default).
         rounds: rounds in all, round 0 (γ = 0) included (>= 1).
         episodes: attempts per round (N).
-        gamma: γ of the assisted rounds: a number in (0, 1], or ``"auto"`` (:class:`AdaptiveRatio`).
+        gamma: γ of the assisted rounds: a number in (0, 1], ``"auto"`` (:class:`AdaptiveRatio`), or
+            ``"confidence"`` (:class:`~dexshare.blend.ConfidenceBlender`, the share chosen each step).
         reset_time_s: operator time per attempt for the reset [s].
         train_steps: optimisation steps of the first fit (0: the agent config's default, 10000).
         finetune_steps: optimisation steps of every fine-tune (0: the agent config's default, 2000).
@@ -117,10 +118,10 @@ class JointLearningConfig:
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise InvalidFieldError(name, v, "an integer >= 0")
         if isinstance(self.gamma, str):
-            if self.gamma != "auto":
-                raise UnknownChoiceError("gamma", self.gamma, ("a number in (0, 1]", "auto"))
+            if self.gamma not in ARBITRATIONS:
+                raise UnknownChoiceError("gamma", self.gamma, ("a number in (0, 1]", *ARBITRATIONS))
         elif isinstance(self.gamma, bool) or not (isinstance(self.gamma, (int, float)) and 0.0 < self.gamma <= 1.0):
-            raise InvalidFieldError("gamma", self.gamma, "a number in (0, 1] or 'auto'")
+            raise InvalidFieldError("gamma", self.gamma, "a number in (0, 1], 'auto' or 'confidence'")
         if not (isinstance(self.reset_time_s, (int, float)) and self.reset_time_s >= 0):
             raise InvalidFieldError("reset_time_s", self.reset_time_s, "a time >= 0 [s]")
         gammas = tuple(self.eval_gammas)
@@ -302,11 +303,11 @@ class JointLearning:
         return summary, len(valid), []
 
     def _blender(self, gamma: float | str) -> tuple[Blender, ControlRatio]:
-        from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender
+        from dexshare.blend import FixedRatio, IdentityBlender
 
         if self.agent is None:
             return IdentityBlender(self.task.action_size), FixedRatio(0.0)
-        return DiffusionBlender(self.agent, share_table=self._share), make_ratio(gamma, self.agent)
+        return make_assist(gamma, self.agent, share_table=self._share)
 
     def evaluate(self, gamma: float | str, n: int, *, desc: str = "eval") -> CollectionStats:
         """The operator on ``n`` held-out seeds at γ (a number or ``"auto"``).
@@ -374,7 +375,7 @@ class JointLearning:
                 notes += train_notes
                 evals: dict[float | str, CollectionStats] = {}
                 evaluated = cfg.eval_every_round or rnd == cfg.rounds - 1
-                sweep: list[float | str] = [*cfg.eval_gammas, *(["auto"] if cfg.gamma == "auto" else [])]
+                sweep: list[float | str] = [*cfg.eval_gammas, *([cfg.gamma] if isinstance(cfg.gamma, str) else [])]
                 for g in sweep if evaluated and cfg.eval_gammas else ():
                     if g != 0.0 and self.agent is None:
                         notes.append(f"round {rnd}: no agent, gamma = {g} not evaluated")

@@ -1,0 +1,70 @@
+"""Efficacy on the real path: ``collect_episodes``, SDK operators, the confidence-reading diffusion blender.
+
+One MuJoCo task (``gripper_pick_place``), an agent fitted here on scripted-expert episodes (the task's action
+box, the loop's state history, a shortened fit), and the same held-out seeds in every arm (paired). The
+struggling operator is the scripted expert behind a :class:`~dexshare.operators.base.NoisyPilot` (ε = 0.6,
+random actions uniform in the task's action box); the good operator is the scripted expert itself. The
+assertions: assistance lifts the struggling operator by at least 0.2, the same measurement with the
+:class:`~dexshare.blend.IdentityBlender` in the blender's place does not, and the good operator loses at most
+0.05.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dexshare.blend import ConfidenceBlender, FixedRatio, IdentityBlender
+from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes
+
+TASK = "gripper_pick_place"
+DEMOS = 20
+FIT_STEPS = 4000
+EPISODES = 30
+EPSILON = 0.6
+SEEDS = [EVAL_SEED_OFFSET + i for i in range(EPISODES)]
+
+
+@pytest.fixture(scope="module")
+def setup():
+    from dexshare.agents import DiffusionAgent, DiffusionConfig
+    from dexshare.learn.bounds import agent_action_bounds
+    from dexshare.learn.loop import AGENT_OBS_HORIZON
+    from dexshare.learn.quick_agent import expert_demos
+    from dexshare.sim import make
+
+    task = make(TASK)
+    s, a, ends, _ = expert_demos(task, DEMOS, 0)
+    agent = DiffusionAgent(DiffusionConfig(obs_horizon=AGENT_OBS_HORIZON, steps=FIT_STEPS, seed=0))
+    agent.fit(s, a, ends, action_bounds=agent_action_bounds(task))
+    return task, agent
+
+
+def _success(task, operator, blender) -> np.ndarray:
+    recs = collect_episodes(task, operator, blender, FixedRatio(1.0), EPISODES, seeds=SEEDS, progress=False)
+    return np.array([r.success for r in recs], dtype=float)
+
+
+def _operators(task):
+    from dexshare.operators.base import NoisyPilot
+    from dexshare.operators.expert import ExpertOperator
+    from dexshare.sim.bounds import action_bounds
+
+    low, high = action_bounds(task)
+    return NoisyPilot(ExpertOperator(task), EPSILON, low, high, seed=0), ExpertOperator(task)
+
+
+def test_assistance_lifts_a_struggling_operator_and_costs_a_good_one_nothing(setup):
+    task, agent = setup
+    struggling, good = _operators(task)
+    alone = _success(task, struggling, IdentityBlender(task.action_size))
+    assisted = _success(task, struggling, ConfidenceBlender(agent))
+    identity = _success(task, struggling, IdentityBlender(task.action_size))
+    gain, identity_gain = float(np.mean(assisted - alone)), float(np.mean(identity - alone))
+    msg = f"noisy pilot: alone {alone.mean():.2f}, assisted {assisted.mean():.2f}, identity {identity.mean():.2f}"
+    assert gain >= 0.2, msg
+    assert identity_gain < 0.2, msg
+    good_alone = _success(task, good, IdentityBlender(task.action_size))
+    good_assisted = _success(task, good, ConfidenceBlender(agent))
+    loss = float(np.mean(good_alone - good_assisted))
+    assert loss <= 0.05, f"expert: alone {good_alone.mean():.2f}, assisted {good_assisted.mean():.2f}"
