@@ -1,0 +1,72 @@
+"""``dexshare bench assist`` and :mod:`dexshare.experiments.assist`: arms, configs, the JSON of a small run."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from dexshare.cli import main
+from dexshare.errors import InvalidFieldError, UnknownChoiceError
+from dexshare.experiments.assist import AssistConfig, parse_arms, run_assist
+
+
+def test_parse_arms_normalises_and_validates():
+    assert parse_arms("0, 0.10,auto,confidence,confidence:0.5,share:0.5,1") == (
+        "0",
+        "0.1",
+        "auto",
+        "confidence",
+        "confidence:0.5",
+        "share:0.5",
+        "1",
+    )
+    assert parse_arms("confidence:1") == ("confidence",)
+    for bad, error in (
+        ("", InvalidFieldError),
+        ("1.5", InvalidFieldError),
+        ("0,0.0", InvalidFieldError),
+        ("share:1", InvalidFieldError),
+        ("confidence:0", InvalidFieldError),
+        ("fast", UnknownChoiceError),
+        ("nan", InvalidFieldError),
+    ):
+        with pytest.raises(error):
+            parse_arms(bad)
+
+
+def test_assist_config_refuses_bad_input():
+    with pytest.raises(UnknownChoiceError, match="noisy_pilot"):
+        AssistConfig(operator="joystick")
+    with pytest.raises(InvalidFieldError):
+        AssistConfig(episodes=0)
+    with pytest.raises(InvalidFieldError):
+        AssistConfig(epsilon=1.5)
+    with pytest.raises(UnknownChoiceError):
+        AssistConfig(demo_source="video")
+    assert AssistConfig(operator="simulated_human").demo_source == "simulated_human"
+    assert AssistConfig(operator="noisy_pilot").demo_source == "scripted"
+
+
+def test_cli_names_a_bad_arm_before_any_work():
+    res = CliRunner().invoke(main, ["bench", "assist", "--arms", "0,fast", "--json"])
+    assert res.exit_code == 1 and "UnknownChoiceError" in res.output
+
+
+def test_a_small_run_reports_every_arm_on_the_same_seeds():
+    from dexshare.learn.quick_agent import train_quick_agent
+    from dexshare.sim import make
+
+    task = make("gripper_drawer")
+    agent = train_quick_agent(task, episodes=2, steps=30).agent
+    cfg = AssistConfig(task="gripper_drawer", operator="noisy_pilot", arms=("0", "confidence", "1"), episodes=2)
+    out = run_assist(cfg, agent=agent)
+    json.dumps(out)
+    assert [r["arm"] for r in out["arms"]] == ["0", "confidence", "1"]
+    assert out["seeds"] == [1_000_000, 1_000_001] and out["operator"] == "noisy_pilot:0.6"
+    for r in out["arms"]:
+        lo, hi = r["wilson95"]
+        assert 0.0 <= lo <= r["success"] <= hi <= 1.0
+    assert "vs_operator_alone" in out["arms"][1] and "vs_agent_alone" in out["arms"][1]
+    assert out["arms"][0]["gamma_mean"] == 0.0 and out["arms"][2]["gamma_mean"] == 1.0
