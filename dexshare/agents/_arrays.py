@@ -1,4 +1,4 @@
-"""Input checks shared by the agents and blenders: shapes, dimensions, finiteness, random generators."""
+"""Input checks shared by the agents and blenders: shapes, dimensions, finiteness, action boxes, generators."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from dexshare.errors import NonFiniteError, ShapeMismatchError, StateDimensionError
+from dexshare.errors import InvalidFieldError, NonFiniteError, ShapeMismatchError, StateDimensionError
 
 RngLike = np.random.Generator | int | None
 
@@ -106,3 +106,33 @@ def future_windows(x: np.ndarray, ends: np.ndarray, horizon: int) -> np.ndarray:
     idx = np.arange(n)[:, None] + np.arange(horizon)[None, :]
     idx = np.minimum(idx, ep_end[:, None] - 1)
     return x[idx]
+
+
+def check_action_bounds(bounds: Any, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` as two finite float64 (D,) arrays with low <= high (copies), or a named error.
+
+    Raises:
+        ShapeMismatchError: not a pair of (D,) arrays.
+        InvalidFieldError: a non-finite value, or a low above its high.
+
+    """
+    try:
+        low, high = (np.array(b, dtype=np.float64) for b in bounds)
+    except (TypeError, ValueError):
+        raise ShapeMismatchError("action_bounds", (), [f"(low ({dim},), high ({dim},))"]) from None
+    if low.shape != (dim,) or high.shape != (dim,):
+        raise ShapeMismatchError("action_bounds", low.shape, [f"(low ({dim},), high ({dim},))"])
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+        raise InvalidFieldError("action_bounds", (low.tolist(), high.tolist()), "finite numbers")
+    if np.any(low > high):
+        bad = np.flatnonzero(low > high).tolist()
+        raise InvalidFieldError("action_bounds", (low.tolist(), high.tolist()), f"low <= high (not in dims {bad})")
+    low.setflags(write=False)
+    high.setflags(write=False)
+    return low, high
+
+
+def out_of_bounds_fraction(actions: np.ndarray, bounds: tuple[np.ndarray, np.ndarray]) -> float:
+    """The fraction of the rows of ``actions`` (N, D) with a component outside the box (1e-9 tolerance)."""
+    low, high = bounds
+    return float(np.mean(np.any((actions < low - 1e-9) | (actions > high + 1e-9), axis=1)))

@@ -28,7 +28,14 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
-from dexshare.agents._arrays import RngLike, as_generator, as_states, training_arrays
+from dexshare.agents._arrays import (
+    RngLike,
+    as_generator,
+    as_states,
+    check_action_bounds,
+    out_of_bounds_fraction,
+    training_arrays,
+)
 from dexshare.agents.normalizer import MinMaxNormalizer
 from dexshare.config import from_mapping, to_dict
 from dexshare.errors import (
@@ -53,36 +60,6 @@ CONFIG_FILE = "config.json"
 WEIGHTS_FILE = "model.safetensors"
 BOUNDS_LOW = "bounds.action.low"
 BOUNDS_HIGH = "bounds.action.high"
-
-
-def check_action_bounds(bounds: Any, dim: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(low, high)`` as two finite float64 (D,) arrays with low <= high (copies), or a named error.
-
-    Raises:
-        ShapeMismatchError: not a pair of (D,) arrays.
-        InvalidFieldError: a non-finite value, or a low above its high.
-
-    """
-    try:
-        low, high = (np.array(b, dtype=np.float64) for b in bounds)
-    except (TypeError, ValueError):
-        raise ShapeMismatchError("action_bounds", (), [f"(low ({dim},), high ({dim},))"]) from None
-    if low.shape != (dim,) or high.shape != (dim,):
-        raise ShapeMismatchError("action_bounds", low.shape, [f"(low ({dim},), high ({dim},))"])
-    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
-        raise InvalidFieldError("action_bounds", (low.tolist(), high.tolist()), "finite numbers")
-    if np.any(low > high):
-        bad = np.flatnonzero(low > high).tolist()
-        raise InvalidFieldError("action_bounds", (low.tolist(), high.tolist()), f"low <= high (not in dims {bad})")
-    low.setflags(write=False)
-    high.setflags(write=False)
-    return low, high
-
-
-def out_of_bounds_fraction(actions: np.ndarray, bounds: tuple[np.ndarray, np.ndarray]) -> float:
-    """The fraction of the rows of ``actions`` (N, D) with a component outside the box (1e-9 tolerance)."""
-    low, high = bounds
-    return float(np.mean(np.any((actions < low - 1e-9) | (actions > high + 1e-9), axis=1)))
 
 
 @dataclass(frozen=True)
