@@ -12,20 +12,22 @@ Layers add their own subclasses here, under the section and the base of their la
 one place. The list below is generated (``python tests/test_errors.py`` prints it; a test checks it):
 
 - generic, raised by every layer: DexshareError, UnknownNameError, DuplicateNameError, UnknownChoiceError,
-  MissingDependencyError
+  MissingDependencyError, OutputNotWritableError
 - ``ConfigError`` (configuration files and dataclasses, any layer): ConfigError, MissingFieldError,
   UnknownFieldError, InvalidFieldError
 - ``RobotError`` (dexshare.robot): RobotError, UnknownRobotError, UrdfNotFoundError, FrameNotFoundError,
   JointNotFoundError, InvalidJointsError
-- ``HandError`` (dexshare.hand): HandError, InvalidKeypointsError, HandednessError, HandModelNotFoundError,
-  ModelDownloadError, ResultTakenError, VideoSourceError, CalibrationError
+- ``HandError`` (dexshare.hand): HandError, InvalidKeypointsError, DegenerateKeypointsError, KeypointScaleError,
+  HandednessError, GeometricHandednessError, HandModelNotFoundError, ModelDownloadError, HandModelFormatError,
+  ResultTakenError, VideoSourceError, CalibrationError
 - ``RetargetError`` (dexshare.retarget): RetargetError, UnknownRetargetMethodError
 - ``SharedControlError`` (dexshare.agents and dexshare.blend: AgentError, BlendError, and what both raise):
   SharedControlError, ShapeMismatchError
 - ``AgentError`` (dexshare.agents): AgentError, StateDimensionError, NonFiniteError, NotFittedError,
-  CheckpointError, CheckpointMismatchError, DistributedTrainingError, UnknownAgentError
+  CheckpointError, CheckpointMismatchError, CheckpointCorruptError, DistributedTrainingError, UnknownAgentError
 - ``BlendError`` (dexshare.blend): BlendError, InvalidGammaError, IncompatibleAgentError, UnknownBlenderError
-- ``SimError`` (dexshare.sim): SimError, UnknownTaskError, InvalidActionError, TaskNotResetError, ExpertInputError
+- ``SimError`` (dexshare.sim): SimError, UnknownTaskError, InvalidActionError, TaskNotResetError, ExpertInputError,
+  InvalidSeedError
 - ``DatasetError`` (dexshare.datasets): DatasetError, DatasetNotFoundError, DatasetCorruptError, DatasetLockedError,
   DatasetMismatchError, UnknownFeatureError, MissingFeatureError, InvalidFrameError, EpisodeStateError,
   EpisodeNotFoundError
@@ -132,6 +134,15 @@ class MissingDependencyError(DexshareError, ImportError):
         super().__init__(f"{module} is required for this feature but is not importable: {hint}")
 
 
+# ------------------------------------------------------------------------------------------------ output files
+class OutputNotWritableError(DexshareError, PermissionError):
+    """An output file or folder cannot be written; checked before any work starts."""
+
+    def __init__(self, path: str, reason: str, *, what: str = "output") -> None:
+        self.path, self.reason = path, reason
+        super().__init__(f"{what} {path} is not writable: {reason}; valid: a writable folder (existing or creatable)")
+
+
 # ---------------------------------------------------------------------------------------------------- robots
 class RobotError(DexshareError):
     """Base of the robot layer (``dexshare.robot``): a robot description (URDF + robot.yaml) cannot be used."""
@@ -207,6 +218,10 @@ class ExpertInputError(SimError, ValueError):
         super().__init__(f"task {task!r} expert: {message}")
 
 
+class InvalidSeedError(SimError, ValueError):
+    """A reset seed is not ``None`` or a non-negative integer."""
+
+
 # ------------------------------------------------------------------------------------ hand and retargeting
 class HandError(DexshareError):
     """Base of the hand layer (``dexshare.hand``): keypoints, estimators, filters or the calibration failed."""
@@ -214,6 +229,14 @@ class HandError(DexshareError):
 
 class InvalidKeypointsError(HandError, ValueError):
     """Hand keypoints have the wrong shape or non-finite values (expected (21, 3) finite [m])."""
+
+
+class DegenerateKeypointsError(InvalidKeypointsError):
+    """Hand keypoints do not span a hand (all at one point, or palm points collinear): no frame can be fitted."""
+
+
+class KeypointScaleError(InvalidKeypointsError):
+    """Hand keypoints are not of a human hand's size in metres (e.g. given in millimetres)."""
 
 
 class HandednessError(HandError, ValueError):
@@ -225,6 +248,19 @@ class HandednessError(HandError, ValueError):
         super().__init__(
             f"got {given} hand keypoints for a {expected} hand; valid choices: {expected} keypoints, or "
             f"mirror=True to mirror them" + (f" ({hint})" if hint else "")
+        )
+
+
+class GeometricHandednessError(HandednessError):
+    """Keypoints labelled as one side have the other side's geometry (their chirality says so)."""
+
+    def __init__(self, label: str, geometric: str, score_m: float) -> None:
+        self.score_m = score_m
+        super().__init__(
+            geometric,
+            label,
+            hint=f"the keypoints are labelled {label} but their geometry is a {geometric} hand: fitted as a {label} "
+            f"hand the fingers bend {abs(score_m) * 100:.1f} cm out of the palm instead of into it",
         )
 
 
@@ -240,6 +276,10 @@ class HandModelNotFoundError(HandError, FileNotFoundError):
 
 class ModelDownloadError(HandError, OSError):
     """Downloading the hand model failed (network error or checksum mismatch)."""
+
+
+class HandModelFormatError(HandError, ValueError):
+    """The hand model file is not a MediaPipe ``.task`` bundle (a zip archive holding the landmarker models)."""
 
 
 class ResultTakenError(HandError, RuntimeError):
@@ -331,6 +371,10 @@ class CheckpointError(AgentError):
 
 class CheckpointMismatchError(CheckpointError):
     """A checkpoint does not match what was expected: agent kind, config fields or tensor shapes."""
+
+
+class CheckpointCorruptError(CheckpointError):
+    """A checkpoint's files disagree (config and weights of different saves) or its weights are not finite."""
 
 
 class DistributedTrainingError(AgentError, RuntimeError):

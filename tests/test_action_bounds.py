@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
+
 import numpy as np
 import pytest
 from _small_agents import D, small_data
@@ -112,6 +115,9 @@ def test_a_checkpoint_with_half_a_box_is_refused(boxed, tmp_path):
     tensors = load_file(str(path / "model.safetensors"))
     del tensors["bounds.action.high"]
     save_file(tensors, str(path / "model.safetensors"))
+    meta = json.loads((path / "config.json").read_text())  # a consistent checkpoint, but for the box
+    meta["weights_sha256"] = hashlib.sha256((path / "model.safetensors").read_bytes()).hexdigest()
+    (path / "config.json").write_text(json.dumps(meta))
     with pytest.raises(CheckpointMismatchError, match=r"bounds\.action"):
         load_agent(path)
 

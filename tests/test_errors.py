@@ -30,7 +30,14 @@ LAYERS: dict[type[E.DexshareError], str] = {
     E.TeleopError: "dexshare.teleop",
 }
 SUBLAYERS: dict[type[E.DexshareError], str] = {E.AgentError: "dexshare.agents", E.BlendError: "dexshare.blend"}
-GENERIC = (E.DexshareError, E.UnknownNameError, E.DuplicateNameError, E.UnknownChoiceError, E.MissingDependencyError)
+GENERIC = (
+    E.DexshareError,
+    E.UnknownNameError,
+    E.DuplicateNameError,
+    E.UnknownChoiceError,
+    E.MissingDependencyError,
+    E.OutputNotWritableError,
+)
 # Registry misses: each is an UnknownNameError (a LookupError) and a class of its layer.
 REGISTRY_MISSES = {
     E.UnknownRobotError: E.RobotError,

@@ -4,10 +4,8 @@ Every agent maps a state (S,) or (B, S) to an action (D,) or (B, D); states and 
 [-1, 1] with :class:`~dexshare.agents.normalizer.MinMaxNormalizer` fitted on the data of the first ``fit``
 and kept (saved with the weights) afterwards, because the weights depend on it.
 
-An agent may also be given the action box of its task (``fit(..., action_bounds=(low, high))``, per action
-dimension, e.g. :func:`~dexshare.sim.bounds.action_bounds`). It is kept and saved like the normalisers; every
-action the agent returns then lies within it, and the diffusion sampler clips its x0 estimate to it instead of
-to the demonstrations' range.
+An agent may be given its task's action box (``fit(..., action_bounds=(low, high))``), kept and saved like the
+normalisers: every action it returns lies within it (the diffusion sampler clips x0 to it, not to the data range).
 
 Training draws the *global* batch (indices and any noise) from one seeded torch generator, identically on
 every process. Launched with ``torchrun`` (``WORLD_SIZE > 1``), :meth:`Agent.fit` joins the process group
@@ -19,6 +17,7 @@ dataset (the demonstrations are small); only the batch is split.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import time
 from abc import ABC, abstractmethod
@@ -28,14 +27,18 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
-from dexshare.agents._arrays import (
-    RngLike,
-    as_generator,
-    as_states,
-    check_action_bounds,
-    out_of_bounds_fraction,
-    training_arrays,
+from dexshare.agents._arrays import RngLike, as_generator, as_states, training_arrays
+from dexshare.agents._bounds import box_tensors, check_action_bounds, clip_to_box, out_of_bounds_fraction, read_box
+from dexshare.agents._checkpoint import (
+    CONFIG_FILE,
+    WEIGHTS_FILE,
+    check_checkpoint_target,
+    check_finite_tensors,
+    check_weights_hash,
+    read_checkpoint_files,
+    write_checkpoint_folder,
 )
+from dexshare.agents._distributed import distributed_context
 from dexshare.agents.normalizer import MinMaxNormalizer
 from dexshare.config import from_mapping, to_dict
 from dexshare.errors import (
@@ -55,11 +58,7 @@ if TYPE_CHECKING:
     import torch
 
 FORMAT = "dexshare.agent"
-FORMAT_VERSION = 1
-CONFIG_FILE = "config.json"
-WEIGHTS_FILE = "model.safetensors"
-BOUNDS_LOW = "bounds.action.low"
-BOUNDS_HIGH = "bounds.action.high"
+FORMAT_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -76,14 +75,13 @@ class TrainConfig:
         finetune_steps: optimisation steps of :meth:`Agent.finetune`.
         warmup_steps: linear learning-rate warm-up at the start of every fit / finetune call.
         lr_schedule: ``constant`` (after the warm-up; the EMA smooths the weights) or ``cosine`` (decays to 10 %
-            of lr over the call). On the 2-D test task, 10,000 steps at lr 1e-3 reached a noise-prediction
-            loss of 0.07 with ``constant`` and 0.2 with ``cosine`` (which decays while the fit is still fast).
+            of lr over the call).
         ema_decay: decay of the exponential moving average of the weights used for inference (0 = off);
             the effective decay warms up as min(ema_decay, (1 + t) / (10 + t)) over the steps t trained.
         seed: seeds the weights' initialisation, the batches and the agent's own sampling stream.
         num_threads: torch intra-op threads while training (restored afterwards); 0 = leave torch's setting.
-            The default 1 is fastest for these small networks (on 2 shared cores, 2 threads were ~3x slower
-            per step); scale out with processes (DDP) instead.
+            The default 1 suits these small networks, whose steps are too short to split over threads; scale
+            out with processes (DDP) instead.
 
     """
 
@@ -154,22 +152,6 @@ class TrainResult:
 AGENTS: Registry[type[Agent]] = Registry("agent", UnknownAgentError)
 
 
-def distributed_context() -> tuple[int, int]:
-    """(world_size, rank): joins the torch.distributed process group when launched by ``torchrun``."""
-    import os
-
-    world = int(os.environ.get("WORLD_SIZE", "1"))
-    if world <= 1:
-        return 1, 0
-    import torch.distributed as dist
-
-    if not dist.is_initialized():
-        import torch
-
-        dist.init_process_group(backend="nccl" if torch.cuda.is_available() else "gloo")
-    return dist.get_world_size(), dist.get_rank()
-
-
 class Agent(ABC):
     """A policy p(a | s) trained on demonstrations; the plug point for assistive agents and baselines.
 
@@ -193,8 +175,7 @@ class Agent(ABC):
         self.action_dim: int | None = None
         self.state_norm: MinMaxNormalizer | None = None
         self.action_norm: MinMaxNormalizer | None = None
-        #: (low (D,), high (D,)) the task's action box given to :meth:`fit`, or None (no box: unclipped output)
-        self.action_bounds: tuple[np.ndarray, np.ndarray] | None = None
+        self.action_bounds: tuple[np.ndarray, np.ndarray] | None = None  # (low, high) (D,) given to fit, or None
         self.rounds = 0
         self.steps_trained = 0
         self.version = 0  # bumped whenever the weights change (caches such as the numpy path key on it)
@@ -268,13 +249,8 @@ class Agent(ABC):
                 History and chunk windows never cross an episode boundary.
             steps: overrides ``config.steps``.
             seed: overrides ``config.seed`` for the initialisation and the batches.
-            action_bounds: (low (D,), high (D,)) the task's action box in action units, low <= high, or None.
-                Kept with the weights: every action the agent returns lies within it (see the module docstring).
-                ``TrainResult.info["actions_out_of_bounds"]`` is the fraction of training actions outside it.
-
-        Raises:
-            ShapeMismatchError: ``action_bounds`` is not two (D,) arrays (checked before any training).
-            InvalidFieldError: ``action_bounds`` holds a non-finite value or a low above its high.
+            action_bounds: (low (D,), high (D,)) the task's action box, or None; checked first (``ShapeMismatchError``,
+                ``InvalidFieldError``). ``TrainResult.info["actions_out_of_bounds"]``: training actions outside it.
 
         """
         import torch
@@ -284,9 +260,7 @@ class Agent(ABC):
         self.state_dim, self.action_dim = s.shape[1], a.shape[1]
         self.state_norm, self.action_norm = MinMaxNormalizer.fit(s), MinMaxNormalizer.fit(a)
         self.action_bounds = bounds
-        info: dict[str, Any] = {}
-        if bounds is not None:
-            info["actions_out_of_bounds"] = out_of_bounds_fraction(a, bounds)
+        info = {} if bounds is None else {"actions_out_of_bounds": out_of_bounds_fraction(a, bounds)}
         seed = self.config.seed if seed is None else seed
         torch.manual_seed(seed)
         self._net = self._build_net()
@@ -447,10 +421,7 @@ class Agent(ABC):
 
     def clip_to_bounds(self, actions: np.ndarray) -> np.ndarray:
         """``actions`` (..., D) clipped to :attr:`action_bounds` (float64, exact); unchanged without a box."""
-        if self.action_bounds is None:
-            return actions
-        low, high = self.action_bounds
-        return np.minimum(np.maximum(np.asarray(actions, dtype=np.float64), low), high)
+        return clip_to_box(actions, self.action_bounds)
 
     def reset(self) -> None:
         """Forget any per-episode memory (history-based agents); a no-op for memoryless agents."""
@@ -466,22 +437,34 @@ class Agent(ABC):
             out |= {f"ema.{k}": v.detach().contiguous() for k, v in self._ema.state_dict().items()}
         for prefix, norm in (("norm.state", self.state_norm), ("norm.action", self.action_norm)):
             out |= {k: torch.from_numpy(v) for k, v in norm.tensors(prefix).items()}
-        if self.action_bounds is not None:
-            low, high = self.action_bounds
-            out |= {BOUNDS_LOW: torch.from_numpy(low.copy()), BOUNDS_HIGH: torch.from_numpy(high.copy())}
+        out |= {k: torch.from_numpy(v) for k, v in box_tensors(self.action_bounds).items()}
         return out
 
     def save(self, directory: str | Path) -> Path:
-        """Write ``config.json`` (kind, config, dims) and ``model.safetensors`` (weights, EMA, normalisers, box).
+        """Write ``config.json`` (kind, config, dims, the weights' SHA-256) and ``model.safetensors`` atomically.
 
         No pickle: the checkpoint loads without executing code. The optimiser state is not saved
         (:meth:`finetune` starts a new optimiser each call).
+
+        The checkpoint is built in a temporary folder beside ``directory`` (``.<name>.tmp-*``): the weights,
+        then ``config.json`` recording their SHA-256, each fsynced; the folder is then put in place with one
+        rename (an atomic exchange with the previous checkpoint where Linux offers ``renameat2``; elsewhere
+        the previous folder is renamed aside first) and the previous checkpoint removed. A reader, or a process
+        killed at any point, therefore sees the previous checkpoint, the new one, or (only on that fallback,
+        between its two renames) none, never the config of one save with the weights of another. Temporary
+        folders left by a killed save are removed by the next save of the same checkpoint (one saver per
+        checkpoint at a time).
+
+        Raises:
+            NotFittedError: the agent was never fitted or loaded.
+            CheckpointError, OutputNotWritableError: see :func:`~dexshare.agents._checkpoint.check_checkpoint_target`.
+
         """
-        from safetensors.torch import save_file
+        from safetensors.torch import save as save_bytes
 
         self._require_fitted("save")
-        path = Path(directory)
-        path.mkdir(parents=True, exist_ok=True)
+        path = check_checkpoint_target(directory)
+        data = save_bytes(self._tensors(), metadata={"format": FORMAT, "kind": self.kind})
         meta = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
@@ -491,32 +474,46 @@ class Agent(ABC):
             "action_dim": self.action_dim,
             "rounds": self.rounds,
             "steps_trained": self.steps_trained,
+            "weights_sha256": hashlib.sha256(data).hexdigest(),
         }
-        (path / CONFIG_FILE).write_text(json.dumps(meta, indent=2) + "\n")
-        save_file(self._tensors(), str(path / WEIGHTS_FILE), metadata={"format": FORMAT, "kind": self.kind})
+        write_checkpoint_folder(path, {WEIGHTS_FILE: data, CONFIG_FILE: (json.dumps(meta, indent=2) + "\n").encode()})
         return path
 
     @classmethod
     def load(cls, directory: str | Path, *, expected_config: TrainConfig | None = None) -> Agent:
         """Load a checkpoint written by :meth:`save`; ``Agent.load`` dispatches on the stored kind.
 
+        Both files are read from the same folder (opened once, so a concurrent save cannot swap it between the
+        two reads); the weights must have the SHA-256 that ``config.json`` records (checkpoints of format
+        version 1 record none and are loaded without that check) and finite values only.
+
         Raises:
-            CheckpointError: the folder or a file is missing or unreadable.
+            CheckpointError: the folder or a file is missing or unreadable, or ``directory`` is a file.
+            CheckpointCorruptError: the weights are not those ``config.json`` was saved with (files of two
+                different saves), or hold NaN or infinite values.
             CheckpointMismatchError: the stored kind is not ``cls``'s, the stored config does not parse, differs
                 from ``expected_config``, or the tensors do not match the shapes the config implies.
 
         """
-        from safetensors.torch import load_file
+        from safetensors.torch import load as load_bytes
 
         path = Path(directory)
+        config_bytes, weights_bytes = read_checkpoint_files(path, CONFIG_FILE, WEIGHTS_FILE)
         try:
-            meta = json.loads((path / CONFIG_FILE).read_text())
-        except FileNotFoundError:
-            raise CheckpointError(f"no {CONFIG_FILE} (is this a dexshare agent checkpoint?)", path=str(path)) from None
-        except json.JSONDecodeError as exc:
+            meta = json.loads(config_bytes)
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise CheckpointError(f"{CONFIG_FILE} is not valid JSON: {exc}", path=str(path)) from None
         if not isinstance(meta, dict) or meta.get("format") != FORMAT:
             raise CheckpointError(f"{CONFIG_FILE} is not a {FORMAT} checkpoint", path=str(path))
+        version = meta.get("format_version")
+        if version not in (1, FORMAT_VERSION):
+            raise CheckpointError(
+                f"{CONFIG_FILE} has format_version {version!r}; valid: 1, {FORMAT_VERSION}", path=str(path)
+            )
+        if weights_bytes is None:
+            raise CheckpointError(f"no {WEIGHTS_FILE}", path=str(path))
+        if version != 1:
+            check_weights_hash(meta.get("weights_sha256"), weights_bytes, path, CONFIG_FILE, WEIGHTS_FILE)
         import dexshare.agents  # noqa: F401  (registers every agent kind)
 
         kind = meta.get("kind")
@@ -545,11 +542,10 @@ class Agent(ABC):
                 raise CheckpointMismatchError(f"{key} = {v!r} in {CONFIG_FILE}; expected an integer >= 1")
         agent.state_dim, agent.action_dim = meta["state_dim"], meta["action_dim"]
         try:
-            tensors = load_file(str(path / WEIGHTS_FILE))
-        except FileNotFoundError:
-            raise CheckpointError(f"no {WEIGHTS_FILE}", path=str(path)) from None
+            tensors = load_bytes(weights_bytes)
         except Exception as exc:  # safetensors raises its own error types on a corrupt file
             raise CheckpointError(f"{WEIGHTS_FILE} is unreadable: {exc}", path=str(path)) from None
+        check_finite_tensors(tensors, path, WEIGHTS_FILE)
         net = agent._build_net()
         expected = {f"net.{k}": tuple(v.shape) for k, v in net.state_dict().items()}
         if config.ema_decay > 0:
@@ -576,15 +572,7 @@ class Agent(ABC):
         np_t = {k: v.numpy() for k, v in tensors.items() if k.startswith("norm.")}
         agent.state_norm = MinMaxNormalizer.from_tensors(np_t, "norm.state", agent.state_dim)
         agent.action_norm = MinMaxNormalizer.from_tensors(np_t, "norm.action", agent.action_dim)
-        has_low, has_high = BOUNDS_LOW in tensors, BOUNDS_HIGH in tensors
-        if has_low != has_high:
-            raise CheckpointMismatchError(f"only one of {BOUNDS_LOW} / {BOUNDS_HIGH} is stored", path=str(path))
-        if has_low:
-            low, high = tensors[BOUNDS_LOW].double().numpy(), tensors[BOUNDS_HIGH].double().numpy()
-            try:
-                agent.action_bounds = check_action_bounds((low, high), agent.action_dim)
-            except (ShapeMismatchError, InvalidFieldError) as exc:
-                raise CheckpointMismatchError(f"stored action box is invalid: {exc}", path=str(path)) from None
+        agent.action_bounds = read_box({k: v.double().numpy() for k, v in tensors.items()}, agent.action_dim, path)
         agent.rounds = int(meta.get("rounds", 0))
         agent.steps_trained = int(meta.get("steps_trained", 0))
         agent.version += 1
@@ -592,5 +580,12 @@ class Agent(ABC):
 
 
 def load_agent(directory: str | Path) -> Agent:
-    """Load any agent checkpoint (dispatches on the kind stored in ``config.json``)."""
+    """Load any agent checkpoint (dispatches on the kind stored in ``config.json``); see :meth:`Agent.load`.
+
+    Raises:
+        CheckpointError: ``directory`` is missing, a file, or not a readable checkpoint folder.
+        CheckpointCorruptError: config and weights of different saves, or non-finite weights.
+        CheckpointMismatchError: the config and the tensors disagree.
+
+    """
     return Agent.load(directory)

@@ -163,13 +163,21 @@ def collect(
 def train(
     dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, task_name: str | None, as_json: bool
 ) -> None:
-    """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint."""
+    """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint.
+
+    --steps, --out (writable, not a file, no foreign files) and --task are checked before any data is read.
+    """
     from dexshare.agents import AGENTS, load_agent
+    from dexshare.agents.base import check_checkpoint_target
     from dexshare.datasets.reader import DexshareDataset
+    from dexshare.errors import InvalidFieldError
     from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.collect import valid_training_data
     from dexshare.sim import make
 
+    if steps < 0:
+        raise InvalidFieldError("steps", steps, "an integer >= 0 (0: the agent's default)")
+    check_checkpoint_target(out)  # before any training: a read-only or occupied --out fails now
     box = None if task_name is None else agent_action_bounds(make(task_name))
     single_core()
     ds = DexshareDataset(dataset)

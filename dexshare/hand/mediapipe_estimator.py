@@ -43,9 +43,8 @@ import math
 import os
 import threading
 import time
-from collections.abc import Generator, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -54,13 +53,11 @@ from dexshare.errors import InvalidFieldError, ResultTakenError, UnknownChoiceEr
 from dexshare.extras import require
 from dexshare.hand._threads import Prefetch
 from dexshare.hand.estimator import HandEstimator, HandFrame
-from dexshare.hand.keypoints import HandKeypoints
+from dexshare.hand.keypoints import HandKeypoints, palm_curl
+from dexshare.hand.sources import _with_image, classify_source, read_camera, read_images, read_video
 
-IMAGE_SUFFIXES = (".bmp", ".jpeg", ".jpg", ".png", ".tif", ".tiff", ".webp")
 MODES = ("video", "image")
 SIDE_FILTERS = ("any", "left", "right")
-_TIPS = np.array([8, 12, 16, 20])
-_MCPS = np.array([5, 9, 13, 17])
 
 
 @dataclass(frozen=True)
@@ -119,135 +116,12 @@ class MediaPipeConfig:
 
 
 # ---------------------------------------------------------------------------------------------- sources
-def classify_source(source: str | os.PathLike[str] | int) -> tuple[str, Any]:
-    """``("camera", index)``, ``("video", Path)`` or ``("images", Path)``; raise :class:`VideoSourceError`."""
-    if isinstance(source, bool):
-        raise VideoSourceError(repr(source), "not a source; valid: a video file, a camera index, a folder of images")
-    if isinstance(source, int):
-        return "camera", source
-    text = os.fspath(source)
-    if isinstance(text, str) and text.isdigit() and not Path(text).exists():
-        return "camera", int(text)
-    path = Path(text).expanduser()
-    if path.is_dir():
-        return "images", path
-    if path.is_file():
-        return "video", path
-    raise VideoSourceError(
-        str(source),
-        "no such file or folder; valid sources: a video file, a camera index (0, 1, ...), a folder of images",
-    )
-
-
-def read_video(
-    path: str | os.PathLike[str], default_fps: float = 30.0
-) -> Generator[tuple[int, float, np.ndarray], None, None]:
-    """Decode a video file: ``(index, timestamp [s], rgb (H, W, 3) uint8)`` per frame.
-
-    Raises:
-        VideoSourceError: the file cannot be opened or decoded (frame 0), or the stream ends before the frame
-            count of its header (truncated: the message names the first missing frame).
-
-    """
-    cv2 = require("cv2", extra="vision")
-
-    name = os.fspath(path)
-    cap = cv2.VideoCapture(name)
-    try:
-        if not cap.isOpened():
-            raise VideoSourceError(
-                name, "cannot be opened or decoded as a video (missing, truncated or not a video)", frame=0
-            )
-        fps = float(cap.get(cv2.CAP_PROP_FPS))
-        if not (math.isfinite(fps) and fps > 0):
-            fps = default_fps
-        expected = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
-        i = 0
-        while True:
-            ok, bgr = cap.read()
-            if not ok or bgr is None:
-                break
-            yield i, i / fps, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-            i += 1
-        if i == 0:
-            raise VideoSourceError(name, "no frame could be decoded (unreadable or empty video)", frame=0)
-        if expected > 0 and i < expected - 1:
-            raise VideoSourceError(
-                name, f"the stream ended after {i} of the {expected} frames its header announces (truncated)", frame=i
-            )
-    finally:
-        cap.release()
-
-
-def read_camera(index: int) -> Iterator[tuple[int, float, np.ndarray]]:
-    """Frames of camera ``index``: ``(index, monotonic time since the first frame [s], rgb)``.
-
-    Raises:
-        VideoSourceError: the camera does not open, or delivers no frame.
-
-    """
-    cv2 = require("cv2", extra="vision")
-
-    cap = cv2.VideoCapture(int(index))
-    try:
-        if not cap.isOpened():
-            raise VideoSourceError(f"camera {index}", "cannot be opened (no such camera, or it is in use)", frame=0)
-        t0 = None
-        i = 0
-        while True:
-            ok, bgr = cap.read()
-            now = time.monotonic()
-            if not ok or bgr is None:
-                if i == 0:
-                    raise VideoSourceError(f"camera {index}", "opened but delivered no frame", frame=0)
-                raise VideoSourceError(f"camera {index}", "stopped delivering frames", frame=i)
-            t0 = now if t0 is None else t0
-            yield i, now - t0, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-            i += 1
-    finally:
-        cap.release()
-
-
-def read_images(folder: str | os.PathLike[str], fps: float = 30.0) -> Iterator[tuple[int, float, np.ndarray]]:
-    """The images of a folder in name order: ``(index, index / fps [s], rgb)``.
-
-    Raises:
-        VideoSourceError: the folder holds no image (the message lists the suffixes), or an image is unreadable.
-
-    """
-    cv2 = require("cv2", extra="vision")
-
-    root = Path(folder)
-    files = sorted(p for p in root.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
-    if not files:
-        raise VideoSourceError(str(root), f"no image files; valid suffixes: {', '.join(IMAGE_SUFFIXES)}", frame=0)
-    for i, f in enumerate(files):
-        bgr = cv2.imread(str(f), cv2.IMREAD_COLOR)
-        if bgr is None:
-            raise VideoSourceError(str(f), "cannot be read as an image", frame=i)
-        yield i, i / fps, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-
-
-def _with_image(it: Iterator[tuple[int, float, np.ndarray]]) -> Iterator[tuple[int, float, np.ndarray, Any]]:
-    """Add MediaPipe's ``mp.Image`` to every frame (built in the reader thread: it copies the pixels)."""
-    mp = require("mediapipe", extra="vision")
-
-    for index, t, rgb in it:
-        yield index, t, rgb, mp.Image(image_format=mp.ImageFormat.SRGB, data=np.ascontiguousarray(rgb))
-
-
-# ---------------------------------------------------------------------------------------------- geometry
 def geometric_side(world: np.ndarray) -> str:
-    """The side whose canonical fit makes the fingers curl into the palm (see the module docstring).
+    """The side whose canonical fit makes the fingers curl into the palm (:func:`~dexshare.hand.keypoints.palm_curl`).
 
-    Fitted as a right hand (``x ∝ (index MCP - wrist) x (middle MCP - wrist)``), a right hand's fingertips lie
-    on +x (the palm side) of their MCPs; a left hand's on -x.
+    Fitted as a right hand, a right hand's fingertips lie on +x (the palm side) of their MCPs; a left hand's on -x.
     """
-    from dexshare.hand.keypoints import fit_wrist_frame
-
-    T, _ = fit_wrist_frame(world, "right")
-    curl = float(np.mean((world[_TIPS] - world[_MCPS]) @ T[:3, 0]))
-    return "right" if curl >= 0 else "left"
+    return "right" if palm_curl(world, "right") >= 0 else "left"
 
 
 def camera_translation(world: np.ndarray, uv: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, float]:
@@ -283,6 +157,7 @@ class MediaPipeHandEstimator(HandEstimator):
     Raises:
         VideoSourceError: the source does not exist or is not a valid kind.
         HandModelNotFoundError: no model bundle (the message names every place looked at).
+        HandModelFormatError: the model file is not a MediaPipe ``.task`` bundle.
 
     """
 
@@ -297,7 +172,7 @@ class MediaPipeHandEstimator(HandEstimator):
         from dataclasses import fields, replace
 
         from dexshare.errors import UnknownFieldError
-        from dexshare.hand.model_bundle import find_hand_model
+        from dexshare.hand.model_bundle import find_hand_model, not_a_bundle
 
         require("mediapipe", extra="vision")
         names = [f.name for f in fields(MediaPipeConfig)]
@@ -328,7 +203,10 @@ class MediaPipeHandEstimator(HandEstimator):
             min_hand_presence_confidence=c.min_presence_confidence,
             min_tracking_confidence=c.min_tracking_confidence,
         )
-        self._landmarker: Any = vision.HandLandmarker.create_from_options(opts)
+        try:
+            self._landmarker: Any = vision.HandLandmarker.create_from_options(opts)
+        except (RuntimeError, ValueError) as exc:  # a zip whose models MediaPipe cannot load
+            raise not_a_bundle(self.model_path, f"MediaPipe cannot load it ({exc})") from None
         #: MediaPipe's C detection call made from the calling thread (see :class:`DirectDetect`), or ``None``
         #: where this mediapipe build lacks the internals it needs (then the public ``detect*`` methods are used).
         self.direct = DirectDetect.attach(self._landmarker, video=mode == "video")
@@ -509,9 +387,9 @@ class DirectDetect:
     mediapipe 1.2.3 sends every C call of a task (``detect_for_video``, then ``CloseResult``) to a one-worker
     ``ThreadPoolExecutor`` and waits for its future. Each call is then two thread hand-offs, and every hand-off
     must take the GIL. When another thread runs Python (the pipeline's decode glue, keypoint conversion and
-    retargeting), each wait can last up to the interpreter's switch interval (5 ms). So one detection that takes
-    10 ms alone took 36 ms beside one busy Python thread. Through this class, with the same C function, arguments
-    and result conversion, it took 14.6 ms (one GIL re-acquisition is left, after the C call returns).
+    retargeting), each wait can last up to the interpreter's switch interval (5 ms), several times the detection
+    itself. This class makes the same C call, with the same arguments and result conversion, from the calling
+    thread (one GIL re-acquisition is left, after the C call returns); ``dexshare bench video`` compares both.
 
     Same results bit for bit: ``tests/test_hand_mediapipe.py`` checks it against the public ``detect_for_video``. Uses
     three private names of mediapipe 1.2.3 (pinned in ``pyproject.toml``): ``HandLandmarker._lib._lib`` (the

@@ -10,6 +10,7 @@ for diagnostics: the built-in experts decide from ``obs`` alone).
 from __future__ import annotations
 
 import abc
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -149,6 +150,24 @@ class Task(abc.ABC):
 
     spec: TaskSpec
     config: TaskConfig
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Wrap each subclass's ``reset``: a seed other than ``None`` or an integer >= 0 raises ``InvalidSeedError``."""
+        super().__init_subclass__(**kwargs)
+        reset = cls.__dict__.get("reset")
+        if reset is None or getattr(reset, "__isabstractmethod__", False):
+            return
+
+        @functools.wraps(reset)
+        def checked_reset(self: Task, seed: int | None = None, *args: Any, **kw: Any) -> Any:
+            if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+                from dexshare.errors import InvalidSeedError
+
+                name = getattr(getattr(self, "spec", None), "name", "?")
+                raise InvalidSeedError(f"task {name!r}: reset seed {seed!r} is invalid; valid: None or an integer >= 0")
+            return reset(self, seed, *args, **kw)
+
+        cls.reset = checked_reset  # type: ignore[method-assign]
 
     @property
     def name(self) -> str:

@@ -69,7 +69,7 @@ class HandCorrespondence:
             ``h_base`` the ``human_hand`` model's finger bases at its neutral pose (maps human positions to robot
             positions).
         human_neutral: (21, 3) [m] the ``human_hand`` model's keypoints at its neutral pose (canonical wrist frame;
-            read-only, copy before changing).
+            mirrored to a left hand for a left robot; read-only, copy before changing).
 
     """
 
