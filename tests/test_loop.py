@@ -227,3 +227,27 @@ def test_agent_width_reaches_the_loop_agent(tmp_path):
     res = JointLearning(cfg, tmp_path / "run", progress=False).run()
     agent = load_agent(res.checkpoint)
     assert agent.config.hidden == 48 and agent.config.obs_horizon == 2
+
+
+def test_joint_learning_with_the_confidence_blender(tmp_path):
+    from dexshare.blend import ConfidenceBlender
+
+    cfg = JointLearningConfig(
+        task=TASK,
+        operator="noisy_expert",
+        skill="expert",
+        rounds=2,
+        episodes=2,
+        gamma="confidence",
+        train_steps=60,
+        finetune_steps=20,
+        eval_gammas=(0.0,),
+        eval_episodes=1,
+    )
+    jl = JointLearning(cfg, tmp_path / "run", progress=False)
+    res = jl.run()
+    assert isinstance(jl._blender("confidence")[0], ConfidenceBlender)
+    assert res.rounds[1].assisted and res.rounds[1].gamma == "confidence"
+    assert 0.0 <= res.rounds[1].collection.gamma_mean <= 1.0
+    assert set(res.rounds[1].eval) == {0.0, "confidence"}
+    assert jl.agent is not None and jl.agent.action_bounds is not None  # the loop fits with the task's box

@@ -25,10 +25,10 @@ def parse_gamma(value: str, *, allow_zero: bool = True) -> float | str:
     try:
         g = float(value)
     except ValueError:
-        raise InvalidGammaError(value, expected="a number in [0, 1] or 'auto'") from None
+        raise InvalidGammaError(value, expected="a number in [0, 1], 'auto' or 'confidence'") from None
     lo_ok = g >= 0.0 if allow_zero else g > 0.0
     if not (lo_ok and g <= 1.0):
-        raise InvalidGammaError(value, expected=("[0, 1]" if allow_zero else "(0, 1]") + " or 'auto'")
+        raise InvalidGammaError(value, expected=("[0, 1]" if allow_zero else "(0, 1]") + ", 'auto' or 'confidence'")
     return g
 
 
@@ -44,7 +44,9 @@ def loop_options(command: Any) -> Any:
     options = (
         click.option("--rounds", default=3, show_default=True, help="Rounds, round 0 (gamma 0) included."),
         click.option("--episodes", default=10, show_default=True, help="Attempts per round."),
-        click.option("--gamma", default="0.5", show_default=True, help="Assisted gamma in (0, 1] or 'auto'."),
+        click.option(
+            "--gamma", default="0.5", show_default=True, help="Assisted gamma in (0, 1], 'auto' or 'confidence'."
+        ),
         click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per evaluated gamma."),
         click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000)."),
         click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: the agent's 2000)."),
@@ -69,7 +71,9 @@ def _default_out(kind: str) -> Path:
 @click.option("--task", default="gripper_drawer", show_default=True, help="Simulated task (dexshare tasks).")
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="noisy_expert", show_default=True)
 @click.option("--skill", default=None, help="Operator skill level (expert, novice).")
-@click.option("--gamma", default="0", show_default=True, help="Agent's share: a number in [0, 1] or 'auto'.")
+@click.option(
+    "--gamma", default="0", show_default=True, help="Agent's share: a number in [0, 1], 'auto' or 'confidence'."
+)
 @click.option("--agent", "agent_dir", type=click.Path(file_okay=False), default=None, help="Agent checkpoint.")
 @click.option("--episodes", default=10, show_default=True, help="Attempts.")
 @click.option("--round", "rnd", default=0, show_default=True, help="Round number stored with the episodes.")
@@ -95,11 +99,11 @@ def collect(
     (a DiffusionAgent: diffusion blending; another agent: linear blending) shares control at gamma.
     """
     from dexshare.agents import DiffusionAgent, load_agent
-    from dexshare.blend import DiffusionBlender, IdentityBlender, LinearBlender
+    from dexshare.blend import IdentityBlender, LinearBlender
     from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.writer import DatasetWriter
     from dexshare.errors import InvalidFieldError
-    from dexshare.learn.collect import collect_episodes, make_ratio
+    from dexshare.learn.collect import collect_episodes, make_assist, make_ratio
     from dexshare.learn.metrics import summarize
     from dexshare.operators.registry import build_operator
     from dexshare.sim import make
@@ -116,7 +120,9 @@ def collect(
     if agent is None or g == 0.0:
         blender = IdentityBlender(t.action_size)
     elif isinstance(agent, DiffusionAgent):
-        blender = DiffusionBlender(agent)
+        blender = make_assist(g, agent)[0]
+    elif g == "confidence":
+        raise InvalidFieldError("--agent", agent_dir, "a DiffusionAgent checkpoint for --gamma confidence")
     else:
         blender = LinearBlender(agent)
     ratio = make_ratio(g, agent if isinstance(agent, DiffusionAgent) else None)
