@@ -62,9 +62,12 @@ def test_assistance_lifts_a_struggling_operator_and_costs_a_good_one_nothing(set
     identity = _success(task, struggling, IdentityBlender(task.action_size))
     gain, identity_gain = float(np.mean(assisted - alone)), float(np.mean(identity - alone))
     msg = f"noisy pilot: alone {alone.mean():.2f}, assisted {assisted.mean():.2f}, identity {identity.mean():.2f}"
+    print(msg)
     assert gain >= 0.2, msg
     assert identity_gain < 0.2, msg
     good_alone = _success(task, good, IdentityBlender(task.action_size))
     good_assisted = _success(task, good, ConfidenceBlender(agent))
     loss = float(np.mean(good_alone - good_assisted))
-    assert loss <= 0.05, f"expert: alone {good_alone.mean():.2f}, assisted {good_assisted.mean():.2f}"
+    good_msg = f"expert: alone {good_alone.mean():.2f}, assisted {good_assisted.mean():.2f}"
+    print(good_msg)
+    assert loss <= 0.05, good_msg
