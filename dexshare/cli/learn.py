@@ -17,18 +17,18 @@ OPERATOR_CHOICES = TASK_OPERATORS
 
 
 def parse_gamma(value: str, *, allow_zero: bool = True) -> float | str:
-    """A γ option: a number in [0, 1] (or (0, 1] without ``allow_zero``), or ``auto``."""
+    """A γ option: a number in [0, 1] (or (0, 1] without ``allow_zero``), ``auto`` or ``confidence``."""
     from dexshare.errors import InvalidGammaError
 
-    if value == "auto":
-        return "auto"
+    if value in ("auto", "confidence"):
+        return value
     try:
         g = float(value)
     except ValueError:
-        raise InvalidGammaError(value, expected="a number in [0, 1] or 'auto'") from None
+        raise InvalidGammaError(value, expected="a number in [0, 1], 'auto' or 'confidence'") from None
     lo_ok = g >= 0.0 if allow_zero else g > 0.0
     if not (lo_ok and g <= 1.0):
-        raise InvalidGammaError(value, expected=("[0, 1]" if allow_zero else "(0, 1]") + " or 'auto'")
+        raise InvalidGammaError(value, expected=("[0, 1]" if allow_zero else "(0, 1]") + ", 'auto' or 'confidence'")
     return g
 
 
@@ -44,7 +44,9 @@ def loop_options(command: Any) -> Any:
     options = (
         click.option("--rounds", default=3, show_default=True, help="Rounds, round 0 (gamma 0) included."),
         click.option("--episodes", default=10, show_default=True, help="Attempts per round."),
-        click.option("--gamma", default="0.5", show_default=True, help="Assisted gamma in (0, 1] or 'auto'."),
+        click.option(
+            "--gamma", default="0.5", show_default=True, help="Assisted gamma in (0, 1], 'auto' or 'confidence'."
+        ),
         click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per evaluated gamma."),
         click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000)."),
         click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: the agent's 2000)."),
@@ -69,7 +71,9 @@ def _default_out(kind: str) -> Path:
 @click.option("--task", default="gripper_drawer", show_default=True, help="Simulated task (dexshare tasks).")
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="noisy_expert", show_default=True)
 @click.option("--skill", default=None, help="Operator skill level (expert, novice).")
-@click.option("--gamma", default="0", show_default=True, help="Agent's share: a number in [0, 1] or 'auto'.")
+@click.option(
+    "--gamma", default="0", show_default=True, help="Agent's share: a number in [0, 1], 'auto' or 'confidence'."
+)
 @click.option("--agent", "agent_dir", type=click.Path(file_okay=False), default=None, help="Agent checkpoint.")
 @click.option("--episodes", default=10, show_default=True, help="Attempts.")
 @click.option("--round", "rnd", default=0, show_default=True, help="Round number stored with the episodes.")
@@ -97,11 +101,11 @@ def collect(
     first episode.
     """
     from dexshare.agents import DiffusionAgent, load_agent
-    from dexshare.blend import DiffusionBlender, IdentityBlender, LinearBlender
+    from dexshare.blend import IdentityBlender, LinearBlender
     from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.writer import DatasetWriter, check_writable
     from dexshare.errors import InvalidFieldError
-    from dexshare.learn.collect import collect_episodes, make_ratio
+    from dexshare.learn.collect import collect_episodes, make_assist, make_ratio
     from dexshare.learn.metrics import summarize
     from dexshare.operators.registry import build_operator
     from dexshare.sim import make
@@ -123,7 +127,9 @@ def collect(
     if agent is None or g == 0.0:
         blender = IdentityBlender(t.action_size)
     elif isinstance(agent, DiffusionAgent):
-        blender = DiffusionBlender(agent)
+        blender = make_assist(g, agent)[0]
+    elif g == "confidence":
+        raise InvalidFieldError("--agent", agent_dir, "a DiffusionAgent checkpoint for --gamma confidence")
     else:
         blender = LinearBlender(agent)
     ratio = make_ratio(g, agent if isinstance(agent, DiffusionAgent) else None)
@@ -159,22 +165,33 @@ def collect(
 )
 @click.option("--steps", default=0, show_default=True, help="Optimisation steps (0: the agent's default).")
 @click.option("--seed", default=0, show_default=True)
+@click.option(
+    "--task",
+    "task_name",
+    default=None,
+    help="The dataset's task: a fit keeps its action box (dexshare.learn.bounds). Default: no box.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @dexshare_errors
-def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, as_json: bool) -> None:
+def train(
+    dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, task_name: str | None, as_json: bool
+) -> None:
     """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint.
 
-    --steps and --out (writable, not a file, no foreign files) are checked before any data is read.
+    --steps, --out (writable, not a file, no foreign files) and --task are checked before any data is read.
     """
     from dexshare.agents import AGENTS, load_agent
     from dexshare.agents.base import check_checkpoint_target
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.errors import InvalidFieldError
+    from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.collect import valid_training_data
+    from dexshare.sim import make
 
     if steps < 0:
         raise InvalidFieldError("steps", steps, "an integer >= 0 (0: the agent's default)")
     check_checkpoint_target(out)  # before any training: a read-only or occupied --out fails now
+    box = None if task_name is None else agent_action_bounds(make(task_name))
     single_core()
     ds = DexshareDataset(dataset)
     s, a, ends, valid = valid_training_data(ds)
@@ -185,7 +202,7 @@ def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed:
     else:
         cls = AGENTS.get(kind)
         agent = cls(cls.config_cls(seed=seed))
-        res = agent.fit(s, a, ends, steps=steps or None)
+        res = agent.fit(s, a, ends, steps=steps or None, action_bounds=box)
         mode = "fit"
     agent.save(out)
     result = {
@@ -408,6 +425,7 @@ def bench_loop(
     from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
+    from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.collect import valid_training_data
     from dexshare.operators.registry import build_operator
     from dexshare.sim import make
@@ -468,7 +486,7 @@ def bench_loop(
         rows = [timed(f"{tmp}/human", "human", IdentityBlender(task.action_size), 0.0)]
         s, a, ends, _ = valid_training_data(DexshareDataset(f"{tmp}/human"))
         agent = DiffusionAgent(DiffusionConfig())
-        agent.fit(s, a, ends, steps=train_steps)
+        agent.fit(s, a, ends, steps=train_steps, action_bounds=agent_action_bounds(task))
         rows.append(timed(f"{tmp}/shared", "shared", DiffusionBlender(agent), float(gamma)))
     result = {"task": task_name, "operator": f"{operator}:{skill}", "episodes": episodes, "results": rows}
     if as_json:
