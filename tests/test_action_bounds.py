@@ -139,13 +139,12 @@ def test_bad_bounds_are_refused_before_training(bounds, error):
     assert not agent.fitted
 
 
-def test_agent_action_bounds_accept_every_task_action():
-    from dexshare.learn.bounds import agent_action_bounds
+def test_action_box_accept_every_task_action():
     from dexshare.sim import make
-    from dexshare.sim.bounds import action_bounds
+    from dexshare.sim.bounds import action_bounds, action_box
 
     task = make("gripper_pick_place")
-    low, high = agent_action_bounds(task)
+    low, high = action_box(task)
     r_low, r_high = action_bounds(task)
     assert np.all(low <= r_low) and np.all(high >= r_high)
     yaw = np.zeros(task.action_size)

@@ -28,15 +28,15 @@ SEEDS = [EVAL_SEED_OFFSET + i for i in range(EPISODES)]
 @pytest.fixture(scope="module")
 def setup():
     from dexshare.agents import DiffusionAgent, DiffusionConfig
-    from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.loop import AGENT_OBS_HORIZON
     from dexshare.learn.quick_agent import expert_demos
     from dexshare.sim import make
+    from dexshare.sim.bounds import action_box
 
     task = make(TASK)
     s, a, ends, _ = expert_demos(task, DEMOS, 0)
     agent = DiffusionAgent(DiffusionConfig(obs_horizon=AGENT_OBS_HORIZON, steps=FIT_STEPS, seed=0))
-    agent.fit(s, a, ends, action_bounds=agent_action_bounds(task))
+    agent.fit(s, a, ends, action_bounds=action_box(task))
     return task, agent
 
 

@@ -73,10 +73,10 @@ def bench_autonomy(
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
     from dexshare.errors import InvalidFieldError
-    from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.collect import collect_episodes, evaluate, valid_training_data
     from dexshare.operators.registry import build_operator
     from dexshare.sim import make
+    from dexshare.sim.bounds import action_box
 
     horizons = _horizons(obs_horizons)
     if hidden < 0:
@@ -99,7 +99,7 @@ def bench_autonomy(
         for T in horizons:
             agent = DiffusionAgent(DiffusionConfig(obs_horizon=T, seed=seed, hidden=hidden or DiffusionConfig.hidden))
             t0 = time.perf_counter()
-            res = agent.fit(s, a, ends, steps=train_steps or None, action_bounds=agent_action_bounds(t))
+            res = agent.fit(s, a, ends, steps=train_steps or None, action_bounds=action_box(t))
             train_s = time.perf_counter() - t0
             held = evaluate(t, op, DiffusionBlender(agent), 1.0, eval_episodes, agent=agent, progress=False)
             own = collect_episodes(

@@ -158,10 +158,10 @@ def bench_influence(
     else:
         box = None
         if task_name is not None:
-            from dexshare.learn.bounds import agent_action_bounds
             from dexshare.sim import make
+            from dexshare.sim.bounds import action_box
 
-            box = agent_action_bounds(make(task_name))
+            box = action_box(make(task_name))
         agent = DiffusionAgent(DiffusionConfig(obs_horizon=AGENT_OBS_HORIZON))
         agent.fit(s, a, ends, steps=train_steps or None, action_bounds=box)
     human = ds.frames(valid, ["action.human"])["action.human"]

@@ -169,7 +169,7 @@ def collect(
     "--task",
     "task_name",
     default=None,
-    help="The dataset's task: a fit keeps its action box (dexshare.learn.bounds). Default: no box.",
+    help="The dataset's task: a fit keeps its action box (dexshare.sim.bounds). Default: no box.",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @dexshare_errors
@@ -184,14 +184,14 @@ def train(
     from dexshare.agents.base import check_checkpoint_target
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.errors import InvalidFieldError
-    from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.collect import valid_training_data
     from dexshare.sim import make
+    from dexshare.sim.bounds import action_box
 
     if steps < 0:
         raise InvalidFieldError("steps", steps, "an integer >= 0 (0: the agent's default)")
     check_checkpoint_target(out)  # before any training: a read-only or occupied --out fails now
-    box = None if task_name is None else agent_action_bounds(make(task_name))
+    box = None if task_name is None else action_box(make(task_name))
     single_core()
     ds = DexshareDataset(dataset)
     s, a, ends, valid = valid_training_data(ds)
@@ -425,10 +425,10 @@ def bench_loop(
     from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
-    from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.collect import valid_training_data
     from dexshare.operators.registry import build_operator
     from dexshare.sim import make
+    from dexshare.sim.bounds import action_box
 
     single_core()
     task = make(task_name)
@@ -486,7 +486,7 @@ def bench_loop(
         rows = [timed(f"{tmp}/human", "human", IdentityBlender(task.action_size), 0.0)]
         s, a, ends, _ = valid_training_data(DexshareDataset(f"{tmp}/human"))
         agent = DiffusionAgent(DiffusionConfig())
-        agent.fit(s, a, ends, steps=train_steps, action_bounds=agent_action_bounds(task))
+        agent.fit(s, a, ends, steps=train_steps, action_bounds=action_box(task))
         rows.append(timed(f"{tmp}/shared", "shared", DiffusionBlender(agent), float(gamma)))
     result = {"task": task_name, "operator": f"{operator}:{skill}", "episodes": episodes, "results": rows}
     if as_json:

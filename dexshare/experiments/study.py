@@ -388,10 +388,10 @@ def run_downstream(
     from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
-    from dexshare.learn.bounds import agent_action_bounds
     from dexshare.learn.collect import make_assist
     from dexshare.operators.expert import ExpertOperator
     from dexshare.sim import make
+    from dexshare.sim.bounds import action_box
 
     say = log or (lambda line: None)
     t0 = time.perf_counter()
@@ -444,7 +444,7 @@ def run_downstream(
     if seeds_m != seeds_h:
         notes.append("10H: the human episodes differ from the first ones of 40H (a non-deterministic operator)")
     s, a, ends, _ = valid_training_data(ds_m)
-    box = agent_action_bounds(task)
+    box = action_box(task)
     assistant = DiffusionAgent(DiffusionConfig(seed=cfg.seed, obs_horizon=cfg.obs_horizon))
     assistant.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=box)
     with writer("10H+30S") as w:

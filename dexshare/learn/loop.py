@@ -266,7 +266,7 @@ class JointLearning:
     def _train(self, rnd: int) -> tuple[dict[str, Any] | None, int, list[str]]:
         from dexshare.agents import DiffusionAgent, DiffusionConfig
         from dexshare.datasets.reader import DexshareDataset
-        from dexshare.learn.bounds import agent_action_bounds
+        from dexshare.sim.bounds import action_box
 
         cfg = self.config
         ds = DexshareDataset(self.dataset_dir)
@@ -281,7 +281,7 @@ class JointLearning:
                 seed=cfg.agent_seed, obs_horizon=cfg.obs_horizon, hidden=cfg.agent_hidden or DiffusionConfig.hidden
             )
             agent = DiffusionAgent(agent_cfg)
-            res = agent.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=agent_action_bounds(self.task))
+            res = agent.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=action_box(self.task))
             self.agent = agent
             summary = _train_summary(res, "fit")
         else:

@@ -83,10 +83,10 @@ def train_quick_agent(
     """Collect ``episodes`` scripted-expert demonstrations of ``task`` and fit a small diffusion agent for ``steps``.
 
     The task is used as given (its control rate is the agent's); it is left reset at the last demonstration.
-    The agent keeps the task's action box (:func:`~dexshare.learn.bounds.agent_action_bounds`).
+    The agent keeps the task's action box (:func:`~dexshare.sim.bounds.action_box`).
     """
     from dexshare.agents import DiffusionAgent, DiffusionConfig
-    from dexshare.learn.bounds import agent_action_bounds
+    from dexshare.sim.bounds import action_box
 
     for name, v in (("episodes", episodes), ("steps", steps)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -95,7 +95,7 @@ def train_quick_agent(
     s, a, ends, wins = expert_demos(task, episodes, seed)
     t1 = time.perf_counter()
     agent = DiffusionAgent(DiffusionConfig(hidden=hidden, steps=steps, warmup_steps=min(50, steps // 4), seed=seed))
-    res: Any = agent.fit(s, a, ends, action_bounds=agent_action_bounds(task))
+    res: Any = agent.fit(s, a, ends, action_bounds=action_box(task))
     t2 = time.perf_counter()
     return QuickAgent(agent, episodes, wins, len(s), steps, float(res.loss_first), float(res.loss_last), t1 - t0,
                       t2 - t1)  # fmt: skip

@@ -1,4 +1,4 @@
-"""The action box of a task: the bounds a uniform random action (and every clip) uses."""
+"""The action boxes of a task: where a uniform random action is drawn, and every action it accepts unclipped."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 if TYPE_CHECKING:
     from dexshare.sim.base import Task
 
-__all__ = ["action_bounds"]
+__all__ = ["action_bounds", "action_box"]
 
 
 def action_bounds(task: Task) -> tuple[np.ndarray, np.ndarray]:
@@ -30,3 +30,20 @@ def action_bounds(task: Task) -> tuple[np.ndarray, np.ndarray]:
 
     robot = load_robot(spec.robot)
     return np.r_[lo, robot.lower[: D - 6]], np.r_[hi, robot.upper[: D - 6]]
+
+
+def action_box(task: Task) -> tuple[np.ndarray, np.ndarray]:
+    """(low (D,), high (D,)): the per-component box of every action the task accepts without clipping it.
+
+    This is :func:`action_bounds` with the three rotation components widened to ``±max_dr``: the
+    task accepts ``|dr| <= max_dr``, so one axis alone may reach ``max_dr`` (a yaw-only turn), while
+    ``action_bounds`` keeps each axis within ``max_dr / √3`` (the cube inside that ball, which a uniform random
+    action uses). Translation within ``±max_dp`` per axis and the fingers within their limits, as there. A box
+    cannot hold the ball's norm bound: an action with several large rotation components inside this box can
+    still have ``|dr| > max_dr``, which the task then scales down (``info["clipped"]``).
+    """
+    low, high = action_bounds(task)
+    low, high = low.copy(), high.copy()
+    r = float(task.spec.max_dr)
+    low[3:6], high[3:6] = -r, r
+    return low, high
