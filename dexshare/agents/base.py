@@ -4,6 +4,9 @@ Every agent maps a state (S,) or (B, S) to an action (D,) or (B, D); states and 
 [-1, 1] with :class:`~dexshare.agents.normalizer.MinMaxNormalizer` fitted on the data of the first ``fit``
 and kept (saved with the weights) afterwards, because the weights depend on it.
 
+An agent may be given its task's action box (``fit(..., action_bounds=(low, high))``), kept and saved like the
+normalisers: every action it returns lies within it (the diffusion sampler clips x0 to it, not to the data range).
+
 Training draws the *global* batch (indices and any noise) from one seeded torch generator, identically on
 every process. Launched with ``torchrun`` (``WORLD_SIZE > 1``), :meth:`Agent.fit` joins the process group
 (gloo on CPU, nccl on CUDA) and each rank takes its contiguous slice of the global batch; DDP averages the
@@ -25,6 +28,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 import numpy as np
 
 from dexshare.agents._arrays import RngLike, as_generator, as_states, training_arrays
+from dexshare.agents._bounds import box_tensors, check_action_bounds, clip_to_box, out_of_bounds_fraction, read_box
 from dexshare.agents._checkpoint import (
     CONFIG_FILE,
     WEIGHTS_FILE,
@@ -34,6 +38,7 @@ from dexshare.agents._checkpoint import (
     read_checkpoint_files,
     write_checkpoint_folder,
 )
+from dexshare.agents._distributed import distributed_context
 from dexshare.agents.normalizer import MinMaxNormalizer
 from dexshare.config import from_mapping, to_dict
 from dexshare.errors import (
@@ -118,9 +123,9 @@ class TrainConfig:
             raise InvalidFieldError("ema_decay", self.ema_decay, "a number in [0, 1) (0 = no EMA)")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise InvalidFieldError("seed", self.seed, "an integer")
-        smr = self.state_min_range
-        if isinstance(smr, bool) or not isinstance(smr, (int, float)) or not (np.isfinite(smr) and smr >= 0):
-            raise InvalidFieldError("state_min_range", smr, "a finite number >= 0 (0 = the data's range)")
+        floor = self.state_min_range
+        if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not (np.isfinite(floor) and floor >= 0):
+            raise InvalidFieldError("state_min_range", floor, "a finite number >= 0 (0 = the data's range)")
         if not isinstance(self.num_threads, int) or isinstance(self.num_threads, bool) or self.num_threads < 0:
             raise InvalidFieldError("num_threads", self.num_threads, "an integer >= 0 (0 = torch's default)")
 
@@ -155,22 +160,6 @@ class TrainResult:
 AGENTS: Registry[type[Agent]] = Registry("agent", UnknownAgentError)
 
 
-def distributed_context() -> tuple[int, int]:
-    """(world_size, rank): joins the torch.distributed process group when launched by ``torchrun``."""
-    import os
-
-    world = int(os.environ.get("WORLD_SIZE", "1"))
-    if world <= 1:
-        return 1, 0
-    import torch.distributed as dist
-
-    if not dist.is_initialized():
-        import torch
-
-        dist.init_process_group(backend="nccl" if torch.cuda.is_available() else "gloo")
-    return dist.get_world_size(), dist.get_rank()
-
-
 class Agent(ABC):
     """A policy p(a | s) trained on demonstrations; the plug point for assistive agents and baselines.
 
@@ -194,6 +183,7 @@ class Agent(ABC):
         self.action_dim: int | None = None
         self.state_norm: MinMaxNormalizer | None = None
         self.action_norm: MinMaxNormalizer | None = None
+        self.action_bounds: tuple[np.ndarray, np.ndarray] | None = None  # (low, high) (D,) given to fit, or None
         self.rounds = 0
         self.steps_trained = 0
         self.version = 0  # bumped whenever the weights change (caches such as the numpy path key on it)
@@ -249,7 +239,14 @@ class Agent(ABC):
 
     # ------------------------------------------------------------------------------------------ training
     def fit(
-        self, states: Any, actions: Any, episode_ends: Any = None, *, steps: int | None = None, seed: int | None = None
+        self,
+        states: Any,
+        actions: Any,
+        episode_ends: Any = None,
+        *,
+        steps: int | None = None,
+        seed: int | None = None,
+        action_bounds: tuple[Any, Any] | None = None,
     ) -> TrainResult:
         """Fit from scratch: normalisers from the data, fresh weights, ``config.steps`` optimisation steps.
 
@@ -260,21 +257,26 @@ class Agent(ABC):
                 History and chunk windows never cross an episode boundary.
             steps: overrides ``config.steps``.
             seed: overrides ``config.seed`` for the initialisation and the batches.
+            action_bounds: (low (D,), high (D,)) the task's action box, or None; checked first (``ShapeMismatchError``,
+                ``InvalidFieldError``). ``TrainResult.info["actions_out_of_bounds"]``: training actions outside it.
 
         """
         import torch
 
         s, a, ends = training_arrays(states, actions, episode_ends)
+        bounds = None if action_bounds is None else check_action_bounds(action_bounds, a.shape[1])
         self.state_dim, self.action_dim = s.shape[1], a.shape[1]
         self.state_norm = MinMaxNormalizer.fit(s, min_half_range=self.config.state_min_range)
         self.action_norm = MinMaxNormalizer.fit(a)
+        self.action_bounds = bounds
+        info = {} if bounds is None else {"actions_out_of_bounds": out_of_bounds_fraction(a, bounds)}
         seed = self.config.seed if seed is None else seed
         torch.manual_seed(seed)
         self._net = self._build_net()
         self._ema = self._copy_net(self._net) if self.config.ema_decay > 0 else None
         self.rounds = 0
         self.steps_trained = 0
-        return self._train(s, a, ends, self.config.steps if steps is None else steps, seed, {})
+        return self._train(s, a, ends, self.config.steps if steps is None else steps, seed, info)
 
     def finetune(
         self, states: Any, actions: Any, episode_ends: Any = None, *, steps: int | None = None, seed: int | None = None
@@ -297,6 +299,8 @@ class Agent(ABC):
             "states_out_of_range": float(np.mean(np.any(np.abs(self.state_norm.normalize(s)) > 1 + 1e-9, axis=1))),
             "actions_out_of_range": float(np.mean(np.any(np.abs(self.action_norm.normalize(a)) > 1 + 1e-9, axis=1))),
         }
+        if self.action_bounds is not None:
+            info["actions_out_of_bounds"] = out_of_bounds_fraction(a, self.action_bounds)
         self.rounds += 1
         seed = self.config.seed + 7919 * self.rounds if seed is None else seed
         return self._train(s, a, ends, self.config.finetune_steps if steps is None else steps, seed, info)
@@ -421,8 +425,12 @@ class Agent(ABC):
 
         """
         x, single = self.check_state(state)
-        out = self._act(x, as_generator(rng, self._rng), deterministic)
+        out = self.clip_to_bounds(self._act(x, as_generator(rng, self._rng), deterministic))
         return out[0] if single else out
+
+    def clip_to_bounds(self, actions: np.ndarray) -> np.ndarray:
+        """``actions`` (..., D) clipped to :attr:`action_bounds` (float64, exact); unchanged without a box."""
+        return clip_to_box(actions, self.action_bounds)
 
     def reset(self) -> None:
         """Forget any per-episode memory (history-based agents); a no-op for memoryless agents."""
@@ -438,6 +446,7 @@ class Agent(ABC):
             out |= {f"ema.{k}": v.detach().contiguous() for k, v in self._ema.state_dict().items()}
         for prefix, norm in (("norm.state", self.state_norm), ("norm.action", self.action_norm)):
             out |= {k: torch.from_numpy(v) for k, v in norm.tensors(prefix).items()}
+        out |= {k: torch.from_numpy(v) for k, v in box_tensors(self.action_bounds).items()}
         return out
 
     def save(self, directory: str | Path) -> Path:
@@ -572,6 +581,7 @@ class Agent(ABC):
         np_t = {k: v.numpy() for k, v in tensors.items() if k.startswith("norm.")}
         agent.state_norm = MinMaxNormalizer.from_tensors(np_t, "norm.state", agent.state_dim)
         agent.action_norm = MinMaxNormalizer.from_tensors(np_t, "norm.action", agent.action_dim)
+        agent.action_bounds = read_box({k: v.double().numpy() for k, v in tensors.items()}, agent.action_dim, path)
         agent.rounds = int(meta.get("rounds", 0))
         agent.steps_trained = int(meta.get("steps_trained", 0))
         agent.version += 1

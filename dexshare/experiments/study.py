@@ -384,13 +384,14 @@ def run_downstream(
 ) -> DownstreamResult:
     """Collect the two datasets into ``out/40H`` and ``out/10H+30S``, train every agent kind on each, evaluate."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
-    from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender, LinearBlender
+    from dexshare.blend import FixedRatio, IdentityBlender, LinearBlender
     from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
-    from dexshare.learn.collect import make_ratio
+    from dexshare.learn.collect import make_assist
     from dexshare.operators.expert import ExpertOperator
     from dexshare.sim import make
+    from dexshare.sim.bounds import action_box
 
     say = log or (lambda line: None)
     t0 = time.perf_counter()
@@ -443,13 +444,13 @@ def run_downstream(
     if seeds_m != seeds_h:
         notes.append("10H: the human episodes differ from the first ones of 40H (a non-deterministic operator)")
     s, a, ends, _ = valid_training_data(ds_m)
+    box = action_box(task)
     assistant = DiffusionAgent(DiffusionConfig(seed=cfg.seed, obs_horizon=cfg.obs_horizon))
-    assistant.fit(s, a, ends, steps=cfg.train_steps or None)
+    assistant.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=box)
     with writer("10H+30S") as w:
         attempts_m += collect(
             w,
-            DiffusionBlender(assistant),
-            make_ratio(cfg.gamma, assistant),
+            *make_assist(cfg.gamma, assistant),
             cfg.mixed_shared,
             cfg.seed + ROUND_SEED_STRIDE,
             1,
@@ -472,7 +473,7 @@ def run_downstream(
         for name, ds in (("40H", ds_h), ("10H+30S", ds_m)):
             s, a, ends, _ = valid_training_data(ds)
             agent = _make_agent(kind, cfg.seed, cfg.obs_horizon)
-            res = agent.fit(s, a, ends, steps=cfg.train_steps or None)
+            res = agent.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=box)
             recs = collect_episodes(
                 task,
                 dummy,
