@@ -20,7 +20,7 @@ import numpy as np
 
 from dexshare.errors import InvalidFieldError
 
-__all__ = ["apply_pose_delta", "pose_delta", "skew", "so3_exp", "so3_log"]
+__all__ = ["apply_pose_delta", "apply_pose_delta_pr", "pose_delta", "skew", "so3_exp", "so3_log"]
 
 _SMALL_ANGLE = 1e-8  # [rad]: below, the series of sin(t)/t and (1 - cos t)/t^2 to second order are exact in floats
 _NEAR_PI = 1e-2  # sin(theta) [-]: below (with theta > pi/2), the axis comes from the symmetric part of R
@@ -133,6 +133,20 @@ def apply_pose_delta(T_a_b: np.ndarray, delta: np.ndarray) -> np.ndarray:
             *last,
         )
     ).reshape(4, 4)
+
+
+def apply_pose_delta_pr(p: np.ndarray, R: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`apply_pose_delta` on a pose given as position ``p`` (3,) [m] and rotation ``R`` (3, 3): ``(p', R')``.
+
+    Raises:
+        InvalidFieldError: ``p`` is not (3,), ``R`` not (3, 3) or ``delta`` not (6,).
+
+    """
+    T = np.eye(4)
+    T[:3, :3] = _as(R, (3, 3), "R", "a rotation matrix")
+    T[:3, 3] = _as(p, (3,), "p", "a position [m]")
+    moved = apply_pose_delta(T, delta)
+    return moved[:3, 3].copy(), moved[:3, :3].copy()
 
 
 def pose_delta(T_a_b0: np.ndarray, T_a_b1: np.ndarray) -> np.ndarray:

@@ -1,7 +1,6 @@
 """``dexshare bench autonomy``: how well the loop's diffusion agent acts alone, for each state-history length.
 
-The measurement behind the default :data:`~dexshare.learn.loop.AGENT_OBS_HORIZON` and the README's diagnosis
-of the joint-learning figures:
+The measurement behind the default :data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`:
 
 1. collect ``--episodes`` attempts of the operator alone (γ = 0, the SDK's ``collect_episodes`` on the MuJoCo
    task) into a LeRobot v3.0 dataset;

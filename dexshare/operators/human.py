@@ -316,13 +316,11 @@ class SimulatedHuman(Operator):
 
     def _camera_wrist(self) -> np.ndarray:
         """The hand's wrist pose in the camera frame as the tracker estimates it: the true pose and its drift."""
-        from dexshare.sim.rotations import so3_exp
+        from dexshare.geometry import apply_pose_delta
 
         T = self.T_camera_world @ _pose(self.p_hand, self.R_hand)
         f = self.failures
-        T[:3, :3] = so3_exp(f.drift_r) @ T[:3, :3]
-        T[:3, 3] = T[:3, 3] + f.drift_p
-        return T
+        return apply_pose_delta(T, np.r_[f.drift_p, f.drift_r])
 
     def _true_camera_wrist(self) -> np.ndarray:
         """(3,) the hand's true wrist position in the camera frame [m]."""
@@ -352,11 +350,10 @@ class SimulatedHuman(Operator):
 
     def _in_flight(self, p: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A wrist pose advanced by the operator's motions that have not reached the robot yet (its internal model)."""
-        from dexshare.sim.rotations import so3_exp
+        from dexshare.geometry import apply_pose_delta_pr
 
         for m in (*self._applied, *self._pending):
-            p = p + m[:3]
-            R = so3_exp(m[3:6]) @ R
+            p, R = apply_pose_delta_pr(p, R, m[:6])
         return p, R
 
     def _belief(self, T_cmd: np.ndarray) -> np.ndarray:
@@ -397,7 +394,7 @@ class SimulatedHuman(Operator):
         return o
 
     def _act(self, obs: Any, info: Mapping[str, Any]) -> OperatorAction:
-        from dexshare.sim.rotations import so3_exp
+        from dexshare.geometry import apply_pose_delta_pr
 
         for key in ("T_world_wrist_cmd", "fingers_cmd"):
             if key not in info:
@@ -430,8 +427,7 @@ class SimulatedHuman(Operator):
         if len(self._pending) > self.reaction_steps:
             done = self._pending.popleft()
             moved = done[:6]
-            self.p_hand = self.p_hand + done[:3]
-            self.R_hand = so3_exp(done[3:6]) @ self.R_hand
+            self.p_hand, self.R_hand = apply_pose_delta_pr(self.p_hand, self.R_hand, done[:6])
             self.q_hand, self._finger_info = self.finger_pose(done[6:])
         if self._applied.maxlen:
             self._applied.append(moved)

@@ -21,9 +21,10 @@ import numpy as np
 
 from dexshare.errors import InvalidActionError, TaskNotResetError, UnknownChoiceError
 from dexshare.extras import require
+from dexshare.geometry import apply_pose_delta_pr, so3_exp
 from dexshare.paths import assets_dir
 from dexshare.sim.base import Task, TaskConfig, TaskSpec
-from dexshare.sim.rotations import mat_to_quat, so3_exp
+from dexshare.sim.rotations import mat_to_quat
 from dexshare.sim.scene import ROBOT_PREFIX, WRIST_TARGET, build_spec
 
 _WARNING_NAMES = ("inertia", "contactfull", "constraintfull", "vgeomfull", "badqpos", "badqvel", "badqacc")
@@ -41,9 +42,7 @@ class MujocoTask(Task):
         relative_points: names of ``task_obs_layout`` segments that are world positions (size 3). Each is
             repeated at the end of ``obs`` relative to the wrist (``<name>_from_wrist`` = point − wrist_pos,
             world axes), so that a learned policy reads "how far to move" without subtracting two absolute
-            positions itself. On ``hand_pick_place`` this took the autonomy of a 256-wide diffusion agent
-            fitted on 40 SimulatedHuman episodes from 0.60 to 0.80 (``dexshare bench autonomy``; README,
-            "Joint learning: results").
+            positions itself.
 
     """
 
@@ -260,7 +259,7 @@ class MujocoTask(Task):
         if self._t < 0:
             raise TaskNotResetError(f"task {self.name!r}: call reset() before step()")
         a, clipped = self.check_action(action)
-        p_new = self._p_cmd + a[:3]
+        p_new, R_new = apply_pose_delta_pr(self._p_cmd, self._R_cmd, a[:6])
         if np.any(p_new < self._ws_lo) or np.any(p_new > self._ws_hi):
             if self.config.strict_actions:
                 raise InvalidActionError(
@@ -271,7 +270,6 @@ class MujocoTask(Task):
                 )
             clipped = (*clipped, "workspace")
             p_new = np.clip(p_new, self._ws_lo, self._ws_hi)
-        R_new = so3_exp(a[3:6]) @ self._R_cmd
         p_old, R_old = self._p_cmd, self._R_cmd
         self._p_cmd, self._R_cmd, self._q_cmd = p_new, R_new, a[6:].copy()
         n = self.config.substeps

@@ -1,42 +1,15 @@
-"""Small rotation helpers (numpy only): axis-angle exp/log, quaternions (MuJoCo order w, x, y, z)."""
+"""Rotation helpers of the tasks: quaternions (MuJoCo order w, x, y, z) and axis rotations.
+
+Axis-angle ``so3_exp`` / ``so3_log`` and ``skew`` are :mod:`dexshare.geometry`'s (re-exported here for the tasks).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from dexshare.geometry import skew, so3_exp, so3_log
 
-def skew(v: np.ndarray) -> np.ndarray:
-    """The (3, 3) matrix [v]x with [v]x u = v x u."""
-    x, y, z = v
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
-def so3_exp(r: np.ndarray) -> np.ndarray:
-    """Rotation matrix exp([r]x) of an axis-angle vector ``r`` [rad] (Rodrigues)."""
-    r = np.asarray(r, dtype=float)
-    theta = float(np.linalg.norm(r))
-    K = skew(r)
-    if theta < 1e-9:
-        return np.eye(3) + K
-    return np.eye(3) + np.sin(theta) / theta * K + (1.0 - np.cos(theta)) / theta**2 * (K @ K)
-
-
-def so3_log(R: np.ndarray) -> np.ndarray:
-    """Axis-angle vector r [rad] with exp([r]x) = R, |r| <= pi."""
-    R = np.asarray(R, dtype=float)
-    cos = float(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
-    theta = float(np.arccos(cos))
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if theta < 1e-6:
-        return 0.5 * w
-    if np.pi - theta < 1e-4:  # near pi: the axis from the symmetric part
-        M = (R + np.eye(3)) / 2.0
-        axis = M[:, int(np.argmax(np.diag(M)))]
-        axis = axis / np.linalg.norm(axis)
-        if np.dot(axis, w) < 0:
-            axis = -axis
-        return theta * axis
-    return theta / (2.0 * np.sin(theta)) * w
+__all__ = ["mat_to_quat", "quat_to_mat", "rot_x", "rot_y", "rot_z", "skew", "so3_exp", "so3_log"]
 
 
 def quat_to_mat(q: np.ndarray) -> np.ndarray:
