@@ -42,7 +42,7 @@ class OperatorAction:
     """One step of an operator.
 
     Attributes:
-        action: (D,) the human action a_h in the robot's action space (README "Actions").
+        action: (D,) the human action a_h in the robot's action space (README "Conventions").
         hand_keypoints: (21, 3) [m] the operator's hand keypoints behind the action, or None (no hand).
         info: what the operator did at this step (read-only).
 

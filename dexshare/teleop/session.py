@@ -26,7 +26,7 @@ and commits it as unsuccessful (``stopped_by = "interrupt"``, ``extra["interrupt
 interrupts at once and the episode being recorded is dropped (``TeleopResult.info["dropped_frames"]`` says how
 many frames). Committed episodes are never lost.
 
-**Clipping.** The task clips out-of-bound actions (README "Simulated tasks"); a clipped frame is recorded with
+**Clipping.** The task clips out-of-bound actions (docs/sim.md); a clipped frame is recorded with
 ``teleop.clipped`` = 1 and the parts are counted in the episode's ``extra["clipped"]``: the recorded ``action``
 is the one sent, before the task's clipping.
 
