@@ -120,3 +120,12 @@ def special_file_kind(path: str | os.PathLike[str]) -> str | None:
         if test(mode):
             return name
     return None if stat.S_ISREG(mode) or stat.S_ISDIR(mode) else "not a regular file"
+
+
+def fsync_dir(path: Path) -> None:
+    """Flush a folder to disk (fsync) so that renames and creations in it are durable."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)

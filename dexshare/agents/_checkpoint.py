@@ -21,19 +21,12 @@ from pathlib import Path
 from typing import Any
 
 from dexshare.errors import CheckpointCorruptError, CheckpointError
+from dexshare.paths import fsync_dir
 
 CONFIG_FILE = "config.json"
 WEIGHTS_FILE = "model.safetensors"
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
-
-
-def _fsync_dir(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _exchange(a: Path, b: Path) -> bool:
@@ -81,7 +74,7 @@ def write_checkpoint_folder(path: Path, files: dict[str, bytes]) -> None:
             finally:
                 os.close(fd)
         os.chmod(tmp, 0o755)
-        _fsync_dir(tmp)
+        fsync_dir(tmp)
         if path.is_dir():
             if _exchange(tmp, path):
                 shutil.rmtree(tmp)  # tmp now holds the previous checkpoint
@@ -92,7 +85,7 @@ def write_checkpoint_folder(path: Path, files: dict[str, bytes]) -> None:
                 shutil.rmtree(aside)
         else:
             os.rename(tmp, path)
-        _fsync_dir(parent)
+        fsync_dir(parent)
     except OSError as exc:
         raise CheckpointError(f"cannot write the checkpoint: {exc.strerror or exc}", path=str(path)) from None
     finally:

@@ -58,6 +58,7 @@ from dexshare.errors import (
     DatasetLockedError,
     DatasetPermissionError,
 )
+from dexshare.paths import fsync_dir
 
 LOCK_NAME = ".dexshare.lock"
 COMMIT_LOCK_NAME = ".dexshare.commit.lock"
@@ -68,15 +69,6 @@ TMP_MARK = ".tmp-"
 NEW_MARK = ".dexshare-new-"
 LOCK_TIMEOUT_S = 60.0
 """How long a reader waits for a commit, or a commit for the readers, before DatasetBusyError [s]."""
-
-
-def fsync_dir(path: Path) -> None:
-    """Flush a folder to disk (fsync) so that renames and creations in it are durable."""
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def temp_path(target: Path, token: str) -> Path:
