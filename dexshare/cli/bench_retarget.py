@@ -103,13 +103,13 @@ def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_sample
             raise UnknownChoiceError("bench solver", solver, variants)
         name, backend = variants[aliases.get(solver, solver)]
         options = {"solver": name, "solver_config": SolverConfig(backend=backend)}
-        t0 = time.perf_counter()
-        load_retargeter(robot_name, method, **options).retarget(data[0])  # compiles (or loads) the numba kernel
-        warmup_s = time.perf_counter() - t0
         rt = load_retargeter(robot_name, method, **options)
-        kps = [HandKeypoints(k, side="right") for k in data]
+        kps = [HandKeypoints(k, side="right") for k in data]  # the recording is of a right hand
         if rt.side == "left":
             kps = [k.mirrored() for k in kps]
+        t0 = time.perf_counter()
+        load_retargeter(robot_name, method, **options).retarget(kps[0])  # compiles (or loads) the numba kernel
+        warmup_s = time.perf_counter() - t0
         rows[solver] = _measure(rt, np.stack([k.positions for k in kps]), roundtrip_samples, hold)
         rows[solver]["backend"] = getattr(getattr(rt, "solver", None), "backend", name)
         rows[solver]["warmup_s"] = round(warmup_s, 3)

@@ -26,6 +26,7 @@ they bend out of the palm. A flat hand carries no chirality and is accepted.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -155,6 +156,34 @@ def degenerate_keypoints(positions: np.ndarray) -> bool:
     return _spread(p) < DEGENERATE_SPREAD_M or fit_wrist_frame(p, "right")[1]
 
 
+def _hand_geometry(positions: np.ndarray, side: str) -> tuple[float, float, bool]:
+    """(size, curl [m], degenerate) of checked (21, 3) keypoints.
+
+    As the wrist to middle-MCP distance, :func:`palm_curl` and :func:`fit_wrist_frame`'s flag compute them, on
+    Python floats: it runs on every retargeted frame, where numpy's per-call overhead would dominate.
+    """
+    p = positions.tolist()
+    w0, w1, w2 = p[0]
+    i0, i1, i2 = p[5][0] - w0, p[5][1] - w1, p[5][2] - w2
+    z0, z1, z2 = p[9][0] - w0, p[9][1] - w1, p[9][2] - w2
+    nz = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
+    if nz < 1e-6:
+        return nz, 0.0, True
+    sign = -1.0 if side == "left" else 1.0
+    n0, n1, n2 = (sign * (i1 * z2 - i2 * z1), sign * (i2 * z0 - i0 * z2), sign * (i0 * z1 - i1 * z0))
+    u0, u1, u2 = z0 / nz, z1 / nz, z2 / nz
+    d = n0 * u0 + n1 * u1 + n2 * u2
+    x0, x1, x2 = n0 - u0 * d, n1 - u1 * d, n2 - u2 * d
+    nx = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    if nx < 1e-9 * max(1.0, nz * nz):
+        return nz, 0.0, True
+    curl = 0.0
+    for tip, mcp in ((8, 5), (12, 9), (16, 13), (20, 17)):
+        t, m = p[tip], p[mcp]
+        curl += (t[0] - m[0]) * x0 + (t[1] - m[1]) * x1 + (t[2] - m[2]) * x2
+    return nz, curl / (4.0 * nx), False
+
+
 def check_hand_geometry(keypoints: HandKeypoints, *, what: str = "keypoints") -> HandKeypoints:
     """``keypoints`` if they are a usable hand of their labelled side, in metres (see the module docstring).
 
@@ -166,16 +195,14 @@ def check_hand_geometry(keypoints: HandKeypoints, *, what: str = "keypoints") ->
             fitted as ``keypoints.side``: a hand of the other side.
 
     """
-    p = keypoints.positions  # checked (finite, (21, 3)) when the HandKeypoints was made
-    spread = _spread(p)
-    T, degenerate = fit_wrist_frame(p, keypoints.side)
+    size, curl, degenerate = _hand_geometry(keypoints.positions, keypoints.side)
+    # the spread is at least the wrist to middle-MCP distance, so it is measured only where that is short
+    spread = _spread(keypoints.positions) if degenerate or size < DEGENERATE_SPREAD_M else size
     if spread < DEGENERATE_SPREAD_M or degenerate:
         raise DegenerateKeypointsError(
             f"{what}: degenerate keypoints (largest distance from the wrist {spread:.3g} m; wrist, index MCP and "
             "middle MCP must not coincide or be collinear); valid: the 21 landmarks of a hand [m]"
         )
-    d9 = p[9] - p[0]
-    size = float(np.sqrt(d9 @ d9))
     lo, hi = HAND_SIZE_RANGE_M
     if not lo <= size <= hi:
         hint = " (millimetres? divide by 1000)" if size > hi * 10 else ""
@@ -183,7 +210,6 @@ def check_hand_geometry(keypoints: HandKeypoints, *, what: str = "keypoints") ->
             f"{what}: hand size (wrist to middle-finger MCP) is {size:.4g} m{hint}; valid: {lo:g} .. {hi:g} m "
             "(keypoints in metres)"
         )
-    curl = _curl(p, T)
     if curl < -HANDEDNESS_MARGIN_M:
         other = "left" if keypoints.side == "right" else "right"
         raise GeometricHandednessError(keypoints.side, other, curl)
