@@ -68,11 +68,9 @@ def bench_autonomy(
     """Autonomy (γ = 1) of the diffusion agent fitted on the operator's demonstrations, per state history."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
     from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender
-    from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.reader import DexshareDataset
-    from dexshare.datasets.writer import DatasetWriter
     from dexshare.errors import InvalidFieldError
-    from dexshare.learn.collect import collect_episodes, evaluate, valid_training_data
+    from dexshare.learn.collect import collect_episodes, evaluate, task_writer, valid_training_data
     from dexshare.operators.registry import build_operator
     from dexshare.sim import make
     from dexshare.sim.bounds import action_box
@@ -86,9 +84,7 @@ def bench_autonomy(
     name = operator + ("" if operator == "expert" else f":{skill}")
     with tempfile.TemporaryDirectory(prefix="dexshare-autonomy-") as tmp:
         root = Path(out) if out else Path(tmp) / "dataset"
-        spec = t.spec
-        features = dexshare_features(t.obs_size, t.action_size)
-        with DatasetWriter(root, fps=round(spec.control_hz), features=features, robot_type=spec.robot) as w:
+        with task_writer(t, root) as w:
             collect_episodes(
                 t, op, IdentityBlender(t.action_size), FixedRatio(0.0), episodes, writer=w, seed=seed, progress=False
             )

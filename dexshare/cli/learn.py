@@ -102,10 +102,9 @@ def collect(
     """
     from dexshare.agents import DiffusionAgent, load_agent
     from dexshare.blend import IdentityBlender, LinearBlender
-    from dexshare.datasets.lerobot_format import dexshare_features
-    from dexshare.datasets.writer import DatasetWriter, check_writable
+    from dexshare.datasets.writer import check_writable
     from dexshare.errors import InvalidFieldError
-    from dexshare.learn.collect import collect_episodes, make_assist, make_ratio
+    from dexshare.learn.collect import collect_episodes, make_assist, make_ratio, task_writer
     from dexshare.learn.metrics import summarize
     from dexshare.operators.registry import build_operator
     from dexshare.sim import make
@@ -134,9 +133,8 @@ def collect(
         blender = LinearBlender(agent)
     ratio = make_ratio(g, agent if isinstance(agent, DiffusionAgent) else None)
     spec = t.spec
-    features = dexshare_features(t.obs_size, t.action_size)
     name = operator + (f":{skill}" if skill else "")
-    with DatasetWriter(out, fps=round(spec.control_hz), features=features, robot_type=spec.robot) as writer:
+    with task_writer(t, out) as writer:
         records = collect_episodes(
             t, op, blender, ratio, episodes, writer=writer, round_index=rnd, seed=seed, operator_name=name
         )

@@ -169,18 +169,14 @@ def expert_training_data(task: Task, demos: int, source: str, seed: int = 0) -> 
     from pathlib import Path
 
     from dexshare.blend import FixedRatio, IdentityBlender
-    from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.reader import DexshareDataset
-    from dexshare.datasets.writer import DatasetWriter
-    from dexshare.learn.collect import collect_episodes, valid_training_data
+    from dexshare.learn.collect import collect_episodes, task_writer, valid_training_data
     from dexshare.operators.registry import build_operator
 
     op = build_operator("simulated_human", task, skill="expert", seed=seed)
-    spec = task.spec
     with tempfile.TemporaryDirectory(prefix="dexshare-assist-") as tmp:
         root = Path(tmp) / "demos"
-        features = dexshare_features(task.obs_size, task.action_size)
-        with DatasetWriter(root, fps=round(spec.control_hz), features=features, robot_type=spec.robot) as w:
+        with task_writer(task, root) as w:
             recs = collect_episodes(
                 task, op, IdentityBlender(task.action_size), FixedRatio(0.0), demos, writer=w, seed=seed, progress=False
             )

@@ -385,10 +385,9 @@ def run_downstream(
     """Collect the two datasets into ``out/40H`` and ``out/10H+30S``, train every agent kind on each, evaluate."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
     from dexshare.blend import FixedRatio, IdentityBlender, LinearBlender
-    from dexshare.datasets.lerobot_format import dexshare_features
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
-    from dexshare.learn.collect import make_assist
+    from dexshare.learn.collect import make_assist, task_writer
     from dexshare.operators.expert import ExpertOperator
     from dexshare.sim import make
     from dexshare.sim.bounds import action_box
@@ -400,13 +399,12 @@ def run_downstream(
     spec = task.spec
     op = build_operator(cfg.operator, task, skill=cfg.skill, seed=cfg.seed)
     op_name = cfg.operator + (f":{cfg.skill}" if cfg.skill else "")
-    features = dexshare_features(task.obs_size, task.action_size)
     out = Path(out)
     notes: list[str] = []
     human = IdentityBlender(task.action_size)
 
     def writer(name: str) -> DatasetWriter:
-        return DatasetWriter(out / name, fps=round(spec.control_hz), features=features, robot_type=spec.robot)
+        return task_writer(task, out / name)
 
     def collect(w: DatasetWriter, blender: Any, ratio: Any, want: int, seed: int, rnd: int, label: str) -> int:
         recs = collect_episodes(

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -56,6 +57,20 @@ def _progress(total: int, desc: str, enabled: bool) -> Any:
     from tqdm import tqdm
 
     return tqdm(total=total, desc=desc, unit="ep", disable=not enabled, leave=False, dynamic_ncols=True)
+
+
+def task_writer(task: Task, root: str | Path) -> DatasetWriter:
+    """A :class:`~dexshare.datasets.writer.DatasetWriter` at ``root`` for episodes of ``task``.
+
+    Its fps is the task's control rate, its features the dexshare features of the task's obs and action sizes
+    (:func:`~dexshare.datasets.lerobot_format.dexshare_features`), its robot type the task's robot.
+    """
+    from dexshare.datasets.lerobot_format import dexshare_features
+    from dexshare.datasets.writer import DatasetWriter
+
+    spec = task.spec
+    features = dexshare_features(task.obs_size, task.action_size)
+    return DatasetWriter(root, fps=round(spec.control_hz), features=features, robot_type=spec.robot)
 
 
 def collect_episodes(

@@ -19,7 +19,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
-from dexshare.learn.collect import ARBITRATIONS, collect_episodes, evaluate, make_assist, valid_training_data
+from dexshare.learn.collect import (
+    ARBITRATIONS,
+    collect_episodes,
+    evaluate,
+    make_assist,
+    task_writer,
+    valid_training_data,
+)
 from dexshare.learn.metrics import RESET_TIME_S, CollectionStats, summarize
 from dexshare.operators.registry import TASK_OPERATORS, build_operator
 
@@ -256,12 +263,7 @@ class JointLearning:
         return self.out / "agent"
 
     def _writer(self) -> DatasetWriter:
-        from dexshare.datasets.lerobot_format import dexshare_features
-        from dexshare.datasets.writer import DatasetWriter
-
-        spec = self.task.spec
-        features = dexshare_features(self.task.obs_size, self.task.action_size)
-        return DatasetWriter(self.dataset_dir, fps=round(spec.control_hz), features=features, robot_type=spec.robot)
+        return task_writer(self.task, self.dataset_dir)
 
     def _train(self, rnd: int) -> tuple[dict[str, Any] | None, int, list[str]]:
         from dexshare.agents import DiffusionAgent, DiffusionConfig
