@@ -59,12 +59,14 @@ def test_assistance_lifts_a_struggling_operator_and_costs_a_good_one_nothing(set
     struggling, good = _operators(task)
     alone = _success(task, struggling, IdentityBlender(task.action_size))
     assisted = _success(task, struggling, ConfidenceBlender(agent))
-    identity = _success(task, struggling, IdentityBlender(task.action_size))
-    gain, identity_gain = float(np.mean(assisted - alone)), float(np.mean(identity - alone))
-    msg = f"noisy pilot: alone {alone.mean():.2f}, assisted {assisted.mean():.2f}, identity {identity.mean():.2f}"
+    gain = float(np.mean(assisted - alone))
+    msg = f"noisy pilot: alone {alone.mean():.2f}, assisted {assisted.mean():.2f} (paired gain {gain:+.2f})"
     print(msg)
     assert gain >= 0.2, msg
-    assert identity_gain < 0.2, msg
+    # With IdentityBlender in the assisted arm the run replays the unassisted one seed for seed (its gain is 0), so
+    # the assertion above fails if the blender is replaced: check that replay holds.
+    identity = _success(task, struggling, IdentityBlender(task.action_size))
+    assert np.array_equal(identity, alone), "seeded collection with the same blender must repeat itself"
     good_alone = _success(task, good, IdentityBlender(task.action_size))
     good_assisted = _success(task, good, ConfidenceBlender(agent))
     loss = float(np.mean(good_alone - good_assisted))
