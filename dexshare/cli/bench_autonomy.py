@@ -78,6 +78,11 @@ def bench_autonomy(
     horizons = _horizons(obs_horizons)
     if hidden < 0:
         raise InvalidFieldError("--hidden", hidden, "0 (the agent's default width) or a width >= 1")
+    for option, value in (("--episodes", episodes), ("--eval-episodes", eval_episodes)):
+        if value < 1:
+            raise InvalidFieldError(option, value, "an integer >= 1")
+    if train_steps < 0:
+        raise InvalidFieldError("--train-steps", train_steps, "0 (the agent's default) or a number of steps >= 1")
     one_core()
     t = make(task)
     op = build_operator(operator, t, skill=None if operator == "expert" else skill, seed=seed)
