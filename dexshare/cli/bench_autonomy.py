@@ -2,8 +2,8 @@
 
 The measurement behind the default :data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`:
 
-1. collect ``--episodes`` attempts of the operator alone (γ = 0, the SDK's ``collect_episodes`` on the MuJoCo
-   task) into a LeRobot v3.0 dataset;
+1. collect the operator alone (γ = 0, the SDK's ``collect_episodes`` on the MuJoCo task) into a LeRobot v3.0
+   dataset until ``--episodes`` attempts have succeeded (at most ``--max-attempts``, default 3 x that);
 2. for every T of ``--obs-horizons``, fit a default :class:`~dexshare.agents.DiffusionAgent` conditioned on T
    states (``DiffusionConfig(obs_horizon=T)``) on the successful attempts;
 3. evaluate it as a policy (γ = 1 through the diffusion blender, the operator ignored) on the held-out seeds
@@ -41,7 +41,12 @@ def _horizons(text: str) -> list[int]:
 @click.option("--task", default="gripper_drawer", show_default=True, help="Simulated task (dexshare tasks).")
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
 @click.option("--skill", default="expert", show_default=True, help="Operator skill level.")
-@click.option("--episodes", default=40, show_default=True, help="Attempts of the operator alone (training data).")
+@click.option(
+    "--episodes", default=20, show_default=True, help="Successful episodes of the operator alone (training data)."
+)
+@click.option(
+    "--max-attempts", default=0, show_default=True, help="Most attempts to reach --episodes successes (0: 3 x it)."
+)
 @click.option("--obs-horizons", default="1,2,4", show_default=True, help="State-history lengths T to compare.")
 @click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per T.")
 @click.option("--train-steps", default=0, show_default=True, help="Fit steps (0: the agent's default, 10000).")
@@ -57,6 +62,7 @@ def bench_autonomy(
     operator: str,
     skill: str,
     episodes: int,
+    max_attempts: int,
     obs_horizons: str,
     eval_episodes: int,
     train_steps: int,
@@ -81,6 +87,8 @@ def bench_autonomy(
     for option, value in (("--episodes", episodes), ("--eval-episodes", eval_episodes)):
         if value < 1:
             raise InvalidFieldError(option, value, "an integer >= 1")
+    if max_attempts < 0 or (max_attempts and max_attempts < episodes):
+        raise InvalidFieldError("--max-attempts", max_attempts, f"0 (3 x --episodes) or an integer >= {episodes}")
     if train_steps < 0:
         raise InvalidFieldError("--train-steps", train_steps, "0 (the agent's default) or a number of steps >= 1")
     one_core()
@@ -90,8 +98,16 @@ def bench_autonomy(
     with tempfile.TemporaryDirectory(prefix="dexshare-autonomy-") as tmp:
         root = Path(out) if out else Path(tmp) / "dataset"
         with task_writer(t, root) as w:
-            collect_episodes(
-                t, op, IdentityBlender(t.action_size), FixedRatio(0.0), episodes, writer=w, seed=seed, progress=False
+            attempts = collect_episodes(
+                t,
+                op,
+                IdentityBlender(t.action_size),
+                FixedRatio(0.0),
+                max_attempts or 3 * episodes,
+                writer=w,
+                seed=seed,
+                until_successes=episodes,
+                progress=False,
             )
         ds = DexshareDataset(root)
         s, a, ends, valid = valid_training_data(ds)
@@ -110,7 +126,7 @@ def bench_autonomy(
                 "operator": name,
                 "obs_horizon": T,
                 "hidden": agent.config.hidden,
-                "attempts": episodes,
+                "attempts": len(attempts),
                 "valid_episodes": len(valid),
                 "frames": int(s.shape[0]),
                 "train_steps": res.steps,
