@@ -45,7 +45,24 @@ def test_assist_config_refuses_bad_input():
         AssistConfig(epsilon=1.5)
     with pytest.raises(UnknownChoiceError):
         AssistConfig(demo_source="video")
+    for bad in (-0.1, 2.5, float("nan"), True):
+        with pytest.raises(InvalidFieldError, match="reaction_time_s"):
+            AssistConfig(reaction_time_s=bad)
+    with pytest.raises(InvalidFieldError, match="simulated_human"):
+        AssistConfig(operator="noisy_pilot", reaction_time_s=0.1)
     assert AssistConfig(operator="simulated_human").demo_source == "simulated_human"
+
+
+def test_reaction_time_override_reaches_the_operator():
+    from dexshare.experiments.assist import make_operator
+    from dexshare.sim import make
+
+    task = make("gripper_drawer")
+    op, label = make_operator(AssistConfig(task="gripper_drawer", skill="expert", reaction_time_s=0.0), task)
+    assert op.skill.reaction_time_s == 0.0 and op.reaction_steps == 0
+    assert label == "simulated_human:expert:reaction_0s"
+    op, label = make_operator(AssistConfig(task="gripper_drawer", skill="expert"), task)
+    assert op.skill.reaction_time_s == 0.15 and label == "simulated_human:expert"
     assert AssistConfig(operator="noisy_pilot").demo_source == "scripted"
 
 
@@ -70,3 +87,5 @@ def test_a_small_run_reports_every_arm_on_the_same_seeds():
         assert 0.0 <= lo <= r["success"] <= hi <= 1.0
     assert "vs_operator_alone" in out["arms"][1] and "vs_agent_alone" in out["arms"][1]
     assert out["arms"][0]["gamma_mean"] == 0.0 and out["arms"][2]["gamma_mean"] == 1.0
+    for r in out["arms"]:
+        assert 0 <= r["timeouts"] <= 2 - r["wins"] and 0 < r["steps_mean"] <= task.horizon

@@ -14,6 +14,12 @@ from dexshare.experiments.assist import ASSIST_OPERATORS, DEMO_SOURCES
 @click.option("--skill", default="typical", show_default=True, help="Skill level (simulated_human, noisy_expert).")
 @click.option("--epsilon", default=0.6, show_default=True, help="ε of the noisy_pilot operator.")
 @click.option(
+    "--reaction-time",
+    type=float,
+    default=None,
+    help="Override the simulated_human's reaction time [s] (default: its skill level's).",
+)
+@click.option(
     "--arms",
     default="0,0.1,0.25,0.5,auto,confidence,1",
     show_default=True,
@@ -45,6 +51,7 @@ def bench_assist(
     operator: str,
     skill: str,
     epsilon: float,
+    reaction_time: float | None,
     arms: str,
     episodes: int,
     demos: int,
@@ -70,6 +77,7 @@ def bench_assist(
         operator=operator,
         skill=skill,
         epsilon=epsilon,
+        reaction_time_s=reaction_time,
         arms=tuple(arms.split(",")),
         episodes=episodes,
         demos=demos,

@@ -103,6 +103,8 @@ class AssistConfig:
         demo_source: one of :data:`DEMO_SOURCES`.
         train_steps: the agent's optimisation steps (0: its default).
         seed: the agent's seed and the operator's.
+        reaction_time_s: overrides the ``simulated_human``'s reaction time [s] (None: its skill level's), to
+            measure how the operator's visuomotor delay interacts with assistance.
 
     """
 
@@ -116,6 +118,7 @@ class AssistConfig:
     demo_source: str = "auto"
     train_steps: int = 0
     seed: int = 0
+    reaction_time_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.operator not in ASSIST_OPERATORS:
@@ -130,6 +133,12 @@ class AssistConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise InvalidFieldError(name, v, f"an integer >= {lo}")
+        r = self.reaction_time_s
+        if r is not None:
+            if self.operator != "simulated_human":
+                raise InvalidFieldError("reaction_time_s", r, "None for any operator but simulated_human")
+            if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and 0.0 <= r <= 2.0):
+                raise InvalidFieldError("reaction_time_s", r, "a delay in [0, 2] s")
         e = self.epsilon
         if isinstance(e, bool) or not isinstance(e, (int, float)) or not 0.0 <= e <= 1.0:
             raise InvalidFieldError("epsilon", e, "a probability in [0, 1]")
@@ -148,6 +157,16 @@ def make_operator(cfg: AssistConfig, task: Task) -> tuple[Operator, str]:
         return NoisyPilot(ExpertOperator(task), cfg.epsilon, low, high, seed=cfg.seed), f"noisy_pilot:{cfg.epsilon:g}"
     skill = None if cfg.operator == "expert" else cfg.skill
     label = cfg.operator + ("" if skill is None else f":{skill}")
+    if cfg.reaction_time_s is not None:
+        from dataclasses import replace
+
+        from dexshare.operators.human import resolve_skill
+
+        level = replace(resolve_skill(skill or "typical", task.name), reaction_time_s=float(cfg.reaction_time_s))
+        return (
+            build_operator(cfg.operator, task, skill=level, seed=cfg.seed),
+            f"{label}:reaction_{cfg.reaction_time_s:g}s",
+        )
     return build_operator(cfg.operator, task, skill=skill, seed=cfg.seed), label
 
 
@@ -290,6 +309,8 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
                 "wilson95": [round(v, 4) for v in wilson_interval(int(wins.sum()), wins.size)],
                 "gamma_mean": round(float(np.mean([r.gamma_mean for r in recs])), 4),
                 "success_steps": round(float(np.mean(ok)), 1) if ok else None,
+                "steps_mean": round(float(np.mean([r.steps for r in recs])), 1),
+                "timeouts": sum(1 for r in recs if not r.success and r.steps >= task.horizon),
                 "wall_s": round(time.perf_counter() - t1, 1),
             }
         )

@@ -25,6 +25,7 @@ from dexshare.operators.base import ActionReplayOperator, LaggyPilot, NoisyPilot
 from dexshare.registry import Registry
 
 if TYPE_CHECKING:
+    from dexshare.operators.skill import SkillLevel
     from dexshare.sim import Task
 
 __all__ = [
@@ -103,8 +104,11 @@ def make_operator(name: str, **kwargs: Any) -> Operator:
     return op
 
 
-def build_operator(name: str, task: Task, *, skill: str | None = None, seed: int = 0) -> Operator:
-    """The task operator ``name`` (one of :data:`TASK_OPERATORS`) for ``task`` at a skill level."""
+def build_operator(name: str, task: Task, *, skill: str | SkillLevel | None = None, seed: int = 0) -> Operator:
+    """The task operator ``name`` (one of :data:`TASK_OPERATORS`) for ``task`` at a skill level.
+
+    ``skill``: a level's name or a :class:`~dexshare.operators.skill.SkillLevel` (None: the operator's default).
+    """
     if name not in TASK_OPERATORS:
         raise UnknownChoiceError("operator", name, TASK_OPERATORS)
     kwargs: dict[str, Any] = {"task": task, "seed": seed}
