@@ -39,9 +39,9 @@ def agents():
 def test_defaults_follow_the_method_supplement():
     c = DiffusionConfig()
     assert (c.diffusion_steps, c.beta_schedule, c.beta_start, c.beta_end) == (50, "sigmoid", 1e-4, 0.1)
-    assert (c.hidden, c.layers) == (128, 4) and c.ema_decay > 0
-    # the one departure: lr 3e-3, not 1e-3 (underfitted at the default 10,000 steps; docs/agents.md)
-    assert c.lr == 3e-3
+    assert c.layers == 4 and c.ema_decay > 0
+    # the two departures (docs/agents.md): width 256, not 128, and lr 3e-3, not 1e-3 (underfitted otherwise)
+    assert (c.hidden, c.lr) == (256, 3e-3)
     assert (c.obs_horizon, c.action_horizon) == (1, 1)
     betas = make_betas("sigmoid", 50, 1e-4, 0.1)
     assert betas[0] == pytest.approx(1e-4, abs=3e-4) and betas[-1] == pytest.approx(0.1, abs=3e-4)

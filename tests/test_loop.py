@@ -214,7 +214,7 @@ def test_joint_learning_blends_by_measured_share(tmp_path):
     assert len(res.rounds[1].train["share_table"]) == 51  # measured again after the fine-tune
     with pytest.raises(UnknownChoiceError, match="share"):
         JointLearningConfig(gamma_map="nominal")
-    assert load_agent(res.checkpoint).config.hidden == 128  # agent_hidden=0: the agent's default width
+    assert load_agent(res.checkpoint).config.hidden == 256  # agent_hidden=0: the agent's default width
 
 
 def test_agent_width_reaches_the_loop_agent(tmp_path):

@@ -29,8 +29,12 @@ def check_data() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def check_agent(steps: int) -> DiffusionAgent:
-    """The agent of the check: default network, global batch 64, ``steps`` steps, no warm-up."""
-    return DiffusionAgent(DiffusionConfig(batch_size=64, steps=steps, warmup_steps=0, seed=5))
+    """The agent of the check: width 128, lr 1e-3, global batch 64, ``steps`` steps, no warm-up.
+
+    (The method's network and rate, below the defaults, so that float32 summation-order differences between the
+    all-reduced and the single-process gradients stay far below the gap of a wrong batch split.)
+    """
+    return DiffusionAgent(DiffusionConfig(hidden=128, lr=1e-3, batch_size=64, steps=steps, warmup_steps=0, seed=5))
 
 
 def main() -> None:

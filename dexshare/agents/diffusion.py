@@ -1,9 +1,9 @@
 """The diffusion assistive agent: a DDPM noise-prediction policy p(a | s) (the method's assistant).
 
 Defaults follow the method's supplement: K = 50 diffusion steps, a sigmoid beta schedule from 1e-4 to 0.1,
-a 4-layer softplus MLP of width 128 with a step embedding, EMA weights. The learning rate is 3e-3, not the
-supplement's 1e-3: with the default 10,000 steps the network is underfitted at 1e-3 (``dexshare bench autonomy``
-measures the difference, see ``docs/agents.md``). Optional
+a 4-layer softplus MLP with a step embedding, EMA weights. Two defaults depart from it: width 256 (the
+supplement's 128 underfits the 22-dimensional hand actions) and learning rate 3e-3 (at 1e-3 the default 10,000
+steps leave the denoiser underfitted); ``dexshare bench autonomy`` measures both, see ``docs/agents.md``. Optional
 observation history (``obs_horizon``) and action chunking (``action_horizon``) as in Diffusion Policy;
 both default to 1 (single step, as in the method). With a history, :meth:`DiffusionAgent.act` and the
 blenders keep the last ``obs_horizon`` states of the episode themselves (:meth:`DiffusionAgent.observe`;
@@ -45,10 +45,12 @@ class DiffusionConfig(TrainConfig):
         obs_horizon: number of past states the policy sees (1 = the current state only).
         action_horizon: number of future actions predicted per sample (1 = no chunking).
         fast_dtype: precision of the numpy inference path (``float32`` or ``float64``).
+        hidden: as in :class:`TrainConfig`, with the diffusion agent's own default 256.
         lr: as in :class:`TrainConfig`, with the diffusion agent's own default 3e-3.
 
     """
 
+    hidden: int = 256
     lr: float = 3e-3
     diffusion_steps: int = 50
     beta_schedule: str = "sigmoid"

@@ -51,7 +51,7 @@ def _horizons(text: str) -> list[int]:
 @click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per T.")
 @click.option("--train-steps", default=0, show_default=True, help="Fit steps (0: the agent's default, 10000).")
 @click.option(
-    "--hidden", default=0, show_default=True, help="Width of the denoiser MLP's hidden layers (0: the default, 128)."
+    "--hidden", default=0, show_default=True, help="Width of the denoiser MLP's hidden layers (0: the default, 256)."
 )
 @click.option("--seed", default=0, show_default=True)
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Dataset folder (default: temporary).")

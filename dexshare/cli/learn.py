@@ -50,7 +50,7 @@ def loop_options(command: Any) -> Any:
         click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per evaluated gamma."),
         click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000)."),
         click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: the agent's 2000)."),
-        click.option("--agent-hidden", default=0, show_default=True, help="Agent MLP width (0: the agent's 128)."),
+        click.option("--agent-hidden", default=0, show_default=True, help="Agent MLP width (0: the agent's 256)."),
         click.option("--seed", default=0, show_default=True),
     )
     for option in reversed(options):

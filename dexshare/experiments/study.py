@@ -84,7 +84,7 @@ class StudyConfig:
         reset_time_s: operator time per attempt for the reset [s].
         seed: base seed.
         obs_horizon: states the agent is conditioned on (:data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`).
-        agent_hidden: width of the agent's denoiser MLP (0: the agent's default, 128).
+        agent_hidden: width of the agent's denoiser MLP (0: the agent's default, 256).
         gamma_map: ``steps`` (k = round(γ K)) or ``share`` (k leaves the human 1 − γ; ``JointLearningConfig``).
 
     """

@@ -85,7 +85,7 @@ class JointLearningConfig:
         agent_seed: seed of the agent's weights and batches.
         obs_horizon: states the agent is conditioned on (the current one and the T - 1 before it;
             :data:`AGENT_OBS_HORIZON` by default, see there).
-        agent_hidden: width of the agent's denoiser MLP (0: the agent config's default, 128).
+        agent_hidden: width of the agent's denoiser MLP (0: the agent config's default, 256).
         gamma_map: how γ sets the diffusion blend's k: ``steps`` (the method's k = round(γ K)) or ``share``
             (after every training, the human's share at every k is measured on the valid episodes,
             :func:`~dexshare.blend.influence.share_table`, and k is the step that leaves the human 1 − γ).
