@@ -45,6 +45,8 @@ def test_assist_config_refuses_bad_input():
         AssistConfig(epsilon=1.5)
     with pytest.raises(UnknownChoiceError):
         AssistConfig(demo_source="video")
+    with pytest.raises(UnknownChoiceError, match="heldout"):
+        AssistConfig(seed_set="test")
     for bad in (-0.1, 2.5, float("nan"), True):
         with pytest.raises(InvalidFieldError, match="reaction_time_s"):
             AssistConfig(reaction_time_s=bad)
@@ -82,6 +84,7 @@ def test_a_small_run_reports_every_arm_on_the_same_seeds():
     json.dumps(out)
     assert [r["arm"] for r in out["arms"]] == ["0", "confidence", "1"]
     assert out["seeds"] == [1_000_000, 1_000_001] and out["operator"] == "noisy_pilot:0.6"
+    assert out["seed_set"] == "heldout"
     for r in out["arms"]:
         lo, hi = r["wilson95"]
         assert 0.0 <= lo <= r["success"] <= hi <= 1.0
@@ -89,3 +92,15 @@ def test_a_small_run_reports_every_arm_on_the_same_seeds():
     assert out["arms"][0]["gamma_mean"] == 0.0 and out["arms"][2]["gamma_mean"] == 1.0
     for r in out["arms"]:
         assert 0 <= r["timeouts"] <= 2 - r["wins"] and 0 < r["steps_mean"] <= task.horizon
+
+
+def test_calibration_seed_set_runs_on_the_calibration_seeds():
+    from dexshare.learn.quick_agent import train_quick_agent
+    from dexshare.operators.calibration import CALIBRATION_SEED_OFFSET
+    from dexshare.sim import make
+
+    agent = train_quick_agent(make("gripper_drawer"), episodes=1, steps=5).agent
+    cfg = AssistConfig(task="gripper_drawer", operator="noisy_pilot", arms=("0",), episodes=2, seed_set="calibration")
+    out = run_assist(cfg, agent=agent)
+    assert out["seeds"] == [CALIBRATION_SEED_OFFSET, CALIBRATION_SEED_OFFSET + 1]
+    assert out["seed_set"] == "calibration"

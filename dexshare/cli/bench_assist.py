@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json
-from dexshare.experiments.assist import ASSIST_OPERATORS, DEMO_SOURCES
+from dexshare.experiments.assist import ASSIST_OPERATORS, DEMO_SOURCES, SEED_SETS
 
 
 @click.command("assist")
@@ -24,6 +24,13 @@ from dexshare.experiments.assist import ASSIST_OPERATORS, DEMO_SOURCES
     default="0,0.1,0.25,0.5,auto,confidence,1",
     show_default=True,
     help="Comma-separated arms: γ in [0, 1], auto, confidence, confidence:G, share:G.",
+)
+@click.option(
+    "--seed-set",
+    type=click.Choice(SEED_SETS),
+    default="heldout",
+    show_default=True,
+    help="Held-out evaluation seeds, or the calibration seeds (disjoint) to choose a setting on.",
 )
 @click.option("--episodes", default=30, show_default=True, help="Held-out seeds per arm (the same in every arm).")
 @click.option("--demos", default=20, show_default=True, help="Expert episodes the agent is fitted on.")
@@ -53,6 +60,7 @@ def bench_assist(
     epsilon: float,
     reaction_time: float | None,
     arms: str,
+    seed_set: str,
     episodes: int,
     demos: int,
     demo_source: str,
@@ -80,6 +88,7 @@ def bench_assist(
         reaction_time_s=reaction_time,
         arms=tuple(arms.split(",")),
         episodes=episodes,
+        seed_set=seed_set,
         demos=demos,
         demo_source=demo_source,
         train_steps=train_steps,

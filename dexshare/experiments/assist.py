@@ -2,7 +2,8 @@
 
 :func:`run_assist` fits a default :class:`~dexshare.agents.DiffusionAgent` (the loop's state history, the task's
 action box) on episodes of the task's scripted expert, then runs the operator on ``episodes`` held-out seeds
-(``EVAL_SEED_OFFSET + i``, the same for every arm) through :func:`~dexshare.learn.collect.collect_episodes`
+(``EVAL_SEED_OFFSET + i``, the same for every arm; ``seed_set="calibration"``: the disjoint calibration seeds
+``CALIBRATION_SEED_OFFSET + i``, to choose a setting on) through :func:`~dexshare.learn.collect.collect_episodes`
 once per arm. An arm is written as text:
 
 - ``0``: the operator alone (:class:`~dexshare.blend.IdentityBlender`);
@@ -41,7 +42,18 @@ if TYPE_CHECKING:
     from dexshare.operators.base import Operator
     from dexshare.sim.base import Task
 
-__all__ = ["ASSIST_OPERATORS", "DEMO_SOURCES", "AssistConfig", "fit_expert_agent", "parse_arms", "run_assist"]
+__all__ = [
+    "ASSIST_OPERATORS",
+    "DEMO_SOURCES",
+    "SEED_SETS",
+    "AssistConfig",
+    "fit_expert_agent",
+    "parse_arms",
+    "run_assist",
+]
+
+SEED_SETS = ("heldout", "calibration")
+"""The seed sets of :class:`AssistConfig`: the held-out evaluation seeds, or the calibration seeds."""
 
 ASSIST_OPERATORS = ("expert", "noisy_expert", "simulated_human", "noisy_pilot")
 """Operators of :func:`run_assist`: the task operators, and ``noisy_pilot`` (the scripted expert behind a
@@ -103,6 +115,8 @@ class AssistConfig:
         demo_source: one of :data:`DEMO_SOURCES`.
         train_steps: the agent's optimisation steps (0: its default).
         seed: the agent's seed and the operator's.
+        seed_set: ``heldout`` (task seeds ``EVAL_SEED_OFFSET + i``, where every reported figure comes from) or
+            ``calibration`` (``CALIBRATION_SEED_OFFSET + i``, disjoint from them: to choose a setting on).
         reaction_time_s: overrides the ``simulated_human``'s reaction time [s] (None: its skill level's), to
             measure how the operator's visuomotor delay interacts with assistance.
 
@@ -118,9 +132,12 @@ class AssistConfig:
     demo_source: str = "auto"
     train_steps: int = 0
     seed: int = 0
+    seed_set: str = "heldout"
     reaction_time_s: float | None = None
 
     def __post_init__(self) -> None:
+        if self.seed_set not in SEED_SETS:
+            raise UnknownChoiceError("seed set", self.seed_set, SEED_SETS)
         if self.operator not in ASSIST_OPERATORS:
             raise UnknownChoiceError("operator", self.operator, ASSIST_OPERATORS)
         if self.demo_source not in DEMO_SOURCES:
@@ -286,7 +303,10 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
         agent, facts = fit_expert_agent(
             task, cfg.demos, source=cfg.demo_source, train_steps=cfg.train_steps, seed=cfg.seed
         )
-    seeds = [EVAL_SEED_OFFSET + i for i in range(cfg.episodes)]
+    from dexshare.operators.calibration import CALIBRATION_SEED_OFFSET
+
+    offset = EVAL_SEED_OFFSET if cfg.seed_set == "heldout" else CALIBRATION_SEED_OFFSET
+    seeds = [offset + i for i in range(cfg.episodes)]
     outcomes: dict[str, np.ndarray] = {}
     rows: list[dict[str, Any]] = []
     table = None
@@ -325,6 +345,7 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
         "operator": label,
         "episodes": cfg.episodes,
         "seeds": [seeds[0], seeds[-1]],
+        "seed_set": cfg.seed_set,
         "operator_alone": rows[cfg.arms.index("0")]["success"] if "0" in cfg.arms else None,
         "agent_alone": rows[cfg.arms.index("1")]["success"] if "1" in cfg.arms else None,
         "agent": facts,
