@@ -23,12 +23,15 @@ def test_parse_arms_normalises_and_validates():
         "1",
     )
     assert parse_arms("confidence:1") == ("confidence",)
+    assert parse_arms("confidence/0.10,confidence:0.5/0") == ("confidence/0.1", "confidence:0.5/0")
     for bad, error in (
         ("", InvalidFieldError),
         ("1.5", InvalidFieldError),
         ("0,0.0", InvalidFieldError),
         ("share:1", InvalidFieldError),
         ("confidence:0", InvalidFieldError),
+        ("confidence/1", InvalidFieldError),
+        ("confidence/-0.1", InvalidFieldError),
         ("fast", UnknownChoiceError),
         ("nan", InvalidFieldError),
     ):

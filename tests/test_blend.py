@@ -329,9 +329,36 @@ def test_confidence_blender_takes_over_where_the_human_is_far_from_a_confident_a
     assert w["z"][8:].mean() > w["z"][:8].mean()  # the far actions are the less likely ones
 
 
+def test_confidence_blender_floor_blends_a_close_human_action_at_the_light_share(agent, data):
+    from dexshare.blend import ConfidenceBlender, DiffusionBlender
+
+    s, a, _ = data
+    blender = ConfidenceBlender(agent, z_low=1e6, z_high=2e6, floor=0.1)  # below the ramp: the floor only
+    r = blender.blend(a[:8], s[:8], 1.0, rng=0)
+    assert np.allclose(r.info["weight"], 0.1) and np.allclose(r.gamma, 0.1)
+    assert not np.array_equal(r.action, a[:8])  # k = round(0.1 K) = 5 > 0: blended, not passed through
+    # the same as the diffusion blender at γ = 0.1 (the confidence samples are drawn first, from the same rng)
+    gen = np.random.default_rng(0)
+    blender._condition(s[:8], 8)  # the state history: unchanged with obs_horizon 1
+    blender.weight(a[:8], blender._condition(s[:8], 8), gen)
+    plain = DiffusionBlender(agent)._blend_cond(a[:8], blender._condition(s[:8], 8), np.full(8, 0.1), gen, False)
+    assert np.allclose(r.action, plain.action)
+    far = ConfidenceBlender(agent, z_low=0.0, z_high=1e-9, floor=0.1).blend(a[:4] + 3.0, s[:4], 0.5, rng=0)
+    assert np.allclose(far.gamma, 0.5)  # the ramp's top is the requested γ, floor or not
+
+
 @pytest.mark.parametrize(
     "kwargs",
-    [{"samples": 1}, {"z_low": 3.0, "z_high": 2.0}, {"z_low": -1.0}, {"spread_floor": 0.0}, {"z_high": float("nan")}],
+    [
+        {"samples": 1},
+        {"z_low": 3.0, "z_high": 2.0},
+        {"z_low": -1.0},
+        {"spread_floor": 0.0},
+        {"z_high": float("nan")},
+        {"floor": 1.0},
+        {"floor": -0.1},
+        {"floor": True},
+    ],
 )
 def test_confidence_blender_refuses_bad_settings(agent, kwargs):
     from dexshare.blend import ConfidenceBlender

@@ -256,10 +256,11 @@ class ConfidenceBlender(DiffusionBlender):
 
         z = sqrt(mean_d ((n(a_h)_d − μ_d) / (σ_d + ``spread_floor``))²)
 
-    large only where the agent is confident (small σ) *and* the human is far from it. The weight
-    w = clip((z − ``z_low``) / (``z_high`` − ``z_low``), 0, 1) scales the requested γ: the row is blended as
-    :class:`DiffusionBlender` at γ w (k = round(γ w K)). Below ``z_low`` the human action is one the agent
-    might have taken itself and is returned bit for bit (k = 0); at ``z_high`` and beyond the requested γ is
+    large only where the agent is confident (small σ) *and* the human is far from it. The ramp
+    r = clip((z − ``z_low``) / (``z_high`` − ``z_low``), 0, 1) sets the weight w = ``floor`` + (1 − ``floor``) r,
+    which scales the requested γ: the row is blended as :class:`DiffusionBlender` at γ w (k = round(γ w K)).
+    Below ``z_low`` the human action is one the agent might have taken itself: it is blended at the light share
+    γ ``floor`` (with ``floor`` = 0, returned bit for bit, k = 0); at ``z_high`` and beyond the requested γ is
     used. γ = 0 returns a_h without calling the network (the state still joins the agent's history).
 
     ``info`` adds ``z`` (B,), ``weight`` (B,) and ``spread`` (B,) (the RMS of σ_d). The returned ``gamma`` is
@@ -270,6 +271,7 @@ class ConfidenceBlender(DiffusionBlender):
         samples: agent samples per call (>= 2).
         z_low, z_high: the ramp of the weight, 0 <= z_low < z_high.
         spread_floor: added to σ_d [normalised units, the demonstrations' range is 2], > 0.
+        floor: the least weight, in [0, 1): the share (as a fraction of γ) used however close the human is.
         deterministic, backend, share_table: as for :class:`DiffusionBlender`.
 
     """
@@ -284,10 +286,13 @@ class ConfidenceBlender(DiffusionBlender):
         z_low: float = 4.0,
         z_high: float = 10.0,
         spread_floor: float = 0.05,
+        floor: float = 0.0,
         deterministic: bool = False,
         backend: Backend = "numpy",
         share_table: np.ndarray | None = None,
     ) -> None:
+        if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not 0.0 <= floor < 1.0:
+            raise InvalidFieldError("floor", floor, "a weight in [0, 1)")
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
             raise InvalidFieldError("samples", samples, "an integer >= 2")
         for name, v in (("z_low", z_low), ("z_high", z_high), ("spread_floor", spread_floor)):
@@ -299,6 +304,7 @@ class ConfidenceBlender(DiffusionBlender):
             raise InvalidFieldError("spread_floor", spread_floor, "a number > 0")
         super().__init__(agent, deterministic=deterministic, backend=backend, share_table=share_table)
         self.samples, self.z_low, self.z_high, self.spread_floor = samples, float(z_low), float(z_high), spread_floor
+        self.floor = float(floor)
 
     def weight(self, a_h: np.ndarray, cond: np.ndarray, gen: np.random.Generator) -> dict[str, np.ndarray]:
         """``z``, ``weight`` and ``spread`` (each (B,)) of validated (B, D) ``a_h`` in the (B, C) condition."""
@@ -311,11 +317,12 @@ class ConfidenceBlender(DiffusionBlender):
         keep = ~agent.action_norm.constant
         if not np.any(keep):
             zeros = np.zeros(B)
-            return {"z": zeros, "weight": zeros.copy(), "spread": zeros.copy()}
+            return {"z": zeros, "weight": np.full(B, self.floor), "spread": zeros.copy()}
         mu, sigma = x.mean(axis=1)[:, keep], x.std(axis=1, ddof=1)[:, keep]
         d = (agent.normalize_x(a_h)[:, keep] - mu) / (sigma + self.spread_floor)
         z = np.sqrt(np.mean(d**2, axis=1))
-        w = np.clip((z - self.z_low) / (self.z_high - self.z_low), 0.0, 1.0)
+        ramp = np.clip((z - self.z_low) / (self.z_high - self.z_low), 0.0, 1.0)
+        w = self.floor + (1.0 - self.floor) * ramp
         return {"z": z, "weight": w, "spread": np.sqrt(np.mean(sigma**2, axis=1))}
 
     def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:

@@ -10,8 +10,9 @@ once per arm. An arm is written as text:
 - a number γ in (0, 1): :class:`~dexshare.blend.DiffusionBlender` at the fixed γ (k = round(γ K));
 - ``1``: the agent alone (the operator's action ignored), reported beside every assisted figure;
 - ``auto``: :class:`~dexshare.blend.AdaptiveRatio` (γ = ½ (1 + cos θ)) through the diffusion blender;
-- ``confidence`` or ``confidence:G``: :class:`~dexshare.blend.ConfidenceBlender` with the ceiling γ = G
-  (default 1);
+- ``confidence``, ``confidence:G``, ``confidence/F`` or ``confidence:G/F``:
+  :class:`~dexshare.blend.ConfidenceBlender` with the ceiling γ = G (default 1) and the weight floor F (default:
+  the blender's);
 - ``share:G``: the diffusion blender at γ = G with the ``share`` map (``gamma_map="share"``: k is the step that
   leaves the human 1 − G of the wrist motion, :func:`~dexshare.blend.influence.share_table` measured on
   :data:`~dexshare.learn.loop.SHARE_TABLE_STATES` evenly spaced frames of 5 scripted-expert episodes, their
@@ -69,11 +70,15 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
     for a in items:
         if a == "auto":
             key = a
-        elif a == "confidence" or a.startswith("confidence:"):
-            g = _number(a.split(":", 1)[1], a) if ":" in a else 1.0
+        elif a == "confidence" or a.startswith(("confidence:", "confidence/")):
+            head, _, fl = a.partition("/")
+            g = _number(head.split(":", 1)[1], a) if ":" in head else 1.0
             if not 0.0 < g <= 1.0:
                 raise InvalidFieldError("arms", a, "confidence:G with G in (0, 1]")
-            key = "confidence" if g == 1.0 else f"confidence:{g:g}"
+            f = _number(fl, a) if fl else None
+            if f is not None and not 0.0 <= f < 1.0:
+                raise InvalidFieldError("arms", a, "confidence/F with the floor F in [0, 1)")
+            key = ("confidence" if g == 1.0 else f"confidence:{g:g}") + ("" if f is None else f"/{f:g}")
         elif a.startswith("share:"):
             g = _number(a.split(":", 1)[1], a)
             if not 0.0 < g < 1.0:
@@ -268,8 +273,9 @@ def arm_blender(
     if arm == "auto":
         return DiffusionBlender(agent), make_ratio("auto", agent)
     if arm.startswith("confidence"):
-        g = float(arm.split(":", 1)[1]) if ":" in arm else 1.0
-        return ConfidenceBlender(agent), FixedRatio(g)
+        head, _, fl = arm.partition("/")
+        g = float(head.split(":", 1)[1]) if ":" in head else 1.0
+        return (ConfidenceBlender(agent) if not fl else ConfidenceBlender(agent, floor=float(fl))), FixedRatio(g)
     if arm.startswith("share:"):
         if table is None:
             raise InvalidFieldError("table", None, "the measured share table of a share:G arm")
