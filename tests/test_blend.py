@@ -306,7 +306,7 @@ def test_confidence_blender_returns_the_human_action_where_it_is_one_the_agent_w
     from dexshare.blend import ConfidenceBlender
 
     s, a, _ = data
-    blender = ConfidenceBlender(agent, z_low=1e6, z_high=2e6)  # no human action is that far: weight 0
+    blender = ConfidenceBlender(agent, z_low=1e6, z_high=2e6, floor=0.0)  # none is that far: weight 0
     r = blender.blend(a[:16], s[:16], 1.0, rng=0)
     assert np.array_equal(r.action, a[:16]) and np.all(r.info["weight"] == 0.0) and np.all(r.gamma == 0.0)
     single = blender.blend(a[0], s[0], 1.0, rng=0)

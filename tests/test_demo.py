@@ -25,7 +25,7 @@ def test_demo_quick_json(tmp_path):
     args = ["demo", "--quick", "--json", "--quiet", "--operator", "noisy_expert", "--task", "gripper_drawer"]
     data = _json(CliRunner().invoke(main, [*args, "--out", str(out)]))
     assert set(data["assisted"]) == FIGURES and set(data["unassisted"]) == FIGURES
-    assert 0.0 <= data["assisted"]["success_rate"] <= 1.0 and data["gamma"] == 0.5
+    assert 0.0 <= data["assisted"]["success_rate"] <= 1.0 and data["gamma"] == "confidence"
     assert [r["round"] for r in data["rounds"]] == [0, 1] and data["rounds"][0]["gamma"] == 0.0
     assert set(data["success_vs_gamma"]) == {"0.0", "0.25", "0.5", "0.75", "1.0"}
     # the run folder: dataset, checkpoint, self-contained report

@@ -271,7 +271,8 @@ class ConfidenceBlender(DiffusionBlender):
         samples: agent samples per call (>= 2).
         z_low, z_high: the ramp of the weight, 0 <= z_low < z_high.
         spread_floor: added to σ_d [normalised units, the demonstrations' range is 2], > 0.
-        floor: the least weight, in [0, 1): the share (as a fraction of γ) used however close the human is.
+        floor: the least weight, in [0, 1): the share (as a fraction of γ) used however close the human is
+            (default 0.05: k = 3 of K = 50 at γ = 1; 0 passes a close human action through bit for bit).
         deterministic, backend, share_table: as for :class:`DiffusionBlender`.
 
     """
@@ -286,7 +287,7 @@ class ConfidenceBlender(DiffusionBlender):
         z_low: float = 4.0,
         z_high: float = 10.0,
         spread_floor: float = 0.05,
-        floor: float = 0.0,
+        floor: float = 0.05,
         deterministic: bool = False,
         backend: Backend = "numpy",
         share_table: np.ndarray | None = None,

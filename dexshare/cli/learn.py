@@ -10,6 +10,7 @@ from typing import Any
 import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json
+from dexshare.learn.collect import DEFAULT_ASSIST
 from dexshare.learn.loop import AGENT_OBS_HORIZON, GAMMA_MAPS
 from dexshare.operators.registry import TASK_OPERATORS
 
@@ -45,7 +46,10 @@ def loop_options(command: Any) -> Any:
         click.option("--rounds", default=3, show_default=True, help="Rounds, round 0 (gamma 0) included."),
         click.option("--episodes", default=10, show_default=True, help="Attempts per round."),
         click.option(
-            "--gamma", default="0.5", show_default=True, help="Assisted gamma in (0, 1], 'auto' or 'confidence'."
+            "--gamma",
+            default=DEFAULT_ASSIST,
+            show_default=True,
+            help="Assisted gamma in (0, 1], 'auto' or 'confidence'.",
         ),
         click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per evaluated gamma."),
         click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000)."),
@@ -336,7 +340,7 @@ def study(
 @click.option("--human-episodes", default=40, show_default=True, help="Valid episodes of the human-only set.")
 @click.option("--mixed-human", default=10, show_default=True, help="Valid human episodes of the mixed set.")
 @click.option("--mixed-shared", default=30, show_default=True, help="Valid shared-control episodes of the mixed set.")
-@click.option("--gamma", default="0.5", show_default=True, help="Gamma of the shared-control collection.")
+@click.option("--gamma", default=DEFAULT_ASSIST, show_default=True, help="Gamma of the shared-control collection.")
 @click.option("--eval-episodes", default=50, show_default=True, help="Held-out attempts per policy.")
 @click.option("--train-steps", default=0, show_default=True, help="Fit steps per policy (0: 10000).")
 @click.option("--agents", default="bc,bc_rnn,diffusion", show_default=True)

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
-from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes, valid_training_data
+from dexshare.learn.collect import DEFAULT_ASSIST, EVAL_SEED_OFFSET, collect_episodes, valid_training_data
 from dexshare.learn.loop import (
     AGENT_OBS_HORIZON,
     ROUND_SEED_STRIDE,
@@ -77,7 +77,8 @@ class StudyConfig:
         skills: the operator's skill levels.
         rounds: rounds of Algorithm 1, round 0 included (>= 3 for "success non-decreasing over 3 rounds").
         episodes: attempts per round.
-        gamma: γ of the assisted rounds and of the "assisted" figure (a number in (0, 1] or ``"auto"``).
+        gamma: γ of the assisted rounds and of the "assisted" figure: a number in (0, 1], ``"auto"`` or
+            ``"confidence"`` (default :data:`~dexshare.learn.collect.DEFAULT_ASSIST`).
         gammas: the γ sweep evaluated after every round (must include 0 and 1).
         eval_episodes: held-out attempts per γ.
         train_steps, finetune_steps: agent optimisation steps (0: the agent's defaults, 10000 / 2000).
@@ -94,7 +95,7 @@ class StudyConfig:
     skills: tuple[str, ...] = ("novice", "expert")
     rounds: int = 3
     episodes: int = 10
-    gamma: float | str = 0.5
+    gamma: float | str = DEFAULT_ASSIST
     gammas: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
     eval_episodes: int = 20
     train_steps: int = 0
@@ -285,7 +286,8 @@ class DownstreamConfig:
         human_episodes: valid episodes of the human-only dataset (40).
         mixed_human: valid human-only episodes of the mixed dataset (10), the first of the human-only ones.
         mixed_shared: valid shared-control episodes of the mixed dataset (30).
-        gamma: γ of the shared-control collection (a number in (0, 1] or ``"auto"``).
+        gamma: γ of the shared-control collection: a number in (0, 1], ``"auto"`` or ``"confidence"`` (default
+            :data:`~dexshare.learn.collect.DEFAULT_ASSIST`).
         agents: agent kinds trained as policies.
         eval_episodes: held-out attempts per trained policy.
         train_steps: optimisation steps of every fit (0: each agent's default, 10000).
@@ -303,7 +305,7 @@ class DownstreamConfig:
     human_episodes: int = 40
     mixed_human: int = 10
     mixed_shared: int = 30
-    gamma: float | str = 0.5
+    gamma: float | str = DEFAULT_ASSIST
     agents: tuple[str, ...] = DOWNSTREAM_AGENTS
     eval_episodes: int = 50
     train_steps: int = 0

@@ -38,6 +38,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ARBITRATIONS",
+    "DEFAULT_ASSIST",
     "EVAL_SEED_OFFSET",
     "collect_episodes",
     "evaluate",
@@ -48,6 +49,12 @@ __all__ = [
 
 ARBITRATIONS = ("auto", "confidence")
 """The γ settings that are not a number: the adaptive ratio, and the confidence-reading blender."""
+
+DEFAULT_ASSIST = "confidence"
+"""The default γ setting of the assisted rounds (loop, study, downstream, demo): the
+:class:`~dexshare.blend.ConfidenceBlender` at its defaults. Chosen with ``dexshare bench assist --seed-set
+calibration`` (the calibration seeds, disjoint from every reported one) as the one setting that costs a good
+operator nothing and lifts the noisy and typical ones; the figures are in ``docs/results.md``."""
 
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""

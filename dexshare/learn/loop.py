@@ -21,6 +21,7 @@ import numpy as np
 from dexshare.errors import InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
 from dexshare.learn.collect import (
     ARBITRATIONS,
+    DEFAULT_ASSIST,
     collect_episodes,
     evaluate,
     make_assist,
@@ -97,7 +98,7 @@ class JointLearningConfig:
     skill: str | None = None
     rounds: int = 3
     episodes: int = 10
-    gamma: float | str = 0.5
+    gamma: float | str = DEFAULT_ASSIST
     reset_time_s: float = RESET_TIME_S
     train_steps: int = 0
     finetune_steps: int = 0
