@@ -27,7 +27,7 @@ def test_demo_quick_json(tmp_path):
     assert set(data["assisted"]) == FIGURES and set(data["unassisted"]) == FIGURES
     assert 0.0 <= data["assisted"]["success_rate"] <= 1.0 and data["gamma"] == "confidence"
     assert [r["round"] for r in data["rounds"]] == [0, 1] and data["rounds"][0]["gamma"] == 0.0
-    assert set(data["success_vs_gamma"]) == {"0.0", "0.25", "0.5", "0.75", "1.0"}
+    assert set(data["success_vs_gamma"]) == {"0.0", "0.25", "0.5", "0.75", "1.0", "confidence"}
     # the run folder: dataset, checkpoint, self-contained report
     ds = DexshareDataset(out / "dataset")
     assert ds.num_episodes == 6 and {e.mode for e in ds.episodes} == {"human", "shared"}
@@ -96,7 +96,7 @@ def test_study_tiny(tmp_path):
     assert [s["skill"] for s in data["skills"]] == ["novice", "expert"]
     for s in data["skills"]:
         assert len(s["success_per_round"]) == 2 and len(s["success_vs_gamma"]) == 2
-        assert set(s["success_vs_gamma"][0]) == {"0.0", "0.25", "0.5", "0.75", "1.0"}
+        assert set(s["success_vs_gamma"][0]) == {"0.0", "0.25", "0.5", "0.75", "1.0", "confidence"}
         assert s["success_gain"] == s["assisted"]["success_rate"] - s["unassisted"]["success_rate"]
         assert set(s["goals"]) == {"success_gain", "horizon_ratio", "speed_ratio", "success_non_decreasing", "autonomy"}
         assert s["goals"]["autonomy"] is None  # a gripper task: the autonomy goal is for the hand tasks
