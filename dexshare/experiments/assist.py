@@ -61,6 +61,10 @@ ASSIST_OPERATORS = ("expert", "noisy_expert", "simulated_human", "noisy_pilot")
 :class:`~dexshare.operators.base.NoisyPilot` of ``epsilon``, random actions uniform in the task's action box)."""
 
 
+ARM_FORMS = ("a number in [0, 1]", "auto", "confidence", "confidence:G", "confidence/F", "share:G")
+"""The forms an arm may take (see the module docstring)."""
+
+
 def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
     """The arms of a comma-separated list (see the module docstring), validated; duplicates are refused."""
     items = [a.strip() for a in (text.split(",") if isinstance(text, str) else text) if a.strip()]
@@ -71,13 +75,7 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
         if a == "auto":
             key = a
         elif a == "confidence" or a.startswith(("confidence:", "confidence/")):
-            head, _, fl = a.partition("/")
-            g = _number(head.split(":", 1)[1], a) if ":" in head else 1.0
-            if not 0.0 < g <= 1.0:
-                raise InvalidFieldError("arms", a, "confidence:G with G in (0, 1]")
-            f = _number(fl, a) if fl else None
-            if f is not None and not 0.0 <= f < 1.0:
-                raise InvalidFieldError("arms", a, "confidence/F with the floor F in [0, 1)")
+            g, f = _confidence_arm(a)
             key = ("confidence" if g == 1.0 else f"confidence:{g:g}") + ("" if f is None else f"/{f:g}")
         elif a.startswith("share:"):
             g = _number(a.split(":", 1)[1], a)
@@ -87,7 +85,7 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
         else:
             g = _number(a, a)
             if not 0.0 <= g <= 1.0:
-                raise InvalidFieldError("arms", a, "γ in [0, 1], 'auto', 'confidence' or 'confidence:G'")
+                raise InvalidFieldError("arms", a, "one of " + ", ".join(ARM_FORMS))
             key = f"{g:g}"
         if key in out:
             raise InvalidFieldError("arms", text, f"each arm once ({key!r} is repeated)")
@@ -95,11 +93,23 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
+def _confidence_arm(arm: str) -> tuple[float, float | None]:
+    """(ceiling γ, weight floor or None for the blender's default) of a ``confidence[:G][/F]`` arm, validated."""
+    head, _, fl = arm.partition("/")
+    g = _number(head.split(":", 1)[1], arm) if ":" in head else 1.0
+    if not 0.0 < g <= 1.0:
+        raise InvalidFieldError("arms", arm, "confidence:G with G in (0, 1]")
+    f = _number(fl, arm) if fl else None
+    if f is not None and not 0.0 <= f < 1.0:
+        raise InvalidFieldError("arms", arm, "confidence/F with the floor F in [0, 1)")
+    return g, f
+
+
 def _number(text: str, arm: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise UnknownChoiceError("arm", arm, ("a number in [0, 1]", "auto", "confidence", "confidence:G")) from None
+        raise UnknownChoiceError("arm", arm, ARM_FORMS) from None
     if not math.isfinite(v):
         raise InvalidFieldError("arms", arm, "a finite number")
     return v
@@ -273,9 +283,8 @@ def arm_blender(
     if arm == "auto":
         return DiffusionBlender(agent), make_ratio("auto", agent)
     if arm.startswith("confidence"):
-        head, _, fl = arm.partition("/")
-        g = float(head.split(":", 1)[1]) if ":" in head else 1.0
-        return (ConfidenceBlender(agent) if not fl else ConfidenceBlender(agent, floor=float(fl))), FixedRatio(g)
+        g, floor = _confidence_arm(arm)
+        return (ConfidenceBlender(agent) if floor is None else ConfidenceBlender(agent, floor=floor)), FixedRatio(g)
     if arm.startswith("share:"):
         if table is None:
             raise InvalidFieldError("table", None, "the measured share table of a share:G arm")
