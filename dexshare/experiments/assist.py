@@ -169,8 +169,9 @@ class AssistConfig:
         if r is not None:
             if self.operator != "simulated_human":
                 raise InvalidFieldError("reaction_time_s", r, "None for any operator but simulated_human")
-            if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and 0.0 <= r <= 2.0):
-                raise InvalidFieldError("reaction_time_s", r, "a delay in [0, 2] s")
+            from dexshare.operators.skill import SkillLevel
+
+            SkillLevel(reaction_time_s=r)  # the skill level's own check of a delay
         e = self.epsilon
         if isinstance(e, bool) or not isinstance(e, (int, float)) or not 0.0 <= e <= 1.0:
             raise InvalidFieldError("epsilon", e, "a probability in [0, 1]")
@@ -193,8 +194,11 @@ def make_operator(cfg: AssistConfig, task: Task) -> tuple[Operator, str]:
         from dataclasses import replace
 
         from dexshare.operators.human import resolve_skill
+        from dexshare.operators.skill import EXPERT
 
-        level = replace(resolve_skill(skill or "typical", task.name), reaction_time_s=float(cfg.reaction_time_s))
+        # skill None: the SimulatedHuman's own default level, EXPERT
+        base = resolve_skill(EXPERT if skill is None else skill, task.name)
+        level = replace(base, reaction_time_s=float(cfg.reaction_time_s))
         return (
             build_operator(cfg.operator, task, skill=level, seed=cfg.seed),
             f"{label}:reaction_{cfg.reaction_time_s:g}s",
