@@ -53,8 +53,9 @@ ARBITRATIONS = ("auto", "confidence")
 DEFAULT_ASSIST = "confidence"
 """The default γ setting of the assisted rounds (loop, study, downstream, demo): the
 :class:`~dexshare.blend.ConfidenceBlender` at its defaults. Chosen with ``dexshare bench assist --seed-set
-calibration`` (the calibration seeds, disjoint from every reported one) as the one setting that costs a good
-operator nothing and lifts the noisy and typical ones; the figures are in ``docs/results.md``."""
+calibration`` (the calibration seeds, disjoint from every reported one), among fixed γ, ``auto`` and
+confidence floors, as the setting that best keeps a good operator's success while lifting the noisy and typical
+ones; the figures, on those seeds and on the held-out ones, are in ``docs/results.md``."""
 
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""
