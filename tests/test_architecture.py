@@ -14,7 +14,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "dexshare"
 
 # Lowest first. "core" is the layer-free foundation every layer may use.
-CORE = {"errors", "config", "paths", "registry", "_lazy", "geometry", "extras", "__init__", "__main__"}
+CORE = {"errors", "config", "paths", "registry", "_lazy", "geometry", "stats", "extras", "__init__", "__main__"}
 LAYERS = (
     "robot",
     "hand",

@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 from dexshare.cli import main
 
-FIGURES = {"success_rate", "horizon", "collection_speed"}
+FIGURES = {"success_rate", "wilson95", "horizon", "collection_speed"}
 
 
 def _json(result):
@@ -28,6 +28,8 @@ def test_demo_quick_json(tmp_path):
     assert 0.0 <= data["assisted"]["success_rate"] <= 1.0 and data["gamma"] == "confidence"
     assert [r["round"] for r in data["rounds"]] == [0, 1] and data["rounds"][0]["gamma"] == 0.0
     assert set(data["success_vs_gamma"]) == {"0.0", "0.25", "0.5", "0.75", "1.0", "confidence"}
+    gain = data["assisted"]["success_rate"] - data["unassisted"]["success_rate"]
+    assert data["paired"]["vs_unassisted"]["diff"] == round(gain, 4) and "vs_agent_alone" in data["paired"]
     # the run folder: dataset, checkpoint, self-contained report
     ds = DexshareDataset(out / "dataset")
     assert ds.num_episodes == 6 and {e.mode for e in ds.episodes} == {"human", "shared"}
@@ -98,9 +100,36 @@ def test_study_tiny(tmp_path):
         assert len(s["success_per_round"]) == 2 and len(s["success_vs_gamma"]) == 2
         assert set(s["success_vs_gamma"][0]) == {"0.0", "0.25", "0.5", "0.75", "1.0", "confidence"}
         assert s["success_gain"] == s["assisted"]["success_rate"] - s["unassisted"]["success_rate"]
-        assert set(s["goals"]) == {"success_gain", "horizon_ratio", "speed_ratio", "success_non_decreasing", "autonomy"}
-        assert s["goals"]["autonomy"] is None  # a gripper task: the autonomy goal is for the hand tasks
+        assert set(s["goals"]) == {
+            "success_gain",
+            "early_gain",
+            "no_harm",
+            "horizon_ratio",
+            "speed_ratio",
+            "success_non_decreasing",
+            "autonomy",
+        }
+        # paired over the same held-out seeds: the paired difference is the difference of the rates
+        assert s["paired"]["vs_unassisted"]["diff"] == round(s["success_gain"], 4)
+        auto = s["autonomy"]
+        assert s["paired"]["vs_agent_alone"]["diff"] == round(s["assisted"]["success_rate"] - auto["success_rate"], 4)
+        assert len(s["assisted"]["outcomes"]) == 2 and len(s["assisted"]["wilson95"]) == 2
+        early = s["early"]  # round 0 was evaluated: the early regime is reported beside the better partner
+        better = max(early["unassisted"], early["agent_alone"])
+        assert early["vs_better_partner"]["diff"] == round(early["assisted"] - better, 4)
+        assert s["goals"]["early_gain"] == (early["vs_better_partner"]["diff"] >= 0.10)
     assert (tmp_path / "study" / "report.html").read_text().count("data:image/png;base64,") == 4
+
+
+def test_study_eval_gammas_are_checked_before_any_work(tmp_path):
+    base = ["study", "--task", "gripper_drawer", "--out", str(tmp_path / "s"), "--quiet"]
+    bad = CliRunner().invoke(main, [*base, "--eval-gammas", "0,x,1"])
+    assert bad.exit_code != 0 and "InvalidGammaError" in bad.output and "0,0.5,1" in bad.output
+    bad = CliRunner().invoke(main, [*base, "--eval-gammas", "0.5,1"])
+    assert bad.exit_code != 0 and "InvalidFieldError" in bad.output and "includes 0" in bad.output
+    bad = CliRunner().invoke(main, [*base, "--eval-gammas", "0,auto,1"])
+    assert bad.exit_code != 0 and "InvalidGammaError" in bad.output
+    assert not (tmp_path / "s").exists()
 
 
 def test_downstream_tiny(tmp_path):
@@ -138,6 +167,7 @@ def test_downstream_tiny(tmp_path):
     for kind, by_ds in data["policies"].items():
         assert set(by_ds) == {"40H", "10H+30S"} and by_ds["40H"]["episodes"] == 2
         assert data["gap"][kind] == by_ds["10H+30S"]["success_rate"] - by_ds["40H"]["success_rate"]
+        assert data["paired"][kind]["diff"] == round(data["gap"][kind], 4)  # the same held-out seeds
     mixed = DexshareDataset(tmp_path / "ds" / "10H+30S")
     valid = [mixed.episodes[i] for i in mixed.select(success=True)]
     assert [e.mode for e in valid][:1] == ["human"] and data["datasets"]["10H+30S"]["valid"] == len(valid)

@@ -105,7 +105,12 @@ def retarget_demo(frames: int, as_json: bool) -> None:
 
 
 def _figures(stats: Any) -> dict[str, Any]:
-    return {"success_rate": stats.success_rate, "horizon": stats.horizon, "collection_speed": stats.collection_speed}
+    return {
+        "success_rate": stats.success_rate,
+        "wilson95": list(stats.wilson95),
+        "horizon": stats.horizon,
+        "collection_speed": stats.collection_speed,
+    }
 
 
 def _ratio(a: float | None, b: float | None) -> float | None:
@@ -171,6 +176,7 @@ def demo(
         write_report,
     )
     from dexshare.learn.loop import JointLearning, JointLearningConfig
+    from dexshare.stats import paired_difference
 
     single_core()
     t0 = time.perf_counter()
@@ -217,6 +223,10 @@ def demo(
             "success_gain": assisted.success_rate - un.success_rate,
             "horizon": _ratio(assisted.horizon, un.horizon),
             "collection_speed": _ratio(assisted.collection_speed, un.collection_speed),
+        },
+        "paired": {
+            "vs_unassisted": paired_difference(assisted.outcomes, un.outcomes),
+            **({"vs_agent_alone": paired_difference(assisted.outcomes, last[1.0].outcomes)} if 1.0 in last else {}),
         },
         "autonomy": _figures(last[1.0]) if 1.0 in last else None,
         "success_vs_gamma": {str(k): v.success_rate for k, v in last.items()},

@@ -33,6 +33,23 @@ def parse_gamma(value: str, *, allow_zero: bool = True) -> float | str:
     return g
 
 
+def parse_gammas(value: str) -> tuple[float, ...]:
+    """A comma-separated γ sweep: numbers in [0, 1] (StudyConfig checks that 0 and 1 are in it)."""
+    from dexshare.errors import InvalidGammaError
+
+    expected = "comma-separated numbers in [0, 1], e.g. 0,0.5,1"
+    out = []
+    for part in (p.strip() for p in value.split(",")):
+        try:
+            g = float(part)
+        except ValueError:
+            raise InvalidGammaError(part, expected=expected) from None
+        if not 0.0 <= g <= 1.0:
+            raise InvalidGammaError(part, expected=expected)
+        out.append(g)
+    return tuple(out)
+
+
 def single_core() -> None:
     """One thread for numpy and torch (torch imported first, so that its intra-op pool is limited too)."""
     import torch  # noqa: F401  (one_core limits the threads of an already imported torch)
@@ -233,7 +250,17 @@ def train(
 @click.command()
 @click.option("--task", default="gripper_drawer", show_default=True)
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
-@click.option("--skills", default="novice,expert", show_default=True, help="Comma-separated skill levels.")
+@click.option(
+    "--skills",
+    default=None,
+    help="Comma-separated skill levels (default: typical,expert for simulated_human, novice,expert otherwise).",
+)
+@click.option(
+    "--eval-gammas",
+    default="0,0.25,0.5,0.75,1",
+    show_default=True,
+    help="The gamma sweep evaluated after every round (must hold 0 and 1; a named --gamma is added to it).",
+)
 @loop_options
 @click.option(
     "--obs-horizon",
@@ -255,7 +282,8 @@ def train(
 def study(
     task: str,
     operator: str,
-    skills: str,
+    skills: str | None,
+    eval_gammas: str,
     rounds: int,
     episodes: int,
     gamma: str,
@@ -273,18 +301,21 @@ def study(
     """The simulated user study of one task: assisted vs unassisted at two skill levels, success vs gamma per round.
 
     Each skill level runs Algorithm 1 (round 0 at gamma 0, then assisted rounds, fine-tuning on all valid data);
-    after every round the operator is evaluated on the same held-out seeds at gamma 0, 0.25, 0.5, 0.75, 1.
-    Writes OUT/<skill>/{dataset,agent}, OUT/report.html and OUT/study.json.
+    after every round the operator is evaluated on the same held-out seeds at every gamma of EVAL_GAMMAS (and at
+    a named GAMMA). Writes OUT/<skill>/{dataset,agent}, OUT/report.html and OUT/study.json.
     """
     from dexshare.experiments.report import COMPARISON_HEADER, ROUND_HEADER, comparison_rows, round_rows, write_report
     from dexshare.experiments.report import joint_learning_figures as figures
     from dexshare.experiments.study import StudyConfig, run_study
 
     single_core()
+    if skills is None:
+        skills = "typical,expert" if operator == "simulated_human" else "novice,expert"
     cfg = StudyConfig(
         task=task,
         operator=operator,
         skills=tuple(s for s in skills.split(",") if s),
+        gammas=parse_gammas(eval_gammas),
         rounds=rounds,
         episodes=episodes,
         gamma=parse_gamma(gamma, allow_zero=False),
@@ -336,7 +367,7 @@ def study(
 @click.command()
 @click.option("--task", default="gripper_drawer", show_default=True)
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
-@click.option("--skill", default="novice", show_default=True)
+@click.option("--skill", default=None, help="Skill level (default: typical for simulated_human, novice otherwise).")
 @click.option("--human-episodes", default=40, show_default=True, help="Valid episodes of the human-only set.")
 @click.option("--mixed-human", default=10, show_default=True, help="Valid human episodes of the mixed set.")
 @click.option("--mixed-shared", default=30, show_default=True, help="Valid shared-control episodes of the mixed set.")
@@ -353,7 +384,7 @@ def study(
 def downstream(
     task: str,
     operator: str,
-    skill: str,
+    skill: str | None,
     human_episodes: int,
     mixed_human: int,
     mixed_shared: int,
@@ -374,6 +405,8 @@ def downstream(
     from dexshare.experiments.study import DownstreamConfig, run_downstream
 
     single_core()
+    if skill is None:
+        skill = "typical" if operator == "simulated_human" else "novice"
     cfg = DownstreamConfig(
         task=task,
         operator=operator,

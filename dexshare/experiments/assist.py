@@ -296,14 +296,6 @@ def arm_blender(
     return DiffusionBlender(agent), FixedRatio(float(arm))
 
 
-def _paired(a: np.ndarray, b: np.ndarray) -> dict[str, Any]:
-    d = a.astype(float) - b.astype(float)
-    n = d.size
-    se = float(d.std(ddof=1) / math.sqrt(n)) if n > 1 else float("nan")
-    m = float(d.mean())
-    return {"diff": round(m, 4), "ci95": [round(m - 1.96 * se, 4), round(m + 1.96 * se, 4)]}
-
-
 def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progress: bool = False) -> dict[str, Any]:
     """Run every arm of ``cfg`` on the same held-out seeds; a JSON-ready dict (see the module docstring).
 
@@ -311,8 +303,8 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
     """
     from dexshare.blend import DiffusionBlender
     from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes
-    from dexshare.operators.calibration import wilson_interval
     from dexshare.sim import make
+    from dexshare.stats import paired_difference, wilson_interval
 
     t0 = time.perf_counter()
     task = make(cfg.task)
@@ -358,7 +350,7 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
     for row in rows:
         for ref, key in (("0", "vs_operator_alone"), ("1", "vs_agent_alone")):
             if ref in outcomes and row["arm"] != ref:
-                row[key] = _paired(outcomes[row["arm"]], outcomes[ref])
+                row[key] = paired_difference(outcomes[row["arm"]], outcomes[ref])
     return {
         "task": cfg.task,
         "operator": label,

@@ -33,6 +33,7 @@ from dexshare.learn.loop import (
 )
 from dexshare.learn.metrics import RESET_TIME_S, CollectionStats, summarize
 from dexshare.operators.registry import TASK_OPERATORS, build_operator
+from dexshare.stats import paired_difference
 
 __all__ = [
     "DOWNSTREAM_AGENTS",
@@ -49,14 +50,19 @@ __all__ = [
 
 GOALS: Mapping[str, float] = {
     "success_gain": 0.30,
+    "early_gain": 0.10,
+    "no_harm": 0.05,
     "horizon_ratio": 0.7,
     "speed_ratio": 2.0,
-    "autonomy_hand": 0.8,
+    "round_drop": 0.05,
+    "autonomy": 0.9,
     "downstream_gap": 0.05,
 }
 """Thresholds the study's ``goals`` flags test, after the effects the method reports: assisted success >=
-unassisted + 0.30, horizon <= 0.7x, speed >= 2x, γ = 1 autonomy >= 0.8 on the hand tasks, downstream 10H+30S
-within 0.05 of 40H."""
+unassisted + 0.30 (``success_gain``); in the early regime (the agent of round 0) assisted >= the better of the
+operator alone and the agent alone + 0.10 (``early_gain``); assisted >= unassisted − 0.05 (``no_harm``, the goal
+for a good operator); horizon <= 0.7x, speed >= 2x; every round's collection success >= the previous one − 0.05
+(``round_drop``); γ = 1 autonomy >= 0.9 after the loop; downstream 10H+30S within 0.05 of 40H."""
 
 HAND_TASKS = ("hand_door", "hand_hammer", "hand_pick_place")
 DOWNSTREAM_AGENTS = ("bc", "bc_rnn", "diffusion")
@@ -163,6 +169,22 @@ def _ratio(a: float | None, b: float | None) -> float | None:
     return a / b
 
 
+def _early(evals: Mapping[float | str, CollectionStats], key: float | str) -> dict[str, Any] | None:
+    """The early-regime figures of one round's evaluation (see :class:`SkillResult`), None if incomplete."""
+    if key not in evals or 0.0 not in evals or 1.0 not in evals:
+        return None
+    assisted, alone, agent = evals[key], evals[0.0], evals[1.0]
+    better, ref = ("agent_alone", agent) if agent.success_rate > alone.success_rate else ("unassisted", alone)
+    return {
+        "assisted": assisted.success_rate,
+        "unassisted": alone.success_rate,
+        "agent_alone": agent.success_rate,
+        "better_partner": better,
+        "vs_better_partner": paired_difference(assisted.outcomes, ref.outcomes),
+        "vs_unassisted": paired_difference(assisted.outcomes, alone.outcomes),
+    }
+
+
 @dataclass(frozen=True)
 class SkillResult:
     """The study's figures for one skill level (from the final round's evaluation, same seeds throughout).
@@ -176,6 +198,11 @@ class SkillResult:
         speed_ratio: assisted / unassisted collection speed (None if unassisted is 0).
         success_per_round: collection success rate of every round (round 0 is γ = 0).
         success_vs_gamma: per round, ``{γ: success rate}`` of the evaluation sweep.
+        paired: assisted − unassisted (``vs_unassisted``) and assisted − agent alone (``vs_agent_alone``), each
+            ``{"diff", "ci95"}`` over the same seeds (:func:`~dexshare.stats.paired_difference`).
+        early: the early regime, round 0's evaluation (the agent trained on round 0's episodes only):
+            assisted, unassisted and agent-alone success, the better partner and assisted − that partner
+            (paired); None when round 0 was not evaluated at the chosen γ, 0 and 1.
         run: the whole :class:`JointLearningResult`.
 
     """
@@ -189,6 +216,8 @@ class SkillResult:
     speed_ratio: float | None
     success_per_round: tuple[float, ...]
     success_vs_gamma: tuple[Mapping[float | str, float], ...]
+    paired: Mapping[str, Mapping[str, Any]]
+    early: Mapping[str, Any] | None
     run: JointLearningResult
 
     @classmethod
@@ -212,18 +241,29 @@ class SkillResult:
             speed_ratio=_ratio(assisted.collection_speed, un.collection_speed),
             success_per_round=tuple(r.collection.success_rate for r in run.rounds),
             success_vs_gamma=tuple({g: s.success_rate for g, s in r.eval.items()} for r in run.rounds),
+            paired={
+                "vs_unassisted": paired_difference(assisted.outcomes, un.outcomes),
+                "vs_agent_alone": paired_difference(assisted.outcomes, auto.outcomes),
+            },
+            early=_early(run.rounds[0].eval, key),
             run=run,
         )
 
     def goals(self, task: str) -> dict[str, bool | None]:
         """Which :data:`GOALS` this skill level meets (None: not applicable / not measurable)."""
         rounds = self.success_per_round
+        drop = GOALS["round_drop"]
+        early = None if self.early is None else self.early["vs_better_partner"]["diff"] >= GOALS["early_gain"]
         return {
             "success_gain": self.success_gain >= GOALS["success_gain"],
+            "early_gain": early,
+            "no_harm": self.success_gain >= -GOALS["no_harm"],
             "horizon_ratio": None if self.horizon_ratio is None else self.horizon_ratio <= GOALS["horizon_ratio"],
             "speed_ratio": None if self.speed_ratio is None else self.speed_ratio >= GOALS["speed_ratio"],
-            "success_non_decreasing": (None if len(rounds) < 3 else all(b >= a for a, b in itertools.pairwise(rounds))),
-            "autonomy": None if task not in HAND_TASKS else self.autonomy.success_rate >= GOALS["autonomy_hand"],
+            "success_non_decreasing": (
+                None if len(rounds) < 3 else all(b >= a - drop for a, b in itertools.pairwise(rounds))
+            ),
+            "autonomy": self.autonomy.success_rate >= GOALS["autonomy"],
         }
 
     def to_dict(self, task: str) -> dict[str, Any]:
@@ -238,6 +278,8 @@ class SkillResult:
             "speed_ratio": self.speed_ratio,
             "success_per_round": list(self.success_per_round),
             "success_vs_gamma": [{str(g): v for g, v in r.items()} for r in self.success_vs_gamma],
+            "paired": {k: dict(v) for k, v in self.paired.items()},
+            "early": None if self.early is None else dict(self.early),
             "goals": self.goals(task),
             "rounds": [r.to_dict() for r in self.run.rounds],
             "dataset": self.run.dataset,
@@ -345,6 +387,7 @@ class DownstreamResult:
         datasets: per dataset name, ``{"valid": n, "attempts": n, "frames": n, "path": ...}``.
         policies: ``{agent kind: {dataset name: stats of the policy alone on the held-out seeds}}``.
         gap: ``{agent kind: success(10H+30S) − success(40H)}``.
+        paired: ``{agent kind: {"diff", "ci95"}}``, that gap paired over the same held-out seeds.
         notes: what did not go to plan (e.g. fewer valid episodes than asked within the attempt budget).
 
     """
@@ -355,6 +398,7 @@ class DownstreamResult:
     gap: Mapping[str, float]
     wall_s: float
     notes: tuple[str, ...] = field(default_factory=tuple)
+    paired: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict."""
@@ -364,6 +408,7 @@ class DownstreamResult:
             "datasets": {k: dict(v) for k, v in self.datasets.items()},
             "policies": {k: {d: s.to_dict() for d, s in v.items()} for k, v in self.policies.items()},
             "gap": dict(self.gap),
+            "paired": {k: dict(v) for k, v in self.paired.items()},
             "goal_within": GOALS["downstream_gap"],
             "goals": {k: g >= -GOALS["downstream_gap"] for k, g in self.gap.items()},
             "notes": list(self.notes),
@@ -488,4 +533,5 @@ def run_downstream(
             policies[kind][name] = stats
             say(f"{kind} on {name}: loss {res.loss_last:.3f}, policy success {stats.success_rate:.2f}")
     gap = {k: v["10H+30S"].success_rate - v["40H"].success_rate for k, v in policies.items()}
-    return DownstreamResult(cfg, datasets, policies, gap, time.perf_counter() - t0, tuple(notes))
+    paired = {k: paired_difference(v["10H+30S"].outcomes, v["40H"].outcomes) for k, v in policies.items()}
+    return DownstreamResult(cfg, datasets, policies, gap, time.perf_counter() - t0, tuple(notes), paired)

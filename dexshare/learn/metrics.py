@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from dexshare.errors import InvalidFieldError
+from dexshare.stats import wilson_interval
 
 __all__ = ["RESET_TIME_S", "CollectionStats", "EpisodeRecord", "collection_speed", "summarize"]
 
@@ -75,6 +76,9 @@ class CollectionStats:
         operator_time_s: total operator time [s].
         gamma_mean: mean effective γ over all steps.
         clipped_steps: steps whose action was clipped by the task.
+        wilson95: the Wilson 95 % interval of ``success_rate``.
+        outcomes: each attempt's success, in attempt order (attempts on the same seeds in the same order pair
+            two sets position by position: :func:`~dexshare.stats.paired_difference`).
 
     """
 
@@ -86,10 +90,16 @@ class CollectionStats:
     operator_time_s: float
     gamma_mean: float
     clipped_steps: int
+    wilson95: tuple[float, float] = (0.0, 1.0)
+    outcomes: tuple[bool, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict."""
         return asdict(self)
+
+
+def _rounded(interval: tuple[float, float]) -> tuple[float, float]:
+    return (round(interval[0], 4), round(interval[1], 4))
 
 
 def summarize(
@@ -108,4 +118,6 @@ def summarize(
         operator_time_s=steps / control_hz + n * reset_time_s,
         gamma_mean=float(sum(r.gamma_mean * r.steps for r in records) / steps) if steps else 0.0,
         clipped_steps=sum(r.clipped_steps for r in records),
+        wilson95=_rounded(wilson_interval(len(wins), n)),
+        outcomes=tuple(bool(r.success) for r in records),
     )

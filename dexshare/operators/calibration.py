@@ -41,6 +41,7 @@ from dexshare.errors import (
     UnreachableTargetError,
 )
 from dexshare.operators.skill import MAX_SEVERITY, SkillLevel, at_severity
+from dexshare.stats import wilson_interval
 
 if TYPE_CHECKING:
     from dexshare.operators.base import Operator
@@ -79,17 +80,6 @@ CALIBRATION_PATH = Path(__file__).with_name("operator_calibration.json")
 SEVERITY_FLOOR = 1.0 / 16.0
 #: The literature's pilots over the task's scripted expert: ``noisy:<ε>`` (NoisyPilot), ``laggy:<p>`` (LaggyPilot).
 PILOTS = ("noisy", "laggy")
-
-
-def wilson_interval(wins: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """The Wilson score interval (95 % by default) of a success rate ``wins / n``."""
-    if n <= 0:
-        return (0.0, 1.0)
-    p = wins / n
-    den = 1.0 + z * z / n
-    mid = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, mid - half), min(1.0, mid + half))
 
 
 @dataclass(frozen=True)
