@@ -76,6 +76,9 @@ def test_config_validation():
         {"ema_decay": 1.0},
         {"obs_horizon": 0},
         {"num_threads": -1},
+        {"cond_noise": -0.1},
+        {"cond_noise": 2.0},
+        {"cond_noise": True},
     ):
         with pytest.raises(InvalidFieldError):
             DiffusionConfig(**bad)
@@ -83,6 +86,27 @@ def test_config_validation():
         BCRNNConfig(seq_len=0)
     with pytest.raises(InvalidFieldError):
         DiffusionAgent(BCRNNConfig())
+
+
+def test_cond_noise_perturbs_the_training_condition_only_when_asked():
+    import torch
+
+    s, a, e = small_data()
+    clean = DiffusionAgent(DiffusionConfig(steps=20, hidden=32, batch_size=16))
+    clean.fit(s, a, e)
+    noisy = DiffusionAgent(DiffusionConfig(steps=20, hidden=32, batch_size=16, cond_noise=0.3))
+    noisy.fit(s, a, e)
+    gen = torch.Generator().manual_seed(0)
+    assert "cond_noise" not in clean._extras(gen, 16)  # the default draws nothing extra
+    extra = noisy._extras(torch.Generator().manual_seed(0), 4096)["cond_noise"]
+    assert extra.shape == (4096, noisy.cond_dim) and abs(float(extra.std()) - 0.3) < 0.01
+    data = noisy._dataset(s, a, e)
+    batch = {k: torch.as_tensor(v[:16], dtype=torch.float32) for k, v in data.items()}
+    batch |= {k: v for k, v in noisy._extras(torch.Generator().manual_seed(1), 16).items() if k != "cond_noise"}
+    net = noisy._net
+    base = float(noisy._loss(net, batch))
+    assert float(noisy._loss(net, batch | {"cond_noise": torch.zeros(16, noisy.cond_dim)})) == base
+    assert float(noisy._loss(net, batch | {"cond_noise": torch.full((16, noisy.cond_dim), 0.5)})) != base
 
 
 @pytest.mark.parametrize("kind", ["diffusion", "bc", "bc_rnn"])

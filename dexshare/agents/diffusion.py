@@ -45,6 +45,9 @@ class DiffusionConfig(TrainConfig):
         obs_horizon: number of past states the policy sees (1 = the current state only).
         action_horizon: number of future actions predicted per sample (1 = no chunking).
         fast_dtype: precision of the numpy inference path (``float32`` or ``float64``).
+        cond_noise: standard deviation of Gaussian noise added to the *normalised* condition (the state
+            history) of every training sample, a fresh draw per step; 0 = none. The policy then learns the
+            demonstrated action for every state near a demonstrated one, not only on the demonstrated path.
         hidden: as in :class:`TrainConfig`, with the diffusion agent's own default 256.
         lr: as in :class:`TrainConfig`, with the diffusion agent's own default 3e-3.
 
@@ -61,6 +64,7 @@ class DiffusionConfig(TrainConfig):
     obs_horizon: int = 1
     action_horizon: int = 1
     fast_dtype: str = "float32"
+    cond_noise: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -82,6 +86,10 @@ class DiffusionConfig(TrainConfig):
                 raise InvalidFieldError(name, v, "an integer >= 1")
         if self.fast_dtype not in ("float32", "float64"):
             raise InvalidFieldError("fast_dtype", self.fast_dtype, "one of 'float32', 'float64'")
+        if not isinstance(self.cond_noise, (int, float)) or isinstance(self.cond_noise, bool):
+            raise InvalidFieldError("cond_noise", self.cond_noise, "a number in [0, 1] (normalised units)")
+        if not 0.0 <= float(self.cond_noise) <= 1.0:
+            raise InvalidFieldError("cond_noise", self.cond_noise, "a number in [0, 1] (normalised units)")
 
 
 @AGENTS.decorator("diffusion")
@@ -144,7 +152,10 @@ class DiffusionAgent(Agent):
 
         k = torch.randint(1, self.steps + 1, (batch,), generator=gen)
         noise = torch.randn(batch, self.x_dim, generator=gen)
-        return {"k": k, "noise": noise}
+        out = {"k": k, "noise": noise}
+        if self.config.cond_noise > 0:  # drawn only when asked: the default keeps the stream of draws unchanged
+            out["cond_noise"] = self.config.cond_noise * torch.randn(batch, self.cond_dim, generator=gen)
+        return out
 
     def _loss(self, net: Any, batch: dict[str, torch.Tensor]) -> torch.Tensor:
         import torch
@@ -153,7 +164,8 @@ class DiffusionAgent(Agent):
             self._ab_t = torch.tensor(self.schedule.alpha_bar, dtype=torch.float32)
         ab = self._ab_t[batch["k"]][:, None]
         x_k = ab.sqrt() * batch["x0"] + (1.0 - ab).sqrt() * batch["noise"]
-        pred = net(x_k, batch["k"], batch["cond"])
+        cond = batch["cond"] + batch["cond_noise"] if "cond_noise" in batch else batch["cond"]
+        pred = net(x_k, batch["k"], cond)
         return torch.nn.functional.mse_loss(pred, batch["noise"])
 
     # ------------------------------------------------------------------------------------------ inputs

@@ -4,17 +4,19 @@ The measurement behind the default :data:`~dexshare.learn.loop.AGENT_OBS_HORIZON
 
 1. collect the operator alone (γ = 0, the SDK's ``collect_episodes`` on the MuJoCo task) into a LeRobot v3.0
    dataset until ``--episodes`` attempts have succeeded (at most ``--max-attempts``, default 3 x that);
-2. for every T of ``--obs-horizons``, fit a default :class:`~dexshare.agents.DiffusionAgent` conditioned on T
-   states (``DiffusionConfig(obs_horizon=T)``) on the successful attempts;
+2. for every T of ``--obs-horizons`` and every noise level of ``--cond-noise``, fit a default
+   :class:`~dexshare.agents.DiffusionAgent` conditioned on T states (``DiffusionConfig(obs_horizon=T,
+   cond_noise=σ)``) on the successful attempts;
 3. evaluate it as a policy (γ = 1 through the diffusion blender, the operator ignored) on the held-out seeds
    (``autonomy_heldout``) and on the seeds of its own first training episodes (``autonomy_train_seeds``: a
    policy that fails there fails in closed loop, not for lack of data coverage).
 
-One JSON line per T.
+One JSON line per T and noise level.
 """
 
 from __future__ import annotations
 
+import itertools
 import tempfile
 import time
 from pathlib import Path
@@ -37,6 +39,18 @@ def _horizons(text: str) -> list[int]:
     return values
 
 
+def _noises(text: str) -> list[float]:
+    from dexshare.errors import InvalidFieldError
+
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        values = []
+    if not values or any(not 0.0 <= v <= 1.0 for v in values):
+        raise InvalidFieldError("--cond-noise", text, "comma-separated numbers in [0, 1], e.g. 0,0.05,0.1")
+    return values
+
+
 @click.command("autonomy")
 @click.option("--task", default="gripper_drawer", show_default=True, help="Simulated task (dexshare tasks).")
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
@@ -53,9 +67,15 @@ def _horizons(text: str) -> list[int]:
 @click.option(
     "--hidden", default=0, show_default=True, help="Width of the denoiser MLP's hidden layers (0: the default, 256)."
 )
+@click.option(
+    "--cond-noise",
+    default="0",
+    show_default=True,
+    help="Comma-separated training noise levels of the normalised state (DiffusionConfig.cond_noise) to compare.",
+)
 @click.option("--seed", default=0, show_default=True)
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Dataset folder (default: temporary).")
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON line per T.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line per T and noise level.")
 @dexshare_errors
 def bench_autonomy(
     task: str,
@@ -67,6 +87,7 @@ def bench_autonomy(
     eval_episodes: int,
     train_steps: int,
     hidden: int,
+    cond_noise: str,
     seed: int,
     out: str | None,
     as_json: bool,
@@ -82,6 +103,7 @@ def bench_autonomy(
     from dexshare.sim.bounds import action_box
 
     horizons = _horizons(obs_horizons)
+    noises = _noises(cond_noise)
     if hidden < 0:
         raise InvalidFieldError("--hidden", hidden, "0 (the agent's default width) or a width >= 1")
     for option, value in (("--episodes", episodes), ("--eval-episodes", eval_episodes)):
@@ -112,8 +134,10 @@ def bench_autonomy(
         ds = DexshareDataset(root)
         s, a, ends, valid = valid_training_data(ds)
         train_seeds = [int(ds.episodes[i].extra["seed"]) for i in valid[:eval_episodes]]
-        for T in horizons:
-            agent = DiffusionAgent(DiffusionConfig(obs_horizon=T, seed=seed, hidden=hidden or DiffusionConfig.hidden))
+        for T, sigma in itertools.product(horizons, noises):
+            agent = DiffusionAgent(
+                DiffusionConfig(obs_horizon=T, seed=seed, hidden=hidden or DiffusionConfig.hidden, cond_noise=sigma)
+            )
             t0 = time.perf_counter()
             res = agent.fit(s, a, ends, steps=train_steps or None, action_bounds=action_box(t))
             train_s = time.perf_counter() - t0
@@ -126,6 +150,7 @@ def bench_autonomy(
                 "operator": name,
                 "obs_horizon": T,
                 "hidden": agent.config.hidden,
+                "cond_noise": sigma,
                 "attempts": len(attempts),
                 "valid_episodes": len(valid),
                 "frames": int(s.shape[0]),
