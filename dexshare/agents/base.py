@@ -212,6 +212,9 @@ class Agent(ABC):
         """Random draws of a global batch besides the indices (e.g. diffusion noise); none by default."""
         return {}
 
+    def _restore(self, tensors: dict[str, Any], path: Path) -> None:  # noqa: B027  (a hook, a no-op by default)
+        """Read a subclass's own ``extra.*`` checkpoint tensors (those its ``_tensors`` adds); none by default."""
+
     # ------------------------------------------------------------------------------------------ properties
     @property
     def fitted(self) -> bool:
@@ -309,10 +312,7 @@ class Agent(ABC):
     def _copy_net(net: Any) -> Any:
         import copy
 
-        ema = copy.deepcopy(net)
-        for p in ema.parameters():
-            p.requires_grad_(False)
-        return ema
+        return copy.deepcopy(net).requires_grad_(False)  # the EMA copy is never trained by the optimiser
 
     def _train(
         self, s: np.ndarray, a: np.ndarray, ends: np.ndarray, steps: int, seed: int, info: dict[str, Any]
@@ -582,8 +582,8 @@ class Agent(ABC):
         agent.state_norm = MinMaxNormalizer.from_tensors(np_t, "norm.state", agent.state_dim)
         agent.action_norm = MinMaxNormalizer.from_tensors(np_t, "norm.action", agent.action_dim)
         agent.action_bounds = read_box({k: v.double().numpy() for k, v in tensors.items()}, agent.action_dim, path)
-        agent.rounds = int(meta.get("rounds", 0))
-        agent.steps_trained = int(meta.get("steps_trained", 0))
+        agent.rounds, agent.steps_trained = int(meta.get("rounds", 0)), int(meta.get("steps_trained", 0))
+        agent._restore({k: v for k, v in tensors.items() if k.startswith("extra.")}, path)
         agent.version += 1
         return agent
 

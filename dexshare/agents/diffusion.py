@@ -20,7 +20,7 @@ import numpy as np
 from dexshare.agents._arrays import RngLike, as_generator, check_finite, future_windows, history_windows
 from dexshare.agents.base import AGENTS, Agent, TrainConfig
 from dexshare.agents.schedule import SCHEDULES, NoiseSchedule, make_betas
-from dexshare.errors import InvalidFieldError, ShapeMismatchError, StateDimensionError
+from dexshare.errors import InvalidFieldError, NotFittedError, ShapeMismatchError, StateDimensionError
 
 if TYPE_CHECKING:
     import torch
@@ -48,6 +48,9 @@ class DiffusionConfig(TrainConfig):
         cond_noise: standard deviation of Gaussian noise added to the *normalised* condition (the state
             history) of every training sample, a fresh draw per step; 0 = none. The policy then learns the
             demonstrated action for every state near a demonstrated one, not only on the demonstrated path.
+        support_size: how many normalised training conditions the agent keeps as its *support* (evenly spaced
+            over the training set of its last fit or finetune; saved in the checkpoint), which
+            :meth:`DiffusionAgent.support_distance` measures a state against; 0 = none kept.
         hidden: as in :class:`TrainConfig`, with the diffusion agent's own default 256.
         lr: as in :class:`TrainConfig`, with the diffusion agent's own default 3e-3.
 
@@ -65,6 +68,7 @@ class DiffusionConfig(TrainConfig):
     action_horizon: int = 1
     fast_dtype: str = "float32"
     cond_noise: float = 0.0
+    support_size: int = 4096
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -86,6 +90,8 @@ class DiffusionConfig(TrainConfig):
                 raise InvalidFieldError(name, v, "an integer >= 1")
         if self.fast_dtype not in ("float32", "float64"):
             raise InvalidFieldError("fast_dtype", self.fast_dtype, "one of 'float32', 'float64'")
+        if not isinstance(self.support_size, int) or isinstance(self.support_size, bool) or self.support_size < 0:
+            raise InvalidFieldError("support_size", self.support_size, "an integer >= 0 (0: keep no support)")
         if not isinstance(self.cond_noise, (int, float)) or isinstance(self.cond_noise, bool):
             raise InvalidFieldError("cond_noise", self.cond_noise, "a number in [0, 1] (normalised units)")
         if not 0.0 <= float(self.cond_noise) <= 1.0:
@@ -114,6 +120,7 @@ class DiffusionAgent(Agent):
         self._fast_version = -1
         self._ab_t: torch.Tensor | None = None
         self._history: np.ndarray | None = None  # (T, S) unnormalised, see observe()
+        self.support: np.ndarray | None = None  # (M, C) normalised training conditions, see support_distance()
         self.stateful = self.config.obs_horizon > 1
 
     # ------------------------------------------------------------------------------------------ dimensions
@@ -167,6 +174,59 @@ class DiffusionAgent(Agent):
         cond = batch["cond"] + batch["cond_noise"] if "cond_noise" in batch else batch["cond"]
         pred = net(x_k, batch["k"], cond)
         return torch.nn.functional.mse_loss(pred, batch["noise"])
+
+    def _train(
+        self, s: np.ndarray, a: np.ndarray, ends: np.ndarray, steps: int, seed: int, info: dict[str, Any]
+    ) -> Any:
+        result = super()._train(s, a, ends, steps, seed, info)
+        M = self.config.support_size
+        if M == 0:
+            self.support = None
+            return result
+        assert self.state_norm is not None
+        cond = history_windows(self.state_norm.normalize(s), ends, self.config.obs_horizon).reshape(s.shape[0], -1)
+        rows = np.unique(np.linspace(0, cond.shape[0] - 1, min(M, cond.shape[0])).round().astype(int))
+        self.support = np.ascontiguousarray(cond[rows], dtype=np.float32)
+        return result
+
+    def support_distance(self, cond: np.ndarray) -> np.ndarray:
+        """(B,) RMS distance of each *normalised* (B, C) condition to its nearest row of the agent's support.
+
+        The support is the normalised training conditions the agent keeps (``config.support_size``); the
+        distance is the root mean square over the C dimensions: small where the agent was trained on states
+        like this one, large where it extrapolates. Raises :class:`~dexshare.errors.NotFittedError` for an
+        agent that keeps no support (``support_size`` 0).
+        """
+        self._require_fitted("support_distance")
+        if self.support is None:
+            raise NotFittedError(
+                "the agent keeps no support set (DiffusionConfig.support_size = 0): fit it with support_size > 0"
+            )
+        q = np.asarray(cond, dtype=np.float64).reshape(-1, self.cond_dim)
+        sup = self.support.astype(np.float64)
+        d2 = (q**2).sum(1)[:, None] + (sup**2).sum(1)[None, :] - 2.0 * q @ sup.T
+        return np.sqrt(np.maximum(d2.min(axis=1), 0.0) / self.cond_dim)
+
+    def _tensors(self) -> dict[str, Any]:
+        import torch
+
+        out = super()._tensors()
+        if self.support is not None:
+            out["extra.support"] = torch.from_numpy(self.support)
+        return out
+
+    def _restore(self, tensors: dict[str, Any], path: Any) -> None:
+        from dexshare.errors import CheckpointMismatchError
+
+        t = tensors.get("extra.support")
+        if t is None:
+            self.support = None
+            return
+        if t.ndim != 2 or t.shape[1] != self.cond_dim or t.shape[0] < 1:
+            raise CheckpointMismatchError(
+                f"extra.support has shape {tuple(t.shape)}; expected (M >= 1, {self.cond_dim})", path=str(path)
+            )
+        self.support = np.ascontiguousarray(t.numpy(), dtype=np.float32)
 
     # ------------------------------------------------------------------------------------------ inputs
     def check_state(self, state: Any) -> tuple[np.ndarray, bool]:

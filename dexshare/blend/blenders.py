@@ -19,6 +19,9 @@ from dexshare.registry import Registry
 
 BLENDERS: Registry[type[Blender]] = Registry("blender", UnknownBlenderError)
 
+SUPPORT_RADIUS = 0.8
+"""The default R of :class:`ConfidenceBlender`'s support gate [normalised state units, RMS]."""
+
 
 @BLENDERS.decorator("identity")
 class IdentityBlender(Blender):
@@ -257,13 +260,21 @@ class ConfidenceBlender(DiffusionBlender):
         z = sqrt(mean_d ((n(a_h)_d − μ_d) / (σ_d + ``spread_floor``))²)
 
     large only where the agent is confident (small σ) *and* the human is far from it. The ramp
-    r = clip((z − ``z_low``) / (``z_high`` − ``z_low``), 0, 1) sets the weight w = ``floor`` + (1 − ``floor``) r,
-    which scales the requested γ: the row is blended as :class:`DiffusionBlender` at γ w (k = round(γ w K)).
+    r = clip((z − ``z_low``) / (``z_high`` − ``z_low``), 0, 1) and the support gate s set the weight
+    w = ``floor`` + (1 − ``floor``) r s, which scales the requested γ: the row is blended as
+    :class:`DiffusionBlender` at γ w (k = round(γ w K)).
+
+    The support gate reads whether the agent has been trained on states like this one: with d the
+    :meth:`~dexshare.agents.DiffusionAgent.support_distance` of the condition and R = ``support_radius``,
+    s = clip(2 − 2 d / R, 0, 1): 1 up to R / 2, 0 from R on. An agent that extrapolates (few demonstrations, or
+    a state away from all of them) is often confidently wrong, and then it must not take over; with
+    ``support_radius`` None the gate is off (s = 1).
     Below ``z_low`` the human action is one the agent might have taken itself: it is blended at the light share
     γ ``floor`` (with ``floor`` = 0, returned bit for bit, k = 0); at ``z_high`` and beyond the requested γ is
     used. γ = 0 returns a_h without calling the network (the state still joins the agent's history).
 
-    ``info`` adds ``z`` (B,), ``weight`` (B,) and ``spread`` (B,) (the RMS of σ_d). The returned ``gamma`` is
+    ``info`` adds ``z`` (B,), ``weight`` (B,), ``spread`` (B,) (the RMS of σ_d), ``support_distance`` and
+    ``support`` (B,) (d and s; absent with the gate off). The returned ``gamma`` is
     the effective share of the blend (a float for a single action, (B,) for a batch).
 
     Args:
@@ -273,6 +284,8 @@ class ConfidenceBlender(DiffusionBlender):
         spread_floor: added to σ_d [normalised units, the demonstrations' range is 2], > 0.
         floor: the least weight, in [0, 1): the share (as a fraction of γ) used however close the human is
             (default 0.05: k = 3 of K = 50 at γ = 1; 0 passes a close human action through bit for bit).
+        support_radius: R of the support gate [normalised state units, RMS; the demonstrations' range is 2],
+            > 0, or None (gate off). The agent must keep a support set (``DiffusionConfig.support_size`` > 0).
         deterministic, backend, share_table: as for :class:`DiffusionBlender`.
 
     """
@@ -288,10 +301,17 @@ class ConfidenceBlender(DiffusionBlender):
         z_high: float = 10.0,
         spread_floor: float = 0.05,
         floor: float = 0.05,
+        support_radius: float | None = SUPPORT_RADIUS,
         deterministic: bool = False,
         backend: Backend = "numpy",
         share_table: np.ndarray | None = None,
     ) -> None:
+        if support_radius is not None and (
+            isinstance(support_radius, bool)
+            or not isinstance(support_radius, (int, float))
+            or not (np.isfinite(support_radius) and support_radius > 0)
+        ):
+            raise InvalidFieldError("support_radius", support_radius, "a number > 0, or None (no support gate)")
         if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not 0.0 <= floor < 1.0:
             raise InvalidFieldError("floor", floor, "a weight in [0, 1)")
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
@@ -304,8 +324,15 @@ class ConfidenceBlender(DiffusionBlender):
         if spread_floor <= 0.0:
             raise InvalidFieldError("spread_floor", spread_floor, "a number > 0")
         super().__init__(agent, deterministic=deterministic, backend=backend, share_table=share_table)
+        if support_radius is not None and getattr(self.agent, "support", None) is None:
+            raise IncompatibleAgentError(
+                "ConfidenceBlender's support gate needs an agent that keeps its support set "
+                "(DiffusionConfig.support_size > 0, fitted or loaded from a checkpoint saved with one); "
+                "valid otherwise: support_radius=None (gate off)"
+            )
         self.samples, self.z_low, self.z_high, self.spread_floor = samples, float(z_low), float(z_high), spread_floor
         self.floor = float(floor)
+        self.support_radius = None if support_radius is None else float(support_radius)
 
     def weight(self, a_h: np.ndarray, cond: np.ndarray, gen: np.random.Generator) -> dict[str, np.ndarray]:
         """``z``, ``weight`` and ``spread`` (each (B,)) of validated (B, D) ``a_h`` in the (B, C) condition."""
@@ -323,8 +350,13 @@ class ConfidenceBlender(DiffusionBlender):
         d = (agent.normalize_x(a_h)[:, keep] - mu) / (sigma + self.spread_floor)
         z = np.sqrt(np.mean(d**2, axis=1))
         ramp = np.clip((z - self.z_low) / (self.z_high - self.z_low), 0.0, 1.0)
-        w = self.floor + (1.0 - self.floor) * ramp
-        return {"z": z, "weight": w, "spread": np.sqrt(np.mean(sigma**2, axis=1))}
+        facts = {"z": z, "spread": np.sqrt(np.mean(sigma**2, axis=1))}
+        if self.support_radius is not None:
+            dist = agent.support_distance(agent.normalize_cond(cond))
+            gate = np.clip(2.0 - 2.0 * dist / self.support_radius, 0.0, 1.0)
+            ramp = ramp * gate
+            facts |= {"support_distance": dist, "support": gate}
+        return facts | {"weight": self.floor + (1.0 - self.floor) * ramp}
 
     def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:
         cond = self._condition(state, a_h.shape[0])

@@ -10,9 +10,9 @@ once per arm. An arm is written as text:
 - a number γ in (0, 1): :class:`~dexshare.blend.DiffusionBlender` at the fixed γ (k = round(γ K));
 - ``1``: the agent alone (the operator's action ignored), reported beside every assisted figure;
 - ``auto``: :class:`~dexshare.blend.AdaptiveRatio` (γ = ½ (1 + cos θ)) through the diffusion blender;
-- ``confidence``, ``confidence:G``, ``confidence/F`` or ``confidence:G/F``:
-  :class:`~dexshare.blend.ConfidenceBlender` with the ceiling γ = G (default 1) and the weight floor F (default:
-  the blender's);
+- ``confidence``, ``confidence:G``, ``confidence/F``, ``confidence@R``, ``confidence@off`` and their combinations
+  in that order (``confidence:G/F@R``): :class:`~dexshare.blend.ConfidenceBlender` with the ceiling γ = G
+  (default 1), the weight floor F and the support radius R (defaults: the blender's; ``@off``: no support gate);
 - ``share:G``: the diffusion blender at γ = G with the ``share`` map (``gamma_map="share"``: k is the step that
   leaves the human 1 − G of the wrist motion, :func:`~dexshare.blend.influence.share_table` measured on
   :data:`~dexshare.learn.loop.SHARE_TABLE_STATES` evenly spaced frames of 5 scripted-expert episodes, their
@@ -61,7 +61,16 @@ ASSIST_OPERATORS = ("expert", "noisy_expert", "simulated_human", "noisy_pilot")
 :class:`~dexshare.operators.base.NoisyPilot` of ``epsilon``, random actions uniform in the task's action box)."""
 
 
-ARM_FORMS = ("a number in [0, 1]", "auto", "confidence", "confidence:G", "confidence/F", "share:G")
+ARM_FORMS = (
+    "a number in [0, 1]",
+    "auto",
+    "confidence",
+    "confidence:G",
+    "confidence/F",
+    "confidence@R",
+    "confidence@off",
+    "share:G",
+)
 """The forms an arm may take (see the module docstring)."""
 
 
@@ -74,9 +83,10 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
     for a in items:
         if a == "auto":
             key = a
-        elif a == "confidence" or a.startswith(("confidence:", "confidence/")):
-            g, f = _confidence_arm(a)
+        elif a == "confidence" or a.startswith(("confidence:", "confidence/", "confidence@")):
+            g, f, r = _confidence_arm(a)
             key = ("confidence" if g == 1.0 else f"confidence:{g:g}") + ("" if f is None else f"/{f:g}")
+            key += "" if r is None else "@off" if r == "off" else f"@{r:g}"
         elif a.startswith("share:"):
             g = _number(a.split(":", 1)[1], a)
             if not 0.0 < g < 1.0:
@@ -93,16 +103,25 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _confidence_arm(arm: str) -> tuple[float, float | None]:
-    """(ceiling γ, weight floor or None for the blender's default) of a ``confidence[:G][/F]`` arm, validated."""
-    head, _, fl = arm.partition("/")
+def _confidence_arm(arm: str) -> tuple[float, float | None, float | str | None]:
+    """(ceiling γ, weight floor, support radius) of a ``confidence[:G][/F][@R|@off]`` arm, validated.
+
+    The floor and the radius are None for the blender's defaults; the radius is ``"off"`` for no support gate.
+    """
+    rest, _, radius = arm.partition("@")
+    head, _, fl = rest.partition("/")
     g = _number(head.split(":", 1)[1], arm) if ":" in head else 1.0
     if not 0.0 < g <= 1.0:
         raise InvalidFieldError("arms", arm, "confidence:G with G in (0, 1]")
     f = _number(fl, arm) if fl else None
     if f is not None and not 0.0 <= f < 1.0:
         raise InvalidFieldError("arms", arm, "confidence/F with the floor F in [0, 1)")
-    return g, f
+    r: float | str | None = None
+    if "@" in arm:
+        r = "off" if radius == "off" else _number(radius, arm)
+        if r != "off" and not float(r) > 0.0:
+            raise InvalidFieldError("arms", arm, "confidence@R with the support radius R > 0, or confidence@off")
+    return g, f, r
 
 
 def _number(text: str, arm: str) -> float:
@@ -287,8 +306,11 @@ def arm_blender(
     if arm == "auto":
         return DiffusionBlender(agent), make_ratio("auto", agent)
     if arm.startswith("confidence"):
-        g, floor = _confidence_arm(arm)
-        return (ConfidenceBlender(agent) if floor is None else ConfidenceBlender(agent, floor=floor)), FixedRatio(g)
+        g, floor, radius = _confidence_arm(arm)
+        kw: dict[str, Any] = {} if floor is None else {"floor": floor}
+        if radius is not None:
+            kw["support_radius"] = None if radius == "off" else radius
+        return ConfidenceBlender(agent, **kw), FixedRatio(g)
     if arm.startswith("share:"):
         if table is None:
             raise InvalidFieldError("table", None, "the measured share table of a share:G arm")
