@@ -23,7 +23,10 @@ from dexshare.experiments.assist import ASSIST_OPERATORS, DEMO_SOURCES, SEED_SET
     "--arms",
     default="0,0.1,0.25,0.5,auto,confidence,1",
     show_default=True,
-    help="Comma-separated arms: γ in [0, 1], auto, confidence, confidence:G, confidence/F (floor F), share:G.",
+    help=(
+        "Comma-separated arms: γ in [0, 1], auto, confidence, confidence:G, confidence/F (floor F), "
+        "confidence@R (support radius R) or confidence@off, share:G."
+    ),
 )
 @click.option(
     "--seed-set",
