@@ -26,7 +26,7 @@ def test_pairing_is_tighter_than_independent_intervals_when_the_arms_agree_on_mo
     a = np.array([True] * 20 + [False] * 10)
     b = a.copy()
     b[:6] = False  # b fails 6 seeds that a wins, and agrees everywhere else
-    lo, hi = paired_difference(a, b)["ci95"]
+    lo = paired_difference(a, b)["ci95"][0]
     assert lo > 0.0  # the paired interval excludes 0 ...
     assert wilson_interval(20, 30)[0] < wilson_interval(14, 30)[1]  # ... where the two rates' intervals overlap
 

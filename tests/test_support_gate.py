@@ -1,0 +1,91 @@
+"""The agent's support set and the confidence blender's support gate (an extrapolating agent does not take over)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _small_agents import S, small_data, small_diffusion
+
+from dexshare.agents import DiffusionAgent, DiffusionConfig, load_agent
+from dexshare.blend import ConfidenceBlender, DiffusionBlender
+from dexshare.errors import (
+    CheckpointMismatchError,
+    IncompatibleAgentError,
+    InvalidFieldError,
+    NotFittedError,
+)
+
+
+@pytest.fixture(scope="module")
+def agent():
+    return small_diffusion(200)
+
+
+def test_support_distance_is_the_rms_distance_to_the_nearest_training_condition(agent):
+    s, _, _ = small_data()
+    assert agent.support is not None and agent.support.shape == (len(s), S)  # fewer rows than support_size
+    cond = agent.normalize_cond(s[:5])
+    assert np.allclose(agent.support_distance(cond), 0.0, atol=1e-3)  # training states: on the support
+    far = cond + 0.5
+    brute = np.sqrt(((far[:, None, :] - agent.support[None].astype(float)) ** 2).mean(-1)).min(1)
+    assert np.allclose(agent.support_distance(far), brute, atol=1e-6) and np.all(brute > 0)
+
+
+def test_the_support_is_subsampled_evenly_and_survives_a_checkpoint(tmp_path):
+    s, a, e = small_data()
+    agent = DiffusionAgent(DiffusionConfig(steps=10, hidden=16, batch_size=16, support_size=50))
+    agent.fit(s, a, e)
+    assert agent.support.shape == (50, S)
+    agent.save(tmp_path / "ck")
+    back = load_agent(tmp_path / "ck")
+    assert np.array_equal(back.support, agent.support)
+    q = agent.normalize_cond(s[::7] + 0.1)
+    assert np.array_equal(back.support_distance(q), agent.support_distance(q))
+
+
+def test_an_agent_without_a_support_set_is_refused_by_the_gate_only(tmp_path):
+    s, a, e = small_data()
+    bare = DiffusionAgent(DiffusionConfig(steps=10, hidden=16, batch_size=16, support_size=0))
+    bare.fit(s, a, e)
+    assert bare.support is None
+    with pytest.raises(NotFittedError, match="support_size"):
+        bare.support_distance(bare.normalize_cond(s[:2]))
+    with pytest.raises(IncompatibleAgentError, match="support_radius=None"):
+        ConfidenceBlender(bare)
+    ConfidenceBlender(bare, support_radius=None).blend(a[:2], s[:2], 1.0, rng=0)  # the gate off: usable
+    bare.save(tmp_path / "bare")
+    assert load_agent(tmp_path / "bare").support is None
+
+
+def test_a_checkpoint_with_a_malformed_support_is_a_named_error(agent, tmp_path):
+    import torch
+
+    agent.save(tmp_path / "ck")
+    tensors = agent._tensors()
+    tensors["extra.support"] = torch.zeros(3, S + 1)
+    with pytest.raises(CheckpointMismatchError, match=r"extra\.support"):
+        agent._restore({"extra.support": tensors["extra.support"]}, tmp_path / "ck")
+
+
+@pytest.mark.parametrize("radius", [0.0, -1.0, float("nan"), True, "0.8"])
+def test_bad_support_radii_are_refused(agent, radius):
+    with pytest.raises(InvalidFieldError, match="support_radius"):
+        ConfidenceBlender(agent, support_radius=radius)
+
+
+def test_the_gate_keeps_an_extrapolating_agent_at_the_floor_and_is_a_no_op_on_its_support(agent):
+    s, a, _ = small_data()
+    far_human = a[:8] + 3.0 * agent.action_norm.scale  # far from the agent's samples: the ramp's top
+    kw = {"z_low": 0.0, "z_high": 1e-9, "floor": 0.05}
+    on = ConfidenceBlender(agent, support_radius=0.8, **kw)
+    off = ConfidenceBlender(agent, support_radius=None, **kw)
+    near = on.blend(far_human, s[:8], 1.0, rng=0)
+    assert np.allclose(near.info["support"], 1.0) and np.allclose(near.info["weight"], 1.0)
+    assert np.allclose(near.action, off.blend(far_human, s[:8], 1.0, rng=0).action)  # on the support: no change
+    # a state the agent never saw (every normalised dimension 2 beyond the data): the gate closes
+    unseen = s[:8] + 2.0 * agent.state_norm.scale
+    r = on.blend(far_human, unseen, 1.0, rng=0)
+    assert np.all(r.info["support_distance"] >= 0.8) and np.all(r.info["support"] == 0.0)
+    light = DiffusionBlender(agent).k_of(0.05) / agent.steps  # the floor's share: k = round(0.05 K) steps of K
+    assert np.allclose(r.info["weight"], 0.05) and np.allclose(r.gamma, light)
+    assert np.allclose(off.blend(far_human, unseen, 1.0, rng=0).gamma, 1.0)  # without the gate: a takeover
