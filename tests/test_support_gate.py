@@ -7,7 +7,7 @@ import pytest
 from _small_agents import S, small_data, small_diffusion
 
 from dexshare.agents import DiffusionAgent, DiffusionConfig, load_agent
-from dexshare.blend import ConfidenceBlender, DiffusionBlender
+from dexshare.blend import ConfidenceBlender
 from dexshare.errors import (
     CheckpointMismatchError,
     IncompatibleAgentError,
@@ -73,7 +73,7 @@ def test_bad_support_radii_are_refused(agent, radius):
         ConfidenceBlender(agent, support_radius=radius)
 
 
-def test_the_gate_keeps_an_extrapolating_agent_at_the_floor_and_is_a_no_op_on_its_support(agent):
+def test_the_gate_passes_the_human_through_off_the_support_and_is_a_no_op_on_it(agent):
     s, a, _ = small_data()
     far_human = a[:8] + 3.0 * agent.action_norm.scale  # far from the agent's samples: the ramp's top
     kw = {"z_low": 0.0, "z_high": 1e-9, "floor": 0.05}
@@ -86,6 +86,11 @@ def test_the_gate_keeps_an_extrapolating_agent_at_the_floor_and_is_a_no_op_on_it
     unseen = s[:8] + 2.0 * agent.state_norm.scale
     r = on.blend(far_human, unseen, 1.0, rng=0)
     assert np.all(r.info["support_distance"] >= 0.8) and np.all(r.info["support"] == 0.0)
-    light = DiffusionBlender(agent).k_of(0.05) / agent.steps  # the floor's share: k = round(0.05 K) steps of K
-    assert np.allclose(r.info["weight"], 0.05) and np.allclose(r.gamma, light)
+    assert np.all(r.info["weight"] == 0.0) and np.all(r.gamma == 0.0)
+    assert np.array_equal(r.action, far_human)  # off the support: the human action, bit for bit (no floor share)
+    # half way into the ramp (d = 0.6 R): half the weight, the floor included
+    s_mid = agent.support_distance(agent.normalize_cond(unseen)) / 0.6
+    mid = ConfidenceBlender(agent, support_radius=float(s_mid.min()), z_low=1e6, z_high=2e6, floor=0.1)
+    w = mid.blend(far_human, unseen, 1.0, rng=0).info
+    assert np.allclose(w["weight"], 0.1 * w["support"]) and np.any((w["support"] > 0) & (w["support"] < 1))
     assert np.allclose(off.blend(far_human, unseen, 1.0, rng=0).gamma, 1.0)  # without the gate: a takeover

@@ -261,14 +261,15 @@ class ConfidenceBlender(DiffusionBlender):
 
     large only where the agent is confident (small σ) *and* the human is far from it. The ramp
     r = clip((z − ``z_low``) / (``z_high`` − ``z_low``), 0, 1) and the support gate s set the weight
-    w = ``floor`` + (1 − ``floor``) r s, which scales the requested γ: the row is blended as
+    w = s (``floor`` + (1 − ``floor``) r), which scales the requested γ: the row is blended as
     :class:`DiffusionBlender` at γ w (k = round(γ w K)).
 
     The support gate reads whether the agent has been trained on states like this one: with d the
     :meth:`~dexshare.agents.DiffusionAgent.support_distance` of the condition and R = ``support_radius``,
     s = clip(2 − 2 d / R, 0, 1): 1 up to R / 2, 0 from R on. An agent that extrapolates (few demonstrations, or
-    a state away from all of them) is often confidently wrong, and then it must not take over; with
-    ``support_radius`` None the gate is off (s = 1).
+    a state away from all of them) is often confidently wrong, and even its light share then spoils the
+    human's action: off its support (s = 0) the human action is returned bit for bit. With ``support_radius``
+    None the gate is off (s = 1).
     Below ``z_low`` the human action is one the agent might have taken itself: it is blended at the light share
     γ ``floor`` (with ``floor`` = 0, returned bit for bit, k = 0); at ``z_high`` and beyond the requested γ is
     used. γ = 0 returns a_h without calling the network (the state still joins the agent's history).
@@ -350,13 +351,14 @@ class ConfidenceBlender(DiffusionBlender):
         d = (agent.normalize_x(a_h)[:, keep] - mu) / (sigma + self.spread_floor)
         z = np.sqrt(np.mean(d**2, axis=1))
         ramp = np.clip((z - self.z_low) / (self.z_high - self.z_low), 0.0, 1.0)
+        w = self.floor + (1.0 - self.floor) * ramp
         facts = {"z": z, "spread": np.sqrt(np.mean(sigma**2, axis=1))}
         if self.support_radius is not None:
             dist = agent.support_distance(agent.normalize_cond(cond))
             gate = np.clip(2.0 - 2.0 * dist / self.support_radius, 0.0, 1.0)
-            ramp = ramp * gate
+            w = w * gate
             facts |= {"support_distance": dist, "support": gate}
-        return facts | {"weight": self.floor + (1.0 - self.floor) * ramp}
+        return facts | {"weight": w}
 
     def _blend(self, a_h: np.ndarray, state: Any, gamma: Any, rng: RngLike, single: bool) -> BlendResult:
         cond = self._condition(state, a_h.shape[0])
