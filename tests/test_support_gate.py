@@ -13,6 +13,7 @@ from dexshare.errors import (
     IncompatibleAgentError,
     InvalidFieldError,
     NotFittedError,
+    UnknownChoiceError,
 )
 
 
@@ -60,11 +61,14 @@ def test_an_agent_without_a_support_set_is_refused_by_the_gate_only(tmp_path):
 def test_a_checkpoint_with_a_malformed_support_is_a_named_error(agent, tmp_path):
     import torch
 
-    agent.save(tmp_path / "ck")
-    tensors = agent._tensors()
-    tensors["extra.support"] = torch.zeros(3, S + 1)
-    with pytest.raises(CheckpointMismatchError, match=r"extra\.support"):
-        agent._restore({"extra.support": tensors["extra.support"]}, tmp_path / "ck")
+    good_e = torch.zeros(3, dtype=torch.int64)
+    for bad in (
+        {"extra.support": torch.zeros(3, S + 1), "extra.support_episode": good_e},  # wrong width
+        {"extra.support": torch.zeros(3, S)},  # the episodes missing
+        {"extra.support": torch.zeros(3, S), "extra.support_episode": torch.tensor([0, 2, 1])},  # out of order
+    ):
+        with pytest.raises(CheckpointMismatchError, match=r"extra\.support"):
+            agent._restore(bad, tmp_path / "ck")
 
 
 @pytest.mark.parametrize("radius", [0.0, -1.0, float("nan"), True, "0.8"])
@@ -94,3 +98,41 @@ def test_the_gate_passes_the_human_through_off_the_support_and_is_a_no_op_on_it(
     w = mid.blend(far_human, unseen, 1.0, rng=0).info
     assert np.allclose(w["weight"], 0.1 * w["support"]) and np.any((w["support"] > 0) & (w["support"] < 1))
     assert np.allclose(off.blend(far_human, unseen, 1.0, rng=0).gamma, 1.0)  # without the gate: a takeover
+
+
+def test_support_over_m_episodes_is_the_distance_of_the_m_th_nearest_demonstration(agent):
+    s, _, e = small_data()
+    assert agent.support_episode is not None and agent.support_episode.max() == len(e) - 1
+    q = agent.normalize_cond(s[::9] + 0.05)
+    per = np.stack(
+        [
+            np.sqrt(((q[:, None, :] - agent.support[agent.support_episode == i][None]) ** 2).mean(-1)).min(1)
+            for i in range(len(e))
+        ],
+        axis=1,
+    )
+    for m in (1, 2, len(e)):
+        assert np.allclose(agent.support_distance(q, m), np.sort(per, axis=1)[:, m - 1], atol=1e-6)
+    assert np.all(np.isinf(agent.support_distance(q, len(e) + 1)))  # fewer demonstrations than m: no support
+    with pytest.raises(InvalidFieldError):
+        agent.support_distance(q, 0)
+
+
+def test_an_agent_trained_on_fewer_than_m_episodes_never_takes_part(agent):
+    s, a, e = small_data()
+    gate = ConfidenceBlender(agent, support_episodes=len(e) + 1, z_low=0.0, z_high=1e-9)
+    far_human = a[:6] + 3.0 * agent.action_norm.scale
+    r = gate.blend(far_human, s[:6], 1.0, rng=0)
+    assert np.array_equal(r.action, far_human) and np.all(r.gamma == 0.0)
+    with pytest.raises(InvalidFieldError, match="support_episodes"):
+        ConfidenceBlender(agent, support_episodes=0)
+
+
+def test_bench_assist_arms_spell_the_gate():
+    from dexshare.experiments.assist import parse_arms
+
+    arms = parse_arms("0,confidence@0.5x3,confidence@off,confidence/0.1@1.2,1")
+    assert arms == ("0", "confidence@0.5x3", "confidence@off", "confidence/0.1@1.2", "1")
+    for bad in ("confidence@0", "confidence@0.5x0", "confidence@0.5x1.5", "confidence@x3"):
+        with pytest.raises((InvalidFieldError, UnknownChoiceError)):
+            parse_arms(bad)

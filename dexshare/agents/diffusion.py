@@ -121,6 +121,7 @@ class DiffusionAgent(Agent):
         self._ab_t: torch.Tensor | None = None
         self._history: np.ndarray | None = None  # (T, S) unnormalised, see observe()
         self.support: np.ndarray | None = None  # (M, C) normalised training conditions, see support_distance()
+        self.support_episode: np.ndarray | None = None  # (M,) the training episode of each support row
         self.stateful = self.config.obs_horizon > 1
 
     # ------------------------------------------------------------------------------------------ dimensions
@@ -181,52 +182,70 @@ class DiffusionAgent(Agent):
         result = super()._train(s, a, ends, steps, seed, info)
         M = self.config.support_size
         if M == 0:
-            self.support = None
+            self.support = self.support_episode = None
             return result
         assert self.state_norm is not None
         cond = history_windows(self.state_norm.normalize(s), ends, self.config.obs_horizon).reshape(s.shape[0], -1)
         rows = np.unique(np.linspace(0, cond.shape[0] - 1, min(M, cond.shape[0])).round().astype(int))
         self.support = np.ascontiguousarray(cond[rows], dtype=np.float32)
+        self.support_episode = np.searchsorted(ends, rows, side="right").astype(np.int64)
         return result
 
-    def support_distance(self, cond: np.ndarray) -> np.ndarray:
-        """(B,) RMS distance of each *normalised* (B, C) condition to its nearest row of the agent's support.
+    def support_distance(self, cond: np.ndarray, episodes: int = 1) -> np.ndarray:
+        """(B,) RMS distance of each *normalised* (B, C) condition to the agent's support, over ``episodes``.
 
-        The support is the normalised training conditions the agent keeps (``config.support_size``); the
-        distance is the root mean square over the C dimensions: small where the agent was trained on states
-        like this one, large where it extrapolates. Raises :class:`~dexshare.errors.NotFittedError` for an
-        agent that keeps no support (``support_size`` 0).
+        The support is the normalised training conditions the agent keeps (``config.support_size``), each with
+        the training episode it came from. With ``episodes`` m, the distance is that of the m-th nearest
+        *episode* (an episode's distance: its nearest kept row; the root mean square over the C dimensions):
+        small only where at least m demonstrations passed near this state, infinite where the agent was trained
+        on fewer than m episodes. Raises :class:`~dexshare.errors.NotFittedError` for an agent that keeps no
+        support (``support_size`` 0), :class:`~dexshare.errors.InvalidFieldError` for m < 1.
         """
         self._require_fitted("support_distance")
-        if self.support is None:
+        if self.support is None or self.support_episode is None:
             raise NotFittedError(
                 "the agent keeps no support set (DiffusionConfig.support_size = 0): fit it with support_size > 0"
             )
+        if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+            raise InvalidFieldError("episodes", episodes, "an integer >= 1")
         q = np.asarray(cond, dtype=np.float64).reshape(-1, self.cond_dim)
         sup = self.support.astype(np.float64)
-        d2 = (q**2).sum(1)[:, None] + (sup**2).sum(1)[None, :] - 2.0 * q @ sup.T
-        return np.sqrt(np.maximum(d2.min(axis=1), 0.0) / self.cond_dim)
+        d2 = np.maximum((q**2).sum(1)[:, None] + (sup**2).sum(1)[None, :] - 2.0 * q @ sup.T, 0.0) / self.cond_dim
+        starts = np.flatnonzero(np.r_[True, np.diff(self.support_episode) != 0])  # rows are in episode order
+        if starts.size < episodes:
+            return np.full(q.shape[0], np.inf)
+        per_episode = np.minimum.reduceat(d2, starts, axis=1)  # (B, E)
+        return np.sqrt(np.partition(per_episode, episodes - 1, axis=1)[:, episodes - 1])
 
     def _tensors(self) -> dict[str, Any]:
         import torch
 
         out = super()._tensors()
-        if self.support is not None:
+        if self.support is not None and self.support_episode is not None:
             out["extra.support"] = torch.from_numpy(self.support)
+            out["extra.support_episode"] = torch.from_numpy(self.support_episode)
         return out
 
     def _restore(self, tensors: dict[str, Any], path: Any) -> None:
         from dexshare.errors import CheckpointMismatchError
 
-        t = tensors.get("extra.support")
-        if t is None:
-            self.support = None
+        t, e = tensors.get("extra.support"), tensors.get("extra.support_episode")
+        if t is None and e is None:
+            self.support = self.support_episode = None
             return
-        if t.ndim != 2 or t.shape[1] != self.cond_dim or t.shape[0] < 1:
+        if t is None or e is None or t.ndim != 2 or t.shape[1] != self.cond_dim or t.shape[0] < 1:
             raise CheckpointMismatchError(
-                f"extra.support has shape {tuple(t.shape)}; expected (M >= 1, {self.cond_dim})", path=str(path)
+                f"extra.support {None if t is None else tuple(t.shape)} and extra.support_episode "
+                f"{None if e is None else tuple(e.shape)}; expected (M >= 1, {self.cond_dim}) and (M,)",
+                path=str(path),
+            )
+        if tuple(e.shape) != (t.shape[0],) or bool((e.diff() < 0).any()):
+            raise CheckpointMismatchError(
+                f"extra.support_episode {tuple(e.shape)}: expected (M,) = ({t.shape[0]},), non-decreasing",
+                path=str(path),
             )
         self.support = np.ascontiguousarray(t.numpy(), dtype=np.float32)
+        self.support_episode = np.ascontiguousarray(e.numpy(), dtype=np.int64)
 
     # ------------------------------------------------------------------------------------------ inputs
     def check_state(self, state: Any) -> tuple[np.ndarray, bool]:

@@ -21,6 +21,8 @@ BLENDERS: Registry[type[Blender]] = Registry("blender", UnknownBlenderError)
 
 SUPPORT_RADIUS = 0.8
 """The default R of :class:`ConfidenceBlender`'s support gate [normalised state units, RMS]."""
+SUPPORT_EPISODES = 1
+"""The default m of :class:`ConfidenceBlender`'s support gate: demonstrations that must have passed near a state."""
 
 
 @BLENDERS.decorator("identity")
@@ -265,7 +267,8 @@ class ConfidenceBlender(DiffusionBlender):
     :class:`DiffusionBlender` at γ w (k = round(γ w K)).
 
     The support gate reads whether the agent has been trained on states like this one: with d the
-    :meth:`~dexshare.agents.DiffusionAgent.support_distance` of the condition and R = ``support_radius``,
+    :meth:`~dexshare.agents.DiffusionAgent.support_distance` of the condition over m = ``support_episodes``
+    demonstrations (the distance of the m-th nearest training episode) and R = ``support_radius``,
     s = clip(2 − 2 d / R, 0, 1): 1 up to R / 2, 0 from R on. An agent that extrapolates (few demonstrations, or
     a state away from all of them) is often confidently wrong, and even its light share then spoils the
     human's action: off its support (s = 0) the human action is returned bit for bit. With ``support_radius``
@@ -287,6 +290,8 @@ class ConfidenceBlender(DiffusionBlender):
             (default 0.05: k = 3 of K = 50 at γ = 1; 0 passes a close human action through bit for bit).
         support_radius: R of the support gate [normalised state units, RMS; the demonstrations' range is 2],
             > 0, or None (gate off). The agent must keep a support set (``DiffusionConfig.support_size`` > 0).
+        support_episodes: m of the support gate, an integer >= 1 (an agent trained on fewer episodes never
+            takes part: d is infinite).
         deterministic, backend, share_table: as for :class:`DiffusionBlender`.
 
     """
@@ -303,6 +308,7 @@ class ConfidenceBlender(DiffusionBlender):
         spread_floor: float = 0.05,
         floor: float = 0.05,
         support_radius: float | None = SUPPORT_RADIUS,
+        support_episodes: int = SUPPORT_EPISODES,
         deterministic: bool = False,
         backend: Backend = "numpy",
         share_table: np.ndarray | None = None,
@@ -313,6 +319,8 @@ class ConfidenceBlender(DiffusionBlender):
             or not (np.isfinite(support_radius) and support_radius > 0)
         ):
             raise InvalidFieldError("support_radius", support_radius, "a number > 0, or None (no support gate)")
+        if isinstance(support_episodes, bool) or not isinstance(support_episodes, int) or support_episodes < 1:
+            raise InvalidFieldError("support_episodes", support_episodes, "an integer >= 1")
         if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not 0.0 <= floor < 1.0:
             raise InvalidFieldError("floor", floor, "a weight in [0, 1)")
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
@@ -334,6 +342,7 @@ class ConfidenceBlender(DiffusionBlender):
         self.samples, self.z_low, self.z_high, self.spread_floor = samples, float(z_low), float(z_high), spread_floor
         self.floor = float(floor)
         self.support_radius = None if support_radius is None else float(support_radius)
+        self.support_episodes = support_episodes
 
     def weight(self, a_h: np.ndarray, cond: np.ndarray, gen: np.random.Generator) -> dict[str, np.ndarray]:
         """``z``, ``weight`` and ``spread`` (each (B,)) of validated (B, D) ``a_h`` in the (B, C) condition."""
@@ -354,7 +363,7 @@ class ConfidenceBlender(DiffusionBlender):
         w = self.floor + (1.0 - self.floor) * ramp
         facts = {"z": z, "spread": np.sqrt(np.mean(sigma**2, axis=1))}
         if self.support_radius is not None:
-            dist = agent.support_distance(agent.normalize_cond(cond))
+            dist = agent.support_distance(agent.normalize_cond(cond), self.support_episodes)
             gate = np.clip(2.0 - 2.0 * dist / self.support_radius, 0.0, 1.0)
             w = w * gate
             facts |= {"support_distance": dist, "support": gate}

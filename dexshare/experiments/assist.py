@@ -11,8 +11,9 @@ once per arm. An arm is written as text:
 - ``1``: the agent alone (the operator's action ignored), reported beside every assisted figure;
 - ``auto``: :class:`~dexshare.blend.AdaptiveRatio` (γ = ½ (1 + cos θ)) through the diffusion blender;
 - ``confidence``, ``confidence:G``, ``confidence/F``, ``confidence@R``, ``confidence@off`` and their combinations
-  in that order (``confidence:G/F@R``): :class:`~dexshare.blend.ConfidenceBlender` with the ceiling γ = G
-  (default 1), the weight floor F and the support radius R (defaults: the blender's; ``@off``: no support gate);
+  in that order (``confidence:G/F@RxM``): :class:`~dexshare.blend.ConfidenceBlender` with the ceiling γ = G
+  (default 1), the weight floor F, the support radius R and the support's episodes M (defaults: the
+  blender's; ``@off``: no support gate);
 - ``share:G``: the diffusion blender at γ = G with the ``share`` map (``gamma_map="share"``: k is the step that
   leaves the human 1 − G of the wrist motion, :func:`~dexshare.blend.influence.share_table` measured on
   :data:`~dexshare.learn.loop.SHARE_TABLE_STATES` evenly spaced frames of 5 scripted-expert episodes, their
@@ -68,6 +69,7 @@ ARM_FORMS = (
     "confidence:G",
     "confidence/F",
     "confidence@R",
+    "confidence@RxM",
     "confidence@off",
     "share:G",
 )
@@ -86,7 +88,7 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
         elif a == "confidence" or a.startswith(("confidence:", "confidence/", "confidence@")):
             g, f, r = _confidence_arm(a)
             key = ("confidence" if g == 1.0 else f"confidence:{g:g}") + ("" if f is None else f"/{f:g}")
-            key += "" if r is None else "@off" if r == "off" else f"@{r:g}"
+            key += "" if r is None else "@off" if r == "off" else f"@{r[0]:g}" + ("" if r[1] is None else f"x{r[1]}")
         elif a.startswith("share:"):
             g = _number(a.split(":", 1)[1], a)
             if not 0.0 < g < 1.0:
@@ -103,12 +105,13 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _confidence_arm(arm: str) -> tuple[float, float | None, float | str | None]:
-    """(ceiling γ, weight floor, support radius) of a ``confidence[:G][/F][@R|@off]`` arm, validated.
+def _confidence_arm(arm: str) -> tuple[float, float | None, tuple[float, int | None] | str | None]:
+    """(ceiling γ, weight floor, support gate) of a ``confidence[:G][/F][@R[xM]|@off]`` arm, validated.
 
-    The floor and the radius are None for the blender's defaults; the radius is ``"off"`` for no support gate.
+    The floor and the gate are None for the blender's defaults; the gate is ``"off"`` for none, else
+    (radius R, episodes M or None for the blender's default).
     """
-    rest, _, radius = arm.partition("@")
+    rest, _, gate = arm.partition("@")
     head, _, fl = rest.partition("/")
     g = _number(head.split(":", 1)[1], arm) if ":" in head else 1.0
     if not 0.0 < g <= 1.0:
@@ -116,12 +119,16 @@ def _confidence_arm(arm: str) -> tuple[float, float | None, float | str | None]:
     f = _number(fl, arm) if fl else None
     if f is not None and not 0.0 <= f < 1.0:
         raise InvalidFieldError("arms", arm, "confidence/F with the floor F in [0, 1)")
-    r: float | str | None = None
-    if "@" in arm:
-        r = "off" if radius == "off" else _number(radius, arm)
-        if r != "off" and not float(r) > 0.0:
-            raise InvalidFieldError("arms", arm, "confidence@R with the support radius R > 0, or confidence@off")
-    return g, f, r
+    if "@" not in arm:
+        return g, f, None
+    if gate == "off":
+        return g, f, "off"
+    radius, _, m = gate.partition("x")
+    r = _number(radius, arm)
+    episodes = int(_number(m, arm)) if m else None
+    if not r > 0.0 or (episodes is not None and (episodes < 1 or str(episodes) != m)):
+        raise InvalidFieldError("arms", arm, "confidence@R or @RxM with the radius R > 0 and M an integer >= 1")
+    return g, f, (r, episodes)
 
 
 def _number(text: str, arm: str) -> float:
@@ -308,8 +315,12 @@ def arm_blender(
     if arm.startswith("confidence"):
         g, floor, radius = _confidence_arm(arm)
         kw: dict[str, Any] = {} if floor is None else {"floor": floor}
-        if radius is not None:
-            kw["support_radius"] = None if radius == "off" else radius
+        if radius == "off":
+            kw["support_radius"] = None
+        elif radius is not None:
+            kw["support_radius"] = radius[0]
+            if radius[1] is not None:
+                kw["support_episodes"] = radius[1]
         return ConfidenceBlender(agent, **kw), FixedRatio(g)
     if arm.startswith("share:"):
         if table is None:
