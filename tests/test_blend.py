@@ -319,7 +319,8 @@ def test_confidence_blender_takes_over_where_the_human_is_far_from_a_confident_a
     from dexshare.blend import ConfidenceBlender
 
     s, a, _ = data
-    blender = ConfidenceBlender(agent, z_low=0.0, z_high=1e-9)  # any distance: the full requested share
+    # any distance: the full requested share (the support gate off: this is the ramp's test)
+    blender = ConfidenceBlender(agent, z_low=0.0, z_high=1e-9, support_radius=None)
     far = a[:8] + 3.0 * agent.action_norm.scale
     r = blender.blend(far, s[:8], 0.5, rng=0)
     assert np.all(r.info["weight"] == 1.0) and np.allclose(r.gamma, 0.5)
@@ -333,7 +334,7 @@ def test_confidence_blender_floor_blends_a_close_human_action_at_the_light_share
     from dexshare.blend import ConfidenceBlender, DiffusionBlender
 
     s, a, _ = data
-    blender = ConfidenceBlender(agent, z_low=1e6, z_high=2e6, floor=0.1)  # below the ramp: the floor only
+    blender = ConfidenceBlender(agent, z_low=1e6, z_high=2e6, floor=0.1, support_radius=None)  # the floor only
     r = blender.blend(a[:8], s[:8], 1.0, rng=0)
     assert np.allclose(r.info["weight"], 0.1) and np.allclose(r.gamma, 0.1)
     assert not np.array_equal(r.action, a[:8])  # k = round(0.1 K) = 5 > 0: blended, not passed through
@@ -343,7 +344,8 @@ def test_confidence_blender_floor_blends_a_close_human_action_at_the_light_share
     blender.weight(a[:8], blender._condition(s[:8], 8), gen)
     plain = DiffusionBlender(agent)._blend_cond(a[:8], blender._condition(s[:8], 8), np.full(8, 0.1), gen, False)
     assert np.allclose(r.action, plain.action)
-    far = ConfidenceBlender(agent, z_low=0.0, z_high=1e-9, floor=0.1).blend(a[:4] + 3.0, s[:4], 0.5, rng=0)
+    top = ConfidenceBlender(agent, z_low=0.0, z_high=1e-9, floor=0.1, support_radius=None)
+    far = top.blend(a[:4] + 3.0, s[:4], 0.5, rng=0)
     assert np.allclose(far.gamma, 0.5)  # the ramp's top is the requested γ, floor or not
 
 

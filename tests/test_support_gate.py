@@ -81,7 +81,7 @@ def test_the_gate_passes_the_human_through_off_the_support_and_is_a_no_op_on_it(
     s, a, _ = small_data()
     far_human = a[:8] + 3.0 * agent.action_norm.scale  # far from the agent's samples: the ramp's top
     kw = {"z_low": 0.0, "z_high": 1e-9, "floor": 0.05}
-    on = ConfidenceBlender(agent, support_radius=0.8, **kw)
+    on = ConfidenceBlender(agent, support_radius=0.8, support_episodes=1, **kw)
     off = ConfidenceBlender(agent, support_radius=None, **kw)
     near = on.blend(far_human, s[:8], 1.0, rng=0)
     assert np.allclose(near.info["support"], 1.0) and np.allclose(near.info["weight"], 1.0)
@@ -94,7 +94,9 @@ def test_the_gate_passes_the_human_through_off_the_support_and_is_a_no_op_on_it(
     assert np.array_equal(r.action, far_human)  # off the support: the human action, bit for bit (no floor share)
     # half way into the ramp (d = 0.6 R): half the weight, the floor included
     s_mid = agent.support_distance(agent.normalize_cond(unseen)) / 0.6
-    mid = ConfidenceBlender(agent, support_radius=float(s_mid.min()), z_low=1e6, z_high=2e6, floor=0.1)
+    mid = ConfidenceBlender(
+        agent, support_radius=float(s_mid.min()), support_episodes=1, z_low=1e6, z_high=2e6, floor=0.1
+    )
     w = mid.blend(far_human, unseen, 1.0, rng=0).info
     assert np.allclose(w["weight"], 0.1 * w["support"]) and np.any((w["support"] > 0) & (w["support"] < 1))
     assert np.allclose(off.blend(far_human, unseen, 1.0, rng=0).gamma, 1.0)  # without the gate: a takeover

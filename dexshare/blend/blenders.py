@@ -19,9 +19,9 @@ from dexshare.registry import Registry
 
 BLENDERS: Registry[type[Blender]] = Registry("blender", UnknownBlenderError)
 
-SUPPORT_RADIUS = 0.8
+SUPPORT_RADIUS = 0.5
 """The default R of :class:`ConfidenceBlender`'s support gate [normalised state units, RMS]."""
-SUPPORT_EPISODES = 1
+SUPPORT_EPISODES = 3
 """The default m of :class:`ConfidenceBlender`'s support gate: demonstrations that must have passed near a state."""
 
 
