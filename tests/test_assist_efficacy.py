@@ -6,7 +6,8 @@ struggling operator is the scripted expert behind a :class:`~dexshare.operators.
 random actions uniform in the task's action box); the good operator is the scripted expert itself. The
 assertions: assistance lifts the struggling operator by at least 0.2, the same measurement with the
 :class:`~dexshare.blend.IdentityBlender` in the blender's place does not, and the good operator loses at most
-0.05.
+0.05; and an agent fitted on 3 SimulatedHuman demonstrations (the loop's round-0 regime) costs the calibrated
+``typical`` operator at most 0.05.
 """
 
 from __future__ import annotations
@@ -73,3 +74,20 @@ def test_assistance_lifts_a_struggling_operator_and_costs_a_good_one_nothing(set
     good_msg = f"expert: alone {good_alone.mean():.2f}, assisted {good_assisted.mean():.2f}"
     print(good_msg)
     assert loss <= 0.05, good_msg
+
+
+def test_an_early_agent_from_three_demonstrations_costs_a_decent_operator_nothing():
+    """The loop's round-0 regime: an agent trained on a few episodes, the calibrated ``typical`` operator.
+
+    Such an agent fails alone and is confidently wrong near its few demonstrations; the confidence blender's
+    support gate keeps it out where fewer than 3 of them passed near the state. Without the gate
+    (``confidence@off``) the same measurement takes this operator to about 0: the assertion fails.
+    """
+    from dexshare.experiments.assist import AssistConfig, run_assist
+
+    cfg = AssistConfig(task=TASK, skill="typical", arms=("0", "confidence"), episodes=EPISODES, demos=3)
+    res = run_assist(cfg)
+    alone, assisted = (r for r in res["arms"])
+    msg = f"typical operator: alone {alone['success']:.2f}, assisted {assisted['success']:.2f} (3 demonstrations)"
+    print(msg)
+    assert assisted["vs_operator_alone"]["diff"] >= -0.05, msg
