@@ -122,6 +122,7 @@ class DiffusionAgent(Agent):
         self._history: np.ndarray | None = None  # (T, S) unnormalised, see observe()
         self.support: np.ndarray | None = None  # (M, C) normalised training conditions, see support_distance()
         self.support_episode: np.ndarray | None = None  # (M,) the training episode of each support row
+        self._support_cache: tuple[np.ndarray, ...] | None = None  # see _support_tables()
         self.stateful = self.config.obs_horizon > 1
 
     # ------------------------------------------------------------------------------------------ dimensions
@@ -209,13 +210,26 @@ class DiffusionAgent(Agent):
         if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
             raise InvalidFieldError("episodes", episodes, "an integer >= 1")
         q = np.asarray(cond, dtype=np.float64).reshape(-1, self.cond_dim)
-        sup = self.support.astype(np.float64)
-        d2 = np.maximum((q**2).sum(1)[:, None] + (sup**2).sum(1)[None, :] - 2.0 * q @ sup.T, 0.0) / self.cond_dim
-        starts = np.flatnonzero(np.r_[True, np.diff(self.support_episode) != 0])  # rows are in episode order
+        sup, sup_sq, starts = self._support_tables()
+        d2 = np.maximum((q**2).sum(1)[:, None] + sup_sq[None, :] - 2.0 * q @ sup.T, 0.0) / self.cond_dim
         if starts.size < episodes:
             return np.full(q.shape[0], np.inf)
         per_episode = np.minimum.reduceat(d2, starts, axis=1)  # (B, E)
         return np.sqrt(np.partition(per_episode, episodes - 1, axis=1)[:, episodes - 1])
+
+    def _support_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The support in float64 (M, C), its rows' squared norms (M,) and each episode's first row (E,).
+
+        Computed once per support set (it is read at every blended step), again whenever ``support`` or
+        ``support_episode`` is replaced.
+        """
+        sup, episode, cache = self.support, self.support_episode, self._support_cache
+        assert sup is not None and episode is not None
+        if cache is None or cache[0] is not sup or cache[1] is not episode:
+            sup64 = sup.astype(np.float64)
+            starts = np.flatnonzero(np.r_[True, np.diff(episode) != 0])  # rows are in episode order
+            cache = self._support_cache = (sup, episode, sup64, (sup64**2).sum(1), starts)
+        return cache[2], cache[3], cache[4]
 
     def _tensors(self) -> dict[str, Any]:
         import torch

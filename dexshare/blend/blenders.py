@@ -349,7 +349,8 @@ class ConfidenceBlender(DiffusionBlender):
         agent = self.agent
         assert agent.action_norm is not None
         B, n, X = a_h.shape[0], self.samples, agent.x_dim
-        c = np.repeat(agent.normalize_cond(cond), n, axis=0)
+        norm_cond = agent.normalize_cond(cond)
+        c = np.repeat(norm_cond, n, axis=0)
         x = agent.denoise(gen.standard_normal((B * n, X)), self.steps, c, gen, backend=self.backend)
         x = x.reshape(B, n, X)
         keep = ~agent.action_norm.constant
@@ -363,7 +364,7 @@ class ConfidenceBlender(DiffusionBlender):
         w = self.floor + (1.0 - self.floor) * ramp
         facts = {"z": z, "spread": np.sqrt(np.mean(sigma**2, axis=1))}
         if self.support_radius is not None:
-            dist = agent.support_distance(agent.normalize_cond(cond), self.support_episodes)
+            dist = agent.support_distance(norm_cond, self.support_episodes)
             gate = np.clip(2.0 - 2.0 * dist / self.support_radius, 0.0, 1.0)
             w = w * gate
             facts |= {"support_distance": dist, "support": gate}
