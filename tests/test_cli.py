@@ -69,6 +69,9 @@ def test_bench_autonomy_fits_and_evaluates_per_history_length():
     assert bad.exit_code != 0 and "comma-separated integers >= 1" in bad.output
     bad = CliRunner().invoke(main, ["bench", "autonomy", "--hidden", "-3"])
     assert bad.exit_code != 0 and "InvalidFieldError" in bad.output and "width >= 1" in bad.output
+    for noise in ("0,x", "0,1.5", "0,,0.1", ""):
+        bad = CliRunner().invoke(main, ["bench", "autonomy", "--cond-noise", noise])
+        assert bad.exit_code != 0 and "--cond-noise" in bad.output and "numbers in [0, 1]" in bad.output
 
 
 def test_bench_influence_on_a_collected_dataset(tmp_path):

@@ -44,3 +44,20 @@ def one_core() -> None:
         pass
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
+
+
+def unit_numbers(text: str, error: Callable[[str], Exception]) -> tuple[float, ...]:
+    """The comma-separated numbers of ``text``, each in [0, 1].
+
+    Raises ``error(part)`` for the first part that is not one (an empty part included).
+    """
+    out = []
+    for part in (p.strip() for p in text.split(",")):
+        try:
+            v = float(part)
+        except ValueError:
+            raise error(part) from None
+        if not 0.0 <= v <= 1.0:
+            raise error(part)
+        out.append(v)
+    return tuple(out)

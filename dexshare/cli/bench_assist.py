@@ -25,7 +25,7 @@ from dexshare.experiments.assist import ASSIST_OPERATORS, DEMO_SOURCES, SEED_SET
     show_default=True,
     help=(
         "Comma-separated arms: γ in [0, 1], auto, confidence, confidence:G, confidence/F (floor F), "
-        "confidence@R (support radius R) or confidence@off, share:G."
+        "confidence@R (support radius R), confidence@RxM (over M demonstrations) or confidence@off, share:G."
     ),
 )
 @click.option(

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import click
 
-from dexshare.cli._util import dexshare_errors, one_core, print_json
+from dexshare.cli._util import dexshare_errors, one_core, print_json, unit_numbers
 from dexshare.cli.learn import OPERATOR_CHOICES
 
 
@@ -42,13 +42,8 @@ def _horizons(text: str) -> list[int]:
 def _noises(text: str) -> list[float]:
     from dexshare.errors import InvalidFieldError
 
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        values = []
-    if not values or any(not 0.0 <= v <= 1.0 for v in values):
-        raise InvalidFieldError("--cond-noise", text, "comma-separated numbers in [0, 1], e.g. 0,0.05,0.1")
-    return values
+    expected = "comma-separated numbers in [0, 1], e.g. 0,0.05,0.1"
+    return list(unit_numbers(text, lambda _part: InvalidFieldError("--cond-noise", text, expected)))
 
 
 @click.command("autonomy")

@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from dexshare.cli._util import dexshare_errors, one_core, print_json
+from dexshare.cli._util import dexshare_errors, one_core, print_json, unit_numbers
 from dexshare.learn.collect import DEFAULT_ASSIST
 from dexshare.learn.loop import AGENT_OBS_HORIZON, GAMMA_MAPS
 from dexshare.operators.registry import TASK_OPERATORS
@@ -38,16 +38,7 @@ def parse_gammas(value: str) -> tuple[float, ...]:
     from dexshare.errors import InvalidGammaError
 
     expected = "comma-separated numbers in [0, 1], e.g. 0,0.5,1"
-    out = []
-    for part in (p.strip() for p in value.split(",")):
-        try:
-            g = float(part)
-        except ValueError:
-            raise InvalidGammaError(part, expected=expected) from None
-        if not 0.0 <= g <= 1.0:
-            raise InvalidGammaError(part, expected=expected)
-        out.append(g)
-    return tuple(out)
+    return unit_numbers(value, lambda part: InvalidGammaError(part, expected=expected))
 
 
 def single_core() -> None:
