@@ -57,11 +57,13 @@ def test_bench_autonomy_fits_and_evaluates_per_history_length():
     args = ["bench", "autonomy", "--task", "gripper_drawer", "--operator", "expert", "--episodes", "2"]
     result = CliRunner().invoke(
         main,
-        [*args, "--obs-horizons", "1,2", "--eval-episodes", "1", "--train-steps", "20", "--hidden", "32", "--json"],
-    )
+        [*args, "--obs-horizons", "1,2", "--eval-episodes", "1", "--train-steps", "20", "--hidden", "32",
+         "--consensus", "1,3", "--json"],
+    )  # fmt: skip
     assert result.exit_code == 0, result.output
     rows = [json.loads(line) for line in result.output.splitlines() if line.startswith("{")]
-    assert [r["obs_horizon"] for r in rows] == [1, 2] and {r["hidden"] for r in rows} == {32}
+    assert [r["obs_horizon"] for r in rows] == [1, 1, 2, 2] and {r["hidden"] for r in rows} == {32}
+    assert [r["consensus"] for r in rows] == [1, 3, 1, 3] and all(len(r["outcomes_heldout"]) == 1 for r in rows)
     for r in rows:
         assert r["valid_episodes"] == 2 and r["train_steps"] == 20 and r["frames"] > 0  # the scripted expert succeeds
         assert 0.0 <= r["autonomy_heldout"] <= 1.0 and 0.0 <= r["autonomy_train_seeds"] <= 1.0
@@ -69,6 +71,9 @@ def test_bench_autonomy_fits_and_evaluates_per_history_length():
     assert bad.exit_code != 0 and "comma-separated integers >= 1" in bad.output
     bad = CliRunner().invoke(main, ["bench", "autonomy", "--hidden", "-3"])
     assert bad.exit_code != 0 and "InvalidFieldError" in bad.output and "width >= 1" in bad.output
+    for text in ("0", "1,x", "1,,8", ""):
+        bad = CliRunner().invoke(main, ["bench", "autonomy", "--consensus", text])
+        assert bad.exit_code != 0 and "--consensus" in bad.output and "integers >= 1" in bad.output
     for noise in ("0,x", "0,1.5", "0,,0.1", ""):
         bad = CliRunner().invoke(main, ["bench", "autonomy", "--cond-noise", noise])
         assert bad.exit_code != 0 and "--cond-noise" in bad.output and "numbers in [0, 1]" in bad.output

@@ -135,6 +135,12 @@ class DiffusionBlender(Blender):
     step whose human share is nearest 1 − γ, and the returned ``gamma`` is 1 − that share. Without it (the
     method's definition) k = floor(γ K + 1/2), which at mid γ can leave the human much less than 1 − γ
     (:func:`~dexshare.blend.influence.human_influence` measures it).
+
+    ``consensus`` (n, default 1): with n > 1 every row is blended n times (independent noise) and the *medoid* of
+    the n results is returned: the one with the least summed distance to the others in the agent's normalised
+    action space. It is one of the agent's own samples, never an average of two modes, and a lone outlier
+    (a finger command far from the rest) is not chosen. n = 1 is the single blend, bit for bit. ``info`` adds
+    ``consensus`` (n) where n > 1.
     """
 
     name = "diffusion"
@@ -146,8 +152,12 @@ class DiffusionBlender(Blender):
         deterministic: bool = False,
         backend: Backend = "numpy",
         share_table: np.ndarray | None = None,
+        consensus: int = 1,
     ) -> None:
         from dexshare.agents.diffusion import DiffusionAgent
+
+        if isinstance(consensus, bool) or not isinstance(consensus, int) or consensus < 1:
+            raise InvalidFieldError("consensus", consensus, "an integer >= 1 (1: one blend per row)")
 
         if not isinstance(agent, DiffusionAgent):
             raise IncompatibleAgentError(
@@ -157,6 +167,7 @@ class DiffusionBlender(Blender):
         self.agent: DiffusionAgent = _check_agent(agent, "DiffusionBlender")  # type: ignore[assignment]
         self.deterministic = deterministic
         self.backend = backend
+        self.consensus = consensus
         self.share_table: np.ndarray | None = None
         if share_table is not None:
             table = np.asarray(share_table, dtype=np.float64)
@@ -219,6 +230,25 @@ class DiffusionBlender(Blender):
         self, a_h: np.ndarray, cond: np.ndarray, gamma: Any, gen: np.random.Generator, single: bool
     ) -> BlendResult:
         """The diffusion blend of validated (B, D) ``a_h`` given the (B, C) unnormalised condition."""
+        n = self.consensus
+        if n == 1 or int(np.max(self.k_of(gamma))) == 0:
+            return self._blend_once(a_h, cond, gamma, gen, single)
+        B = a_h.shape[0]
+        g = gamma if isinstance(gamma, float) else np.repeat(np.asarray(gamma, dtype=np.float64), n)
+        res = self._blend_once(np.repeat(a_h, n, axis=0), np.repeat(cond, n, axis=0), g, gen, False)
+        x = self.agent.normalize_x(res.action).reshape(B, n, -1)
+        spread = np.linalg.norm(x[:, :, None, :] - x[:, None, :, :], axis=-1).sum(axis=2)  # (B, n)
+        pick = np.argmin(spread, axis=1)
+        out = res.action.reshape(B, n, -1)[np.arange(B), pick]
+        k = self.k_of(gamma)
+        info = res.info | {"k": k, "human_out_of_range": res.info["human_out_of_range"] // n, "consensus": n}
+        info["gamma_requested"] = gamma
+        return BlendResult(self._shape_out(out, single), self.effective_gamma(k), info)
+
+    def _blend_once(
+        self, a_h: np.ndarray, cond: np.ndarray, gamma: Any, gen: np.random.Generator, single: bool
+    ) -> BlendResult:
+        """One diffusion blend of every row of validated (B, D) ``a_h`` given the (B, C) condition."""
         agent = self.agent
         B = a_h.shape[0]
         K = self.steps
@@ -292,7 +322,8 @@ class ConfidenceBlender(DiffusionBlender):
             > 0, or None (gate off). The agent must keep a support set (``DiffusionConfig.support_size`` > 0).
         support_episodes: m of the support gate, an integer >= 1 (an agent trained on fewer episodes never
             takes part: d is infinite).
-        deterministic, backend, share_table: as for :class:`DiffusionBlender`.
+        deterministic, backend, share_table, consensus: as for :class:`DiffusionBlender` (``consensus`` applies
+            to the blend, not to the ``samples`` that measure the confidence).
 
     """
 
@@ -312,6 +343,7 @@ class ConfidenceBlender(DiffusionBlender):
         deterministic: bool = False,
         backend: Backend = "numpy",
         share_table: np.ndarray | None = None,
+        consensus: int = 1,
     ) -> None:
         if support_radius is not None and (
             isinstance(support_radius, bool)
@@ -332,7 +364,9 @@ class ConfidenceBlender(DiffusionBlender):
             raise InvalidFieldError("z_low/z_high", (z_low, z_high), "0 <= z_low < z_high")
         if spread_floor <= 0.0:
             raise InvalidFieldError("spread_floor", spread_floor, "a number > 0")
-        super().__init__(agent, deterministic=deterministic, backend=backend, share_table=share_table)
+        super().__init__(
+            agent, deterministic=deterministic, backend=backend, share_table=share_table, consensus=consensus
+        )
         if support_radius is not None and getattr(self.agent, "support", None) is None:
             raise IncompatibleAgentError(
                 "ConfidenceBlender's support gate needs an agent that keeps its support set "

@@ -9,9 +9,11 @@ The measurement behind the default :data:`~dexshare.learn.loop.AGENT_OBS_HORIZON
    cond_noise=σ)``) on the successful attempts;
 3. evaluate it as a policy (γ = 1 through the diffusion blender, the operator ignored) on the held-out seeds
    (``autonomy_heldout``) and on the seeds of its own first training episodes (``autonomy_train_seeds``: a
-   policy that fails there fails in closed loop, not for lack of data coverage).
+   policy that fails there fails in closed loop, not for lack of data coverage), once for every sample count of
+   ``--consensus`` (``DiffusionBlender(consensus=n)``: the medoid of n samples per step; the same fitted agent
+   and the same seeds for every n).
 
-One JSON line per T and noise level.
+One JSON line per T, noise level and consensus.
 """
 
 from __future__ import annotations
@@ -46,6 +48,19 @@ def _noises(text: str) -> list[float]:
     return list(unit_numbers(text, lambda _part: InvalidFieldError("--cond-noise", text, expected)))
 
 
+def _consensus(text: str) -> list[int]:
+    from dexshare.errors import InvalidFieldError
+
+    expected = "comma-separated integers >= 1, e.g. 1,8"
+    try:
+        values = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise InvalidFieldError("--consensus", text, expected) from None
+    if min(values) < 1:
+        raise InvalidFieldError("--consensus", text, expected)
+    return values
+
+
 @click.command("autonomy")
 @click.option("--task", default="gripper_drawer", show_default=True, help="Simulated task (dexshare tasks).")
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
@@ -68,6 +83,12 @@ def _noises(text: str) -> list[float]:
     show_default=True,
     help="Comma-separated training noise levels of the normalised state (DiffusionConfig.cond_noise) to compare.",
 )
+@click.option(
+    "--consensus",
+    default="1",
+    show_default=True,
+    help="Comma-separated samples per step whose medoid is executed (DiffusionBlender consensus) to compare.",
+)
 @click.option("--seed", default=0, show_default=True)
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Dataset folder (default: temporary).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line per T and noise level.")
@@ -83,6 +104,7 @@ def bench_autonomy(
     train_steps: int,
     hidden: int,
     cond_noise: str,
+    consensus: str,
     seed: int,
     out: str | None,
     as_json: bool,
@@ -99,6 +121,7 @@ def bench_autonomy(
 
     horizons = _horizons(obs_horizons)
     noises = _noises(cond_noise)
+    samples = _consensus(consensus)
     if hidden < 0:
         raise InvalidFieldError("--hidden", hidden, "0 (the agent's default width) or a width >= 1")
     for option, value in (("--episodes", episodes), ("--eval-episodes", eval_episodes)):
@@ -136,31 +159,36 @@ def bench_autonomy(
             t0 = time.perf_counter()
             res = agent.fit(s, a, ends, steps=train_steps or None, action_bounds=action_box(t))
             train_s = time.perf_counter() - t0
-            held = evaluate(t, op, DiffusionBlender(agent), 1.0, eval_episodes, agent=agent, progress=False)
-            own = collect_episodes(
-                t, op, DiffusionBlender(agent), FixedRatio(1.0), len(train_seeds), seeds=train_seeds, progress=False
-            )
-            row = {
-                "task": task,
-                "operator": name,
-                "obs_horizon": T,
-                "hidden": agent.config.hidden,
-                "cond_noise": sigma,
-                "attempts": len(attempts),
-                "valid_episodes": len(valid),
-                "frames": int(s.shape[0]),
-                "train_steps": res.steps,
-                "train_s": round(train_s, 1),
-                "loss_last": round(float(res.loss_last), 4),
-                "autonomy_heldout": held.success_rate,
-                "horizon_heldout": held.horizon,
-                "autonomy_train_seeds": sum(r.success for r in own) / len(own) if own else None,
-                "eval_episodes": eval_episodes,
-            }
-            if as_json:
-                print_json(row)
-            else:
-                click.echo(
-                    f"{task} T={T}: autonomy {row['autonomy_heldout']:.2f} held-out, "
-                    f"{row['autonomy_train_seeds']} on training seeds ({len(valid)} valid episodes)"
+            for n in samples:
+                blender = DiffusionBlender(agent, consensus=n)
+                held = evaluate(t, op, blender, 1.0, eval_episodes, agent=agent, progress=False)
+                own = collect_episodes(
+                    t, op, blender, FixedRatio(1.0), len(train_seeds), seeds=train_seeds, progress=False
                 )
+                row = {
+                    "task": task,
+                    "operator": name,
+                    "obs_horizon": T,
+                    "hidden": agent.config.hidden,
+                    "cond_noise": sigma,
+                    "consensus": n,
+                    "attempts": len(attempts),
+                    "valid_episodes": len(valid),
+                    "frames": int(s.shape[0]),
+                    "train_steps": res.steps,
+                    "train_s": round(train_s, 1),
+                    "loss_last": round(float(res.loss_last), 4),
+                    "autonomy_heldout": held.success_rate,
+                    "wilson95_heldout": list(held.wilson95),
+                    "outcomes_heldout": list(held.outcomes),
+                    "horizon_heldout": held.horizon,
+                    "autonomy_train_seeds": sum(r.success for r in own) / len(own) if own else None,
+                    "eval_episodes": eval_episodes,
+                }
+                if as_json:
+                    print_json(row)
+                else:
+                    click.echo(
+                        f"{task} T={T} consensus {n}: autonomy {row['autonomy_heldout']:.2f} held-out, "
+                        f"{row['autonomy_train_seeds']} on training seeds ({len(valid)} valid episodes)"
+                    )
