@@ -54,7 +54,9 @@ def test_an_outlier_sample_is_never_chosen(agent, monkeypatch):
 
     monkeypatch.setattr(blender, "_blend_once", with_outlier)
     res = blender.blend(a[:2], s[:2], 1.0, rng=np.random.default_rng(0))
-    assert np.all(np.abs(agent.normalize_x(res.action[:1])) < 5.0)
+    # the sampler clips x0 to the demonstrations' range [-1, 1]: a real candidate; the outlier (or a mean with it) is
+    # at least 3 beyond it
+    assert np.all(np.abs(agent.normalize_x(res.action[:1])) <= 1.0 + 1e-6)
 
 
 def test_per_row_gamma_and_k_zero_keep_the_human_action(agent):

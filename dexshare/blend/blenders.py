@@ -231,7 +231,10 @@ class DiffusionBlender(Blender):
     ) -> BlendResult:
         """The diffusion blend of validated (B, D) ``a_h`` given the (B, C) unnormalised condition."""
         n = self.consensus
-        if n == 1 or int(np.max(self.k_of(gamma))) == 0:
+        if n == 1:
+            return self._blend_once(a_h, cond, gamma, gen, single)
+        k = self.k_of(gamma)
+        if int(np.max(k)) == 0:
             return self._blend_once(a_h, cond, gamma, gen, single)
         B = a_h.shape[0]
         g = gamma if isinstance(gamma, float) else np.repeat(np.asarray(gamma, dtype=np.float64), n)
@@ -240,9 +243,8 @@ class DiffusionBlender(Blender):
         spread = np.linalg.norm(x[:, :, None, :] - x[:, None, :, :], axis=-1).sum(axis=2)  # (B, n)
         pick = np.argmin(spread, axis=1)
         out = res.action.reshape(B, n, -1)[np.arange(B), pick]
-        k = self.k_of(gamma)
-        info = res.info | {"k": k, "human_out_of_range": res.info["human_out_of_range"] // n, "consensus": n}
-        info["gamma_requested"] = gamma
+        rows_out = res.info["human_out_of_range"] // n  # every row was repeated n times
+        info = res.info | {"k": k, "gamma_requested": gamma, "human_out_of_range": rows_out, "consensus": n}
         return BlendResult(self._shape_out(out, single), self.effective_gamma(k), info)
 
     def _blend_once(

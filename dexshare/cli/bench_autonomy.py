@@ -91,7 +91,7 @@ def _consensus(text: str) -> list[int]:
 )
 @click.option("--seed", default=0, show_default=True)
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Dataset folder (default: temporary).")
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON line per T and noise level.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON line per T, noise level and consensus.")
 @dexshare_errors
 def bench_autonomy(
     task: str,
