@@ -11,7 +11,7 @@ import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json, unit_numbers
 from dexshare.learn.collect import DEFAULT_ASSIST
-from dexshare.learn.loop import AGENT_OBS_HORIZON, GAMMA_MAPS
+from dexshare.learn.loop import AGENT_OBS_HORIZON, GAMMA_MAPS, RETRAIN_MODES
 from dexshare.operators.registry import TASK_OPERATORS
 
 OPERATOR_CHOICES = TASK_OPERATORS
@@ -62,6 +62,13 @@ def loop_options(command: Any) -> Any:
         click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per evaluated gamma."),
         click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000)."),
         click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: the agent's 2000)."),
+        click.option(
+            "--retrain",
+            type=click.Choice(RETRAIN_MODES),
+            default="finetune",
+            show_default=True,
+            help="After round 0: fine-tune the agent (finetune) or fit a fresh one (refit) on all valid data.",
+        ),
         click.option("--agent-hidden", default=0, show_default=True, help="Agent MLP width (0: the agent's 256)."),
         click.option("--seed", default=0, show_default=True),
     )
@@ -281,6 +288,7 @@ def study(
     eval_episodes: int,
     train_steps: int,
     finetune_steps: int,
+    retrain: str,
     agent_hidden: int,
     seed: int,
     obs_horizon: int,
@@ -313,6 +321,7 @@ def study(
         eval_episodes=eval_episodes,
         train_steps=train_steps,
         finetune_steps=finetune_steps,
+        retrain=retrain,
         agent_hidden=agent_hidden,
         seed=seed,
         obs_horizon=obs_horizon,

@@ -88,6 +88,8 @@ class StudyConfig:
         gammas: the γ sweep evaluated after every round (must include 0 and 1).
         eval_episodes: held-out attempts per γ.
         train_steps, finetune_steps: agent optimisation steps (0: the agent's defaults, 10000 / 2000).
+        retrain: ``finetune`` or ``refit``, how every round after the first trains the agent
+            (:data:`~dexshare.learn.loop.RETRAIN_MODES`).
         reset_time_s: operator time per attempt for the reset [s].
         seed: base seed.
         obs_horizon: states the agent is conditioned on (:data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`).
@@ -106,6 +108,7 @@ class StudyConfig:
     eval_episodes: int = 20
     train_steps: int = 0
     finetune_steps: int = 0
+    retrain: str = "finetune"
     reset_time_s: float = RESET_TIME_S
     seed: int = 0
     obs_horizon: int = AGENT_OBS_HORIZON
@@ -148,6 +151,7 @@ class StudyConfig:
             reset_time_s=self.reset_time_s,
             train_steps=self.train_steps,
             finetune_steps=self.finetune_steps,
+            retrain=self.retrain,
             eval_gammas=tuple(float(g) for g in evals),
             eval_episodes=self.eval_episodes,
             seed=self.seed,

@@ -39,6 +39,7 @@ if TYPE_CHECKING:
 __all__ = [
     "AGENT_OBS_HORIZON",
     "GAMMA_MAPS",
+    "RETRAIN_MODES",
     "ROUND_SEED_STRIDE",
     "SHARE_TABLE_STATES",
     "JointLearning",
@@ -53,6 +54,10 @@ AGENT_OBS_HORIZON = 2
 Policy's default; ``dexshare bench autonomy`` compares history lengths."""
 
 GAMMA_MAPS = ("steps", "share")
+RETRAIN_MODES = ("finetune", "refit")
+"""How every round after the first trains the agent: ``finetune`` continues the current weights (normalisers
+kept from the first fit) for ``finetune_steps``; ``refit`` fits a fresh agent (new normalisers, ``train_steps``)
+on all valid data so far."""
 """How γ sets the diffusion blend's k (``JointLearningConfig.gamma_map``)."""
 
 SHARE_TABLE_STATES = 20
@@ -78,6 +83,10 @@ class JointLearningConfig:
         reset_time_s: operator time per attempt for the reset [s].
         train_steps: optimisation steps of the first fit (0: the agent config's default, 10000).
         finetune_steps: optimisation steps of every fine-tune (0: the agent config's default, 2000).
+        retrain: how every round after the first trains the agent on all valid data so far, one of
+            :data:`RETRAIN_MODES`: ``finetune`` (the method's: the current weights go on for ``finetune_steps``,
+            the normalisers stay those of the first fit) or ``refit`` (a fresh agent is fitted for
+            ``train_steps``, its normalisers and action box set from all that data).
         eval_gammas: γ values at which the operator is evaluated after every round's training (may be empty).
         eval_episodes: attempts per evaluated γ (held-out seeds, the same for every γ and round).
         eval_every_round: evaluate after every round (True) or after the final round only (False).
@@ -102,6 +111,7 @@ class JointLearningConfig:
     reset_time_s: float = RESET_TIME_S
     train_steps: int = 0
     finetune_steps: int = 0
+    retrain: str = "finetune"
     eval_gammas: tuple[float, ...] = ()
     eval_episodes: int = 0
     eval_every_round: bool = True
@@ -117,6 +127,8 @@ class JointLearningConfig:
             raise UnknownChoiceError("operator", self.operator, TASK_OPERATORS)
         if self.gamma_map not in GAMMA_MAPS:
             raise UnknownChoiceError("gamma_map", self.gamma_map, GAMMA_MAPS)
+        if self.retrain not in RETRAIN_MODES:
+            raise UnknownChoiceError("retrain", self.retrain, RETRAIN_MODES)
         for name, lo in (("rounds", 1), ("episodes", 1), ("train_steps", 0), ("finetune_steps", 0), ("obs_horizon", 1)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
@@ -279,7 +291,7 @@ class JointLearning:
             return None, 0, [f"round {rnd}: no valid (successful) episode yet, the agent is not trained"]
         if len(s) < 2:
             return None, len(valid), [f"round {rnd}: {len(s)} frame(s) of valid data, the agent is not trained"]
-        if self.agent is None:
+        if self.agent is None or cfg.retrain == "refit":
             agent_cfg = DiffusionConfig(
                 seed=cfg.agent_seed, obs_horizon=cfg.obs_horizon, hidden=cfg.agent_hidden or DiffusionConfig.hidden
             )
