@@ -251,3 +251,37 @@ def test_joint_learning_with_the_confidence_blender(tmp_path):
     assert 0.0 <= res.rounds[1].collection.gamma_mean <= 1.0
     assert set(res.rounds[1].eval) == {0.0, "confidence"}
     assert jl.agent is not None and jl.agent.action_bounds is not None  # the loop fits with the task's box
+
+
+def test_refit_trains_a_fresh_agent_on_all_valid_data(tmp_path):
+    with pytest.raises(UnknownChoiceError, match="finetune, refit"):
+        JointLearningConfig(retrain="scratch")
+    from dexshare.experiments.study import StudyConfig
+
+    assert StudyConfig(retrain="refit").loop_config("expert").retrain == "refit"
+    cfg = JointLearningConfig(
+        task=TASK,
+        operator="noisy_expert",
+        skill="expert",
+        rounds=2,
+        episodes=3,
+        gamma=0.02,  # k = 1: round 1 succeeds as often as round 0 whatever 40 fit steps left the agent
+        train_steps=40,
+        finetune_steps=10,
+        retrain="refit",
+    )
+    agents = []
+    jl = JointLearning(cfg, tmp_path / "run", progress=False, log=lambda line: agents.append(jl.agent))
+    res = jl.run()
+    r0, r1 = res.rounds
+    assert r0.train["kind"] == "fit" and r1.train["kind"] == "fit" and r1.train["steps"] == 40
+    agent = load_agent(res.checkpoint)
+    assert agent.steps_trained == 40 and agent.rounds == 0  # a fresh fit, not 40 + 10 fine-tune steps
+    assert len({id(a) for a in agents if a is not None}) == 2  # a new agent object after round 1
+    # its action normaliser spans every valid episode so far, not round 0's alone (what finetune keeps)
+    ds = DexshareDataset(res.dataset)
+    _, a_all, _, valid = valid_training_data(ds)
+    _, a_first, _, _ = valid_training_data(ds, [i for i in valid if ds.episodes[i].round == 0])
+    np.testing.assert_allclose(agent.action_norm.lo, a_all.min(0))
+    np.testing.assert_allclose(agent.action_norm.hi, a_all.max(0))
+    assert len(a_all) > len(a_first) and not np.allclose(agent.action_norm.lo, a_first.min(0))
