@@ -25,7 +25,8 @@ from dexshare.experiments.assist import ASSIST_OPERATORS, DEMO_SOURCES, SEED_SET
     show_default=True,
     help=(
         "Comma-separated arms: γ in [0, 1], auto, confidence, confidence:G, confidence/F (floor F), "
-        "confidence@R (support radius R), confidence@RxM (over M demonstrations) or confidence@off, share:G."
+        "confidence@R (support radius R), confidence@RxM (over M demonstrations) or confidence@off, share:G; "
+        "any but 0 with *N: the medoid of N blends per step (consensus), e.g. '0.5*8'."
     ),
 )
 @click.option(

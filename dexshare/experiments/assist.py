@@ -18,6 +18,8 @@ once per arm. An arm is written as text:
   leaves the human 1 − G of the wrist motion, :func:`~dexshare.blend.influence.share_table` measured on
   :data:`~dexshare.learn.loop.SHARE_TABLE_STATES` evenly spaced frames of 5 scripted-expert episodes, their
   actions as the human's).
+- any of these but ``0`` with the suffix ``*N`` (e.g. ``0.5*8``, ``confidence*8``, ``1*8``): its blender with
+  ``consensus=N`` (every step blended N times, the medoid executed; ``*1`` is the arm itself).
 
 The agent is fitted on expert episodes (:data:`DEMO_SOURCES`), or given.
 
@@ -72,6 +74,7 @@ ARM_FORMS = (
     "confidence@RxM",
     "confidence@off",
     "share:G",
+    "any of these but 0 with *N (consensus of N samples)",
 )
 """The forms an arm may take (see the module docstring)."""
 
@@ -82,7 +85,8 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
     if not items:
         raise InvalidFieldError("arms", text, "a comma-separated list, e.g. 0,0.1,0.25,0.5,auto,confidence,1")
     out: list[str] = []
-    for a in items:
+    for item in items:
+        a, n = _consensus_arm(item)
         if a == "auto":
             key = a
         elif a == "confidence" or a.startswith(("confidence:", "confidence/", "confidence@")):
@@ -99,10 +103,23 @@ def parse_arms(text: str | Sequence[str]) -> tuple[str, ...]:
             if not 0.0 <= g <= 1.0:
                 raise InvalidFieldError("arms", a, "one of " + ", ".join(ARM_FORMS))
             key = f"{g:g}"
+        if n > 1 and key == "0":
+            raise InvalidFieldError("arms", item, "no *N on the operator alone (0): it calls no agent")
+        key += f"*{n}" if n > 1 else ""
         if key in out:
             raise InvalidFieldError("arms", text, f"each arm once ({key!r} is repeated)")
         out.append(key)
     return tuple(out)
+
+
+def _consensus_arm(arm: str) -> tuple[str, int]:
+    """(the arm without its ``*N`` suffix, N) with N = 1 where there is none."""
+    base, star, n = arm.partition("*")
+    if not star:
+        return arm, 1
+    if not n.isdigit() or int(n) < 1:
+        raise InvalidFieldError("arms", arm, "ARM*N with N an integer >= 1 (samples whose medoid is executed)")
+    return base, int(n)
 
 
 def _confidence_arm(arm: str) -> tuple[float, float | None, tuple[float, int | None] | str | None]:
@@ -308,13 +325,14 @@ def arm_blender(
     from dexshare.blend import ConfidenceBlender, DiffusionBlender, FixedRatio, IdentityBlender
     from dexshare.learn.collect import make_ratio
 
+    arm, n = _consensus_arm(arm)
     if arm == "0":
         return IdentityBlender(action_dim), FixedRatio(0.0)
     if arm == "auto":
-        return DiffusionBlender(agent), make_ratio("auto", agent)
+        return DiffusionBlender(agent, consensus=n), make_ratio("auto", agent)
     if arm.startswith("confidence"):
         g, floor, radius = _confidence_arm(arm)
-        kw: dict[str, Any] = {} if floor is None else {"floor": floor}
+        kw: dict[str, Any] = {"consensus": n} if floor is None else {"floor": floor, "consensus": n}
         if radius == "off":
             kw["support_radius"] = None
         elif radius is not None:
@@ -325,8 +343,8 @@ def arm_blender(
     if arm.startswith("share:"):
         if table is None:
             raise InvalidFieldError("table", None, "the measured share table of a share:G arm")
-        return DiffusionBlender(agent, share_table=table), FixedRatio(float(arm.split(":", 1)[1]))
-    return DiffusionBlender(agent), FixedRatio(float(arm))
+        return DiffusionBlender(agent, share_table=table, consensus=n), FixedRatio(float(arm.split(":", 1)[1]))
+    return DiffusionBlender(agent, consensus=n), FixedRatio(float(arm))
 
 
 def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progress: bool = False) -> dict[str, Any]:
@@ -379,7 +397,8 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
             }
         )
         if arm.startswith("share:"):
-            rows[-1]["k"] = int(DiffusionBlender(agent, share_table=table).k_of(float(arm.split(":", 1)[1])))
+            g_share = float(_consensus_arm(arm)[0].split(":", 1)[1])
+            rows[-1]["k"] = int(DiffusionBlender(agent, share_table=table).k_of(g_share))
     for row in rows:
         for ref, key in (("0", "vs_operator_alone"), ("1", "vs_agent_alone")):
             if ref in outcomes and row["arm"] != ref:
