@@ -107,3 +107,34 @@ def test_calibration_seed_set_runs_on_the_calibration_seeds():
     out = run_assist(cfg, agent=agent)
     assert out["seeds"] == [CALIBRATION_SEED_OFFSET, CALIBRATION_SEED_OFFSET + 1]
     assert out["seed_set"] == "calibration"
+
+
+def test_consensus_arms_build_their_blender_with_n_samples():
+    from dexshare.blend import ConfidenceBlender, DiffusionBlender, IdentityBlender
+    from dexshare.experiments.assist import arm_blender
+    from dexshare.learn.quick_agent import train_quick_agent
+    from dexshare.sim import make
+
+    assert parse_arms("0.50*8,confidence*8,1*8,auto*4,share:0.5*2,0.5*1,1") == (
+        "0.5*8",
+        "confidence*8",
+        "1*8",
+        "auto*4",
+        "share:0.5*2",
+        "0.5",
+        "1",
+    )
+    for bad in ("0*8", "0.5*0", "0.5*x", "0.5**8", "0.5*-1", "0.5*8,0.50*8", "fast*8"):
+        with pytest.raises((InvalidFieldError, UnknownChoiceError)):
+            parse_arms(bad)
+    task = make("gripper_drawer")
+    agent = train_quick_agent(task, episodes=1, steps=10).agent
+    for arm, kind, n, gamma in (
+        ("0.5*8", DiffusionBlender, 8, 0.5),
+        ("1*3", DiffusionBlender, 3, 1.0),
+        ("confidence*8", ConfidenceBlender, 8, 1.0),
+        ("0.5", DiffusionBlender, 1, 0.5),
+    ):
+        blender, ratio = arm_blender(arm, agent, task.action_size)
+        assert type(blender) is kind and blender.consensus == n and ratio.gamma == gamma
+    assert isinstance(arm_blender("0", agent, task.action_size)[0], IdentityBlender)
