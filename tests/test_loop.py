@@ -243,10 +243,12 @@ def test_joint_learning_with_the_confidence_blender(tmp_path):
         finetune_steps=20,
         eval_gammas=(0.0,),
         eval_episodes=1,
+        consensus=3,
     )
     jl = JointLearning(cfg, tmp_path / "run", progress=False)
     res = jl.run()
     assert isinstance(jl._blender("confidence")[0], ConfidenceBlender)
+    assert jl._blender("confidence")[0].consensus == 3 and jl._blender(0.5)[0].consensus == 3
     assert res.rounds[1].assisted and res.rounds[1].gamma == "confidence"
     assert 0.0 <= res.rounds[1].collection.gamma_mean <= 1.0
     assert set(res.rounds[1].eval) == {0.0, "confidence"}
@@ -256,6 +258,9 @@ def test_joint_learning_with_the_confidence_blender(tmp_path):
 def test_refit_trains_a_fresh_agent_on_all_valid_data(tmp_path):
     with pytest.raises(UnknownChoiceError, match="finetune, refit"):
         JointLearningConfig(retrain="scratch")
+    for bad in (0, 1.5, True):
+        with pytest.raises(InvalidFieldError, match="consensus"):
+            JointLearningConfig(consensus=bad)
     from dexshare.experiments.study import StudyConfig
 
     assert StudyConfig(retrain="refit").loop_config("expert").retrain == "refit"

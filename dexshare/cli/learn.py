@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json, unit_numbers
-from dexshare.learn.collect import DEFAULT_ASSIST
+from dexshare.learn.collect import ASSIST_CONSENSUS, DEFAULT_ASSIST
 from dexshare.learn.loop import AGENT_OBS_HORIZON, GAMMA_MAPS, RETRAIN_MODES
 from dexshare.operators.registry import TASK_OPERATORS
 
@@ -70,6 +70,12 @@ def loop_options(command: Any) -> Any:
             help="After round 0: fine-tune the agent (finetune) or fit a fresh one (refit) on all valid data.",
         ),
         click.option("--agent-hidden", default=0, show_default=True, help="Agent MLP width (0: the agent's 256)."),
+        click.option(
+            "--consensus",
+            default=ASSIST_CONSENSUS,
+            show_default=True,
+            help="Blends per assisted step whose medoid is executed (the blenders' consensus).",
+        ),
         click.option("--seed", default=0, show_default=True),
     )
     for option in reversed(options):
@@ -290,6 +296,7 @@ def study(
     finetune_steps: int,
     retrain: str,
     agent_hidden: int,
+    consensus: int,
     seed: int,
     obs_horizon: int,
     gamma_map: str,
@@ -323,6 +330,7 @@ def study(
         finetune_steps=finetune_steps,
         retrain=retrain,
         agent_hidden=agent_hidden,
+        consensus=consensus,
         seed=seed,
         obs_horizon=obs_horizon,
         gamma_map=gamma_map,

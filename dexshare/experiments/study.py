@@ -23,7 +23,13 @@ from pathlib import Path
 from typing import Any
 
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
-from dexshare.learn.collect import DEFAULT_ASSIST, EVAL_SEED_OFFSET, collect_episodes, valid_training_data
+from dexshare.learn.collect import (
+    ASSIST_CONSENSUS,
+    DEFAULT_ASSIST,
+    EVAL_SEED_OFFSET,
+    collect_episodes,
+    valid_training_data,
+)
 from dexshare.learn.loop import (
     AGENT_OBS_HORIZON,
     ROUND_SEED_STRIDE,
@@ -90,6 +96,7 @@ class StudyConfig:
         train_steps, finetune_steps: agent optimisation steps (0: the agent's defaults, 10000 / 2000).
         retrain: ``finetune`` or ``refit``, how every round after the first trains the agent
             (:data:`~dexshare.learn.loop.RETRAIN_MODES`).
+        consensus: samples per blended step (``JointLearningConfig.consensus``).
         reset_time_s: operator time per attempt for the reset [s].
         seed: base seed.
         obs_horizon: states the agent is conditioned on (:data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`).
@@ -114,6 +121,7 @@ class StudyConfig:
     obs_horizon: int = AGENT_OBS_HORIZON
     agent_hidden: int = 0
     gamma_map: str = "steps"
+    consensus: int = ASSIST_CONSENSUS
 
     def __post_init__(self) -> None:
         if self.operator not in TASK_OPERATORS:
@@ -158,6 +166,7 @@ class StudyConfig:
             obs_horizon=self.obs_horizon,
             agent_hidden=self.agent_hidden,
             gamma_map=self.gamma_map,
+            consensus=self.consensus,
         )
 
     def to_dict(self) -> dict[str, Any]:

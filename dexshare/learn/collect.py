@@ -38,6 +38,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ARBITRATIONS",
+    "ASSIST_CONSENSUS",
     "DEFAULT_ASSIST",
     "EVAL_SEED_OFFSET",
     "collect_episodes",
@@ -56,6 +57,10 @@ DEFAULT_ASSIST = "confidence"
 calibration`` (the calibration seeds, disjoint from every reported one), among fixed γ, ``auto`` and
 confidence floors, as the setting that best keeps a good operator's success while lifting the noisy and typical
 ones; the figures, on those seeds and on the held-out ones, are in ``docs/results.md``."""
+
+ASSIST_CONSENSUS = 1
+"""Samples per blended step of the assisted setting (:func:`make_assist`; the blenders' ``consensus``: every step
+is blended this many times and the medoid executed)."""
 
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""
@@ -274,19 +279,23 @@ def make_ratio(gamma: float | str, agent: DiffusionAgent | None = None, action_d
 
 
 def make_assist(
-    gamma: float | str, agent: DiffusionAgent, *, share_table: np.ndarray | None = None
+    gamma: float | str,
+    agent: DiffusionAgent,
+    *,
+    share_table: np.ndarray | None = None,
+    consensus: int = ASSIST_CONSENSUS,
 ) -> tuple[Blender, ControlRatio]:
     """The blender and control-ratio policy of an assisted γ with a diffusion agent.
 
     ``"confidence"``: a :class:`~dexshare.blend.ConfidenceBlender` under ``FixedRatio(1.0)``; a number or
     ``"auto"``: a :class:`~dexshare.blend.DiffusionBlender` under :func:`make_ratio`. ``share_table``: the
-    ``share`` map of k (:class:`~dexshare.blend.DiffusionBlender`).
+    ``share`` map of k (:class:`~dexshare.blend.DiffusionBlender`); ``consensus``: the blender's samples per step.
     """
     from dexshare.blend import ConfidenceBlender, DiffusionBlender
 
     if gamma == "confidence":
-        return ConfidenceBlender(agent, share_table=share_table), make_ratio(gamma, agent)
-    return DiffusionBlender(agent, share_table=share_table), make_ratio(gamma, agent)
+        return ConfidenceBlender(agent, share_table=share_table, consensus=consensus), make_ratio(gamma, agent)
+    return DiffusionBlender(agent, share_table=share_table, consensus=consensus), make_ratio(gamma, agent)
 
 
 def evaluate(

@@ -21,6 +21,7 @@ import numpy as np
 from dexshare.errors import InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
 from dexshare.learn.collect import (
     ARBITRATIONS,
+    ASSIST_CONSENSUS,
     DEFAULT_ASSIST,
     collect_episodes,
     evaluate,
@@ -96,6 +97,9 @@ class JointLearningConfig:
         obs_horizon: states the agent is conditioned on (the current one and the T - 1 before it;
             :data:`AGENT_OBS_HORIZON` by default, see there).
         agent_hidden: width of the agent's denoiser MLP (0: the agent config's default, 256).
+        consensus: samples per blended step of every γ > 0, in the rounds and the evaluations (the blenders'
+            ``consensus``: the medoid of that many blends is executed; default
+            :data:`~dexshare.learn.collect.ASSIST_CONSENSUS`).
         gamma_map: how γ sets the diffusion blend's k: ``steps`` (the method's k = round(γ K)) or ``share``
             (after every training, the human's share at every k is measured on the valid episodes,
             :func:`~dexshare.blend.influence.share_table`, and k is the step that leaves the human 1 − γ).
@@ -121,6 +125,7 @@ class JointLearningConfig:
     obs_horizon: int = AGENT_OBS_HORIZON
     agent_hidden: int = 0
     gamma_map: str = "steps"
+    consensus: int = ASSIST_CONSENSUS
 
     def __post_init__(self) -> None:
         if self.operator not in TASK_OPERATORS:
@@ -129,7 +134,14 @@ class JointLearningConfig:
             raise UnknownChoiceError("gamma_map", self.gamma_map, GAMMA_MAPS)
         if self.retrain not in RETRAIN_MODES:
             raise UnknownChoiceError("retrain", self.retrain, RETRAIN_MODES)
-        for name, lo in (("rounds", 1), ("episodes", 1), ("train_steps", 0), ("finetune_steps", 0), ("obs_horizon", 1)):
+        for name, lo in (
+            ("rounds", 1),
+            ("episodes", 1),
+            ("train_steps", 0),
+            ("finetune_steps", 0),
+            ("obs_horizon", 1),
+            ("consensus", 1),
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise InvalidFieldError(name, v, f"an integer >= {lo}")
@@ -322,7 +334,7 @@ class JointLearning:
 
         if self.agent is None:
             return IdentityBlender(self.task.action_size), FixedRatio(0.0)
-        return make_assist(gamma, self.agent, share_table=self._share)
+        return make_assist(gamma, self.agent, share_table=self._share, consensus=self.config.consensus)
 
     def evaluate(self, gamma: float | str, n: int, *, desc: str = "eval") -> CollectionStats:
         """The operator on ``n`` held-out seeds at γ (a number or ``"auto"``).
