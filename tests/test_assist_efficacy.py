@@ -1,7 +1,10 @@
-"""Efficacy on the real path: ``collect_episodes``, SDK operators, the confidence-reading diffusion blender.
+"""Efficacy on the real path: ``collect_episodes``, SDK operators, the default assisted setting.
 
 One MuJoCo task (``gripper_pick_place``), an agent fitted here on scripted-expert episodes (the task's action
-box, the loop's state history, a shortened fit), and the same held-out seeds in every arm (paired). The
+box, the loop's state history, a shortened fit), blended as the loop, the study and the demo blend by default
+(:func:`~dexshare.learn.collect.make_assist` of :data:`~dexshare.learn.collect.DEFAULT_ASSIST`: the
+confidence-reading diffusion blender with :data:`~dexshare.learn.collect.ASSIST_CONSENSUS` samples per step), and
+the same held-out seeds in every arm (paired). The
 struggling operator is the scripted expert behind a :class:`~dexshare.operators.base.NoisyPilot` (ε = 0.6,
 random actions uniform in the task's action box); the good operator is the scripted expert itself. The
 assertions: assistance lifts the struggling operator by at least 0.2, the same measurement with the
@@ -16,7 +19,7 @@ import numpy as np
 import pytest
 
 from dexshare.blend import ConfidenceBlender, FixedRatio, IdentityBlender
-from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes
+from dexshare.learn.collect import ASSIST_CONSENSUS, DEFAULT_ASSIST, EVAL_SEED_OFFSET, collect_episodes, make_assist
 
 TASK = "gripper_pick_place"
 DEMOS = 20
@@ -59,7 +62,9 @@ def test_assistance_lifts_a_struggling_operator_and_costs_a_good_one_nothing(set
     task, agent = setup
     struggling, good = _operators(task)
     alone = _success(task, struggling, IdentityBlender(task.action_size))
-    assisted = _success(task, struggling, ConfidenceBlender(agent))
+    default = make_assist(DEFAULT_ASSIST, agent)[0]
+    assert isinstance(default, ConfidenceBlender) and default.consensus == ASSIST_CONSENSUS
+    assisted = _success(task, struggling, default)
     gain = float(np.mean(assisted - alone))
     msg = f"noisy pilot: alone {alone.mean():.2f}, assisted {assisted.mean():.2f} (paired gain {gain:+.2f})"
     print(msg)
@@ -69,7 +74,7 @@ def test_assistance_lifts_a_struggling_operator_and_costs_a_good_one_nothing(set
     identity = _success(task, struggling, IdentityBlender(task.action_size))
     assert np.array_equal(identity, alone), "seeded collection with the same blender must repeat itself"
     good_alone = _success(task, good, IdentityBlender(task.action_size))
-    good_assisted = _success(task, good, ConfidenceBlender(agent))
+    good_assisted = _success(task, good, default)
     loss = float(np.mean(good_alone - good_assisted))
     good_msg = f"expert: alone {good_alone.mean():.2f}, assisted {good_assisted.mean():.2f}"
     print(good_msg)
@@ -85,7 +90,8 @@ def test_an_early_agent_from_three_demonstrations_costs_a_decent_operator_nothin
     """
     from dexshare.experiments.assist import AssistConfig, run_assist
 
-    cfg = AssistConfig(task=TASK, skill="typical", arms=("0", "confidence"), episodes=EPISODES, demos=3)
+    arm = f"confidence*{ASSIST_CONSENSUS}" if ASSIST_CONSENSUS > 1 else "confidence"  # the default setting
+    cfg = AssistConfig(task=TASK, skill="typical", arms=("0", arm), episodes=EPISODES, demos=3)
     res = run_assist(cfg)
     alone, assisted = (r for r in res["arms"])
     msg = f"typical operator: alone {alone['success']:.2f}, assisted {assisted['success']:.2f} (3 demonstrations)"
