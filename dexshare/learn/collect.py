@@ -58,11 +58,11 @@ calibration`` (the calibration seeds, disjoint from every reported one), among f
 confidence floors, as the setting that best keeps a good operator's success while lifting the noisy and typical
 ones; the figures, on those seeds and on the held-out ones, are in ``docs/results.md``."""
 
-ASSIST_CONSENSUS = 8
+ASSIST_CONSENSUS = 1
 """Samples per blended step of the assisted setting (:func:`make_assist`; the blenders' ``consensus``: every step
-is blended this many times and the medoid executed). Chosen on the calibration seeds (``dexshare bench assist
---seed-set calibration --arms 0,confidence,confidence*8,1``): a single sample per step lets a stray sample of a
-partly denoised action decide the step, which costs a typical operator more than the agent's share gives."""
+is blended this many times and the medoid executed). The medoid follows the agent more consistently than one
+sample does: with a late-round agent that lifts a typical operator on the calibration seeds, with an agent
+fitted on 3 episodes it costs that operator more than the 0.05 allowed, so the default stays one sample."""
 
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""
