@@ -56,16 +56,19 @@ def example_robot_data_share() -> Path:
 
 
 def _probe_folder(folder: Path, target: Path, what: str) -> None:
-    """Create and remove a temporary file in ``folder``: the one test of writability that holds for root too."""
+    """Create a temporary file in ``folder``: the one test of writability that holds for root too.
+
+    The file is unnamed where the system offers ``O_TMPFILE`` (Linux), so a process killed during the probe
+    leaves nothing in ``folder``; elsewhere it is named and removed at once.
+    """
     import tempfile
 
     try:
-        fd, name = tempfile.mkstemp(prefix=".dexshare-probe-", dir=folder)
+        with tempfile.TemporaryFile(prefix=".dexshare-probe-", dir=folder):
+            pass
     except OSError as exc:
         reason = f"cannot create files in {folder} ({exc.strerror})"
         raise OutputNotWritableError(str(target), reason, what=what) from None
-    os.close(fd)
-    os.unlink(name)
 
 
 def check_output_writable(path: str | os.PathLike[str], *, what: str = "output", folder: bool = False) -> Path:
