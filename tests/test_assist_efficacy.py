@@ -90,7 +90,7 @@ def test_an_early_agent_from_three_demonstrations_costs_a_decent_operator_nothin
     """
     from dexshare.experiments.assist import AssistConfig, run_assist
 
-    arm = f"confidence*{ASSIST_CONSENSUS}" if ASSIST_CONSENSUS > 1 else "confidence"  # the default setting
+    arm = f"confidence*{ASSIST_CONSENSUS}"  # the default setting (parse_arms reads *1 as the arm itself)
     cfg = AssistConfig(task=TASK, skill="typical", arms=("0", arm), episodes=EPISODES, demos=3)
     res = run_assist(cfg)
     alone, assisted = (r for r in res["arms"])

@@ -55,11 +55,12 @@ AGENT_OBS_HORIZON = 2
 Policy's default; ``dexshare bench autonomy`` compares history lengths."""
 
 GAMMA_MAPS = ("steps", "share")
+"""How γ sets the diffusion blend's k (``JointLearningConfig.gamma_map``)."""
+
 RETRAIN_MODES = ("finetune", "refit")
 """How every round after the first trains the agent: ``finetune`` continues the current weights (normalisers
 kept from the first fit) for ``finetune_steps``; ``refit`` fits a fresh agent (new normalisers, ``train_steps``)
 on all valid data so far."""
-"""How γ sets the diffusion blend's k (``JointLearningConfig.gamma_map``)."""
 
 SHARE_TABLE_STATES = 20
 """Evenly spaced valid frames the ``share`` mapping measures the human's share on, after every training."""
