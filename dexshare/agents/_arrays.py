@@ -82,6 +82,30 @@ def training_arrays(states: Any, actions: Any, episode_ends: Any) -> tuple[np.nd
     return s, a, ends
 
 
+def smooth_episodes(x: np.ndarray, ends: np.ndarray, window: int) -> np.ndarray:
+    """``x`` (N, F) with each episode's rows replaced by their centred moving average over ``window`` rows.
+
+    The window never crosses an episode boundary: near an episode's first and last rows it shrinks
+    symmetrically (row t of an episode of L rows averages ``min(h, t, L - 1 - t)`` rows either side, ``h =
+    window // 2``), so the first and last rows are kept and a constant stretch stays constant. ``window`` <= 1
+    returns ``x`` unchanged.
+    """
+    h = int(window) // 2
+    if h <= 0:
+        return x
+    out = np.empty_like(x)
+    begin = 0
+    for end in ends.tolist():
+        seg = x[begin:end]
+        length = seg.shape[0]
+        c = np.concatenate([np.zeros((1, seg.shape[1])), np.cumsum(seg, axis=0)])
+        t = np.arange(length)
+        r = np.minimum(h, np.minimum(t, length - 1 - t))
+        out[begin:end] = (c[t + r + 1] - c[t - r]) / (2 * r + 1)[:, None]
+        begin = end
+    return out
+
+
 def episode_starts(ends: np.ndarray, n: int) -> np.ndarray:
     """For every sample index, the index of the first sample of its episode, (N,)."""
     starts = np.concatenate([[0], ends[:-1]])

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
-from dexshare.agents._arrays import RngLike, as_generator, as_states, training_arrays
+from dexshare.agents._arrays import RngLike, as_generator, as_states, smooth_episodes, training_arrays
 from dexshare.agents._bounds import box_tensors, check_action_bounds, clip_to_box, out_of_bounds_fraction, read_box
 from dexshare.agents._checkpoint import (
     CONFIG_FILE,
@@ -83,6 +83,10 @@ class TrainConfig:
             dimension that barely varies in the data (a resting object's height, the tilt components of a flat
             object's quaternion) is normalised over ``centre ± state_min_range``, so that a small deviation at
             run time stays a small input instead of a huge one; 0 = the data's own range.
+        action_smoothing: length (odd, in control steps) of the centred moving average that smooths each
+            episode's actions before every fit / finetune (the normalisers are fitted on the smoothed actions);
+            0 or 1 = train on the actions as given. Teleoperated actions carry the tracker's frame-to-frame
+            jitter, which a generative policy otherwise learns to reproduce. The data given are not changed.
         num_threads: torch intra-op threads while training (restored afterwards); 0 = leave torch's setting.
             The default 1 suits these small networks, whose steps are too short to split over threads; scale
             out with processes (DDP) instead.
@@ -101,6 +105,7 @@ class TrainConfig:
     ema_decay: float = 0.995
     seed: int = 0
     state_min_range: float = 0.05
+    action_smoothing: int = 0
     num_threads: int = 1
 
     def __post_init__(self) -> None:
@@ -126,6 +131,9 @@ class TrainConfig:
         floor = self.state_min_range
         if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not (np.isfinite(floor) and floor >= 0):
             raise InvalidFieldError("state_min_range", floor, "a finite number >= 0 (0 = the data's range)")
+        w = self.action_smoothing
+        if not isinstance(w, int) or isinstance(w, bool) or w < 0 or (w > 1 and w % 2 == 0):
+            raise InvalidFieldError("action_smoothing", w, "0 (none) or an odd integer >= 1 (window in steps)")
         if not isinstance(self.num_threads, int) or isinstance(self.num_threads, bool) or self.num_threads < 0:
             raise InvalidFieldError("num_threads", self.num_threads, "an integer >= 0 (0 = torch's default)")
 
@@ -267,6 +275,7 @@ class Agent(ABC):
         import torch
 
         s, a, ends = training_arrays(states, actions, episode_ends)
+        a = smooth_episodes(a, ends, self.config.action_smoothing)
         bounds = None if action_bounds is None else check_action_bounds(action_bounds, a.shape[1])
         self.state_dim, self.action_dim = s.shape[1], a.shape[1]
         self.state_norm = MinMaxNormalizer.fit(s, min_half_range=self.config.state_min_range)
@@ -292,6 +301,7 @@ class Agent(ABC):
         """
         self._require_fitted("finetune")
         s, a, ends = training_arrays(states, actions, episode_ends)
+        a = smooth_episodes(a, ends, self.config.action_smoothing)
         assert self.state_dim is not None and self.action_dim is not None
         if s.shape[1] != self.state_dim:
             raise StateDimensionError("states", s.shape, [f"(N, {self.state_dim})"])

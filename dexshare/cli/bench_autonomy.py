@@ -4,16 +4,16 @@ The measurement behind the default :data:`~dexshare.learn.loop.AGENT_OBS_HORIZON
 
 1. collect the operator alone (γ = 0, the SDK's ``collect_episodes`` on the MuJoCo task) into a LeRobot v3.0
    dataset until ``--episodes`` attempts have succeeded (at most ``--max-attempts``, default 3 x that);
-2. for every T of ``--obs-horizons`` and every noise level of ``--cond-noise``, fit a default
-   :class:`~dexshare.agents.DiffusionAgent` conditioned on T states (``DiffusionConfig(obs_horizon=T,
-   cond_noise=σ)``) on the successful attempts;
+2. for every T of ``--obs-horizons``, every noise level of ``--cond-noise`` and every window of
+   ``--action-smoothing``, fit a default :class:`~dexshare.agents.DiffusionAgent` conditioned on T states
+   (``DiffusionConfig(obs_horizon=T, cond_noise=σ, action_smoothing=w)``) on the successful attempts;
 3. evaluate it as a policy (γ = 1 through the diffusion blender, the operator ignored) on the held-out seeds
    (``autonomy_heldout``) and on the seeds of its own first training episodes (``autonomy_train_seeds``: a
    policy that fails there fails in closed loop, not for lack of data coverage), once for every sample count of
    ``--consensus`` (``DiffusionBlender(consensus=n)``: the medoid of n samples per step; the same fitted agent
    and the same seeds for every n).
 
-One JSON line per T, noise level and consensus.
+One JSON line per T, noise level, smoothing window and consensus.
 """
 
 from __future__ import annotations
@@ -61,6 +61,19 @@ def _consensus(text: str) -> list[int]:
     return values
 
 
+def _windows(text: str) -> list[int]:
+    from dexshare.errors import InvalidFieldError
+
+    expected = "comma-separated windows: 0 (none) or odd integers >= 1, e.g. 0,5"
+    try:
+        values = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise InvalidFieldError("--action-smoothing", text, expected) from None
+    if any(v < 0 or (v > 1 and v % 2 == 0) for v in values):
+        raise InvalidFieldError("--action-smoothing", text, expected)
+    return values
+
+
 @click.command("autonomy")
 @click.option("--task", default="gripper_drawer", show_default=True, help="Simulated task (dexshare tasks).")
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="simulated_human", show_default=True)
@@ -89,9 +102,18 @@ def _consensus(text: str) -> list[int]:
     show_default=True,
     help="Comma-separated samples per step whose medoid is executed (DiffusionBlender consensus) to compare.",
 )
+@click.option(
+    "--action-smoothing",
+    default="0",
+    show_default=True,
+    help="Comma-separated moving-average windows of the training actions (DiffusionConfig.action_smoothing; "
+    "0: none) to compare.",
+)
 @click.option("--seed", default=0, show_default=True)
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Dataset folder (default: temporary).")
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON line per T, noise level and consensus.")
+@click.option(
+    "--json", "as_json", is_flag=True, help="Print one JSON line per T, noise level, smoothing window and consensus."
+)
 @dexshare_errors
 def bench_autonomy(
     task: str,
@@ -105,6 +127,7 @@ def bench_autonomy(
     hidden: int,
     cond_noise: str,
     consensus: str,
+    action_smoothing: str,
     seed: int,
     out: str | None,
     as_json: bool,
@@ -122,6 +145,7 @@ def bench_autonomy(
     horizons = _horizons(obs_horizons)
     noises = _noises(cond_noise)
     samples = _consensus(consensus)
+    windows = _windows(action_smoothing)
     if hidden < 0:
         raise InvalidFieldError("--hidden", hidden, "0 (the agent's default width) or a width >= 1")
     for option, value in (("--episodes", episodes), ("--eval-episodes", eval_episodes)):
@@ -152,9 +176,15 @@ def bench_autonomy(
         ds = DexshareDataset(root)
         s, a, ends, valid = valid_training_data(ds)
         train_seeds = [int(ds.episodes[i].extra["seed"]) for i in valid[:eval_episodes]]
-        for T, sigma in itertools.product(horizons, noises):
+        for T, sigma, window in itertools.product(horizons, noises, windows):
             agent = DiffusionAgent(
-                DiffusionConfig(obs_horizon=T, seed=seed, hidden=hidden or DiffusionConfig.hidden, cond_noise=sigma)
+                DiffusionConfig(
+                    obs_horizon=T,
+                    seed=seed,
+                    hidden=hidden or DiffusionConfig.hidden,
+                    cond_noise=sigma,
+                    action_smoothing=window,
+                )
             )
             t0 = time.perf_counter()
             res = agent.fit(s, a, ends, steps=train_steps or None, action_bounds=action_box(t))
@@ -171,6 +201,7 @@ def bench_autonomy(
                     "obs_horizon": T,
                     "hidden": agent.config.hidden,
                     "cond_noise": sigma,
+                    "action_smoothing": window,
                     "consensus": n,
                     "attempts": len(attempts),
                     "valid_episodes": len(valid),
@@ -189,6 +220,6 @@ def bench_autonomy(
                     print_json(row)
                 else:
                     click.echo(
-                        f"{task} T={T} consensus {n}: autonomy {row['autonomy_heldout']:.2f} held-out, "
+                        f"{task} T={T} smoothing {window} consensus {n}: autonomy {row['autonomy_heldout']:.2f} held-out, "
                         f"{row['autonomy_train_seeds']} on training seeds ({len(valid)} valid episodes)"
                     )
