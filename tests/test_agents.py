@@ -17,7 +17,7 @@ from dexshare.agents import (
     NoiseSchedule,
     load_agent,
 )
-from dexshare.agents._arrays import future_windows, history_windows
+from dexshare.agents._arrays import future_windows, history_windows, smooth_episodes
 from dexshare.agents.schedule import make_betas
 from dexshare.errors import (
     CheckpointError,
@@ -79,6 +79,9 @@ def test_config_validation():
         {"cond_noise": -0.1},
         {"cond_noise": 2.0},
         {"cond_noise": True},
+        {"action_smoothing": 4},
+        {"action_smoothing": -1},
+        {"action_smoothing": 2.0},
     ):
         with pytest.raises(InvalidFieldError):
             DiffusionConfig(**bad)
@@ -107,6 +110,46 @@ def test_cond_noise_perturbs_the_training_condition_only_when_asked():
     base = float(noisy._loss(net, batch))
     assert float(noisy._loss(net, batch | {"cond_noise": torch.zeros(16, noisy.cond_dim)})) == base
     assert float(noisy._loss(net, batch | {"cond_noise": torch.full((16, noisy.cond_dim), 0.5)})) != base
+
+
+def test_smooth_episodes_is_a_centred_average_that_never_crosses_an_episode():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(23, 3))
+    ends = np.array([9, 10, 23])
+    out = smooth_episodes(x, ends, 5)
+    begin = 0
+    for end in ends:
+        for t in range(begin, end):
+            r = min(2, t - begin, end - 1 - t)
+            assert np.allclose(out[t], x[t - r : t + r + 1].mean(axis=0))
+        begin = end
+    assert np.allclose(out[[0, 8, 9, 10, 22]], x[[0, 8, 9, 10, 22]])  # first/last rows, a 1-row episode
+    assert np.allclose(smooth_episodes(np.ones((7, 2)), np.array([7]), 5), 1.0)
+    assert smooth_episodes(x, ends, 1) is x and smooth_episodes(x, ends, 0) is x
+
+
+@pytest.mark.parametrize("cls, cfg", [(BCAgent, None), (DiffusionAgent, DiffusionConfig)])
+def test_action_smoothing_trains_on_the_smoothed_actions_and_leaves_the_data_alone(cls, cfg):
+    from dexshare.agents import BCConfig
+
+    s, a, e = small_data()
+    a = a + np.random.default_rng(1).normal(0.0, 0.2, a.shape)  # jitter to smooth away
+    kept = a.copy()
+    make = cfg or BCConfig
+    smoothed = cls(make(steps=20, hidden=32, batch_size=16, action_smoothing=5))
+    smoothed.fit(s, a, e)
+    assert np.array_equal(a, kept)  # the caller's actions are not changed
+    by_hand = cls(make(steps=20, hidden=32, batch_size=16))
+    by_hand.fit(s, smooth_episodes(a, np.asarray(e), 5), e)
+    raw = cls(make(steps=20, hidden=32, batch_size=16))
+    raw.fit(s, a, e)
+    assert np.allclose(smoothed.action_norm.lo, by_hand.action_norm.lo)
+    assert not np.allclose(smoothed.action_norm.lo, raw.action_norm.lo)
+    probe = s[:7]
+    assert np.allclose(smoothed.act(probe, rng=0, deterministic=True), by_hand.act(probe, rng=0, deterministic=True))
+    smoothed.finetune(s, a, e, steps=5)
+    by_hand.finetune(s, smooth_episodes(a, np.asarray(e), 5), e, steps=5)
+    assert np.allclose(smoothed.act(probe, rng=0, deterministic=True), by_hand.act(probe, rng=0, deterministic=True))
 
 
 @pytest.mark.parametrize("kind", ["diffusion", "bc", "bc_rnn"])

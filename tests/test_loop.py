@@ -290,3 +290,24 @@ def test_refit_trains_a_fresh_agent_on_all_valid_data(tmp_path):
     np.testing.assert_allclose(agent.action_norm.lo, a_all.min(0))
     np.testing.assert_allclose(agent.action_norm.hi, a_all.max(0))
     assert len(a_all) > len(a_first) and not np.allclose(agent.action_norm.lo, a_first.min(0))
+
+
+def test_action_smoothing_reaches_the_loop_agent_and_the_dataset_keeps_the_executed_actions(tmp_path):
+    for bad in (2, -1, True):
+        with pytest.raises(InvalidFieldError, match="action_smoothing"):
+            JointLearningConfig(action_smoothing=bad)
+    from dexshare.agents._arrays import smooth_episodes
+    from dexshare.experiments.study import StudyConfig
+
+    assert StudyConfig(action_smoothing=5).loop_config("expert").action_smoothing == 5
+    cfg = JointLearningConfig(
+        task=TASK, operator="noisy_expert", skill="expert", rounds=1, episodes=3, train_steps=20, action_smoothing=5
+    )
+    res = JointLearning(cfg, tmp_path / "run", progress=False).run()
+    agent = load_agent(res.checkpoint)
+    assert agent.config.action_smoothing == 5  # saved with the checkpoint: a later finetune smooths alike
+    _, a, ends, _ = valid_training_data(DexshareDataset(res.dataset))
+    smoothed = smooth_episodes(a, ends, 5)
+    assert not np.allclose(smoothed, a)  # the recorded actions are the executed ones, not smoothed
+    np.testing.assert_allclose(agent.action_norm.lo, smoothed.min(0), rtol=1e-5)
+    np.testing.assert_allclose(agent.action_norm.hi, smoothed.max(0), rtol=1e-5)

@@ -76,6 +76,12 @@ def loop_options(command: Any) -> Any:
             show_default=True,
             help="Blends per assisted step whose medoid is executed (the blenders' consensus).",
         ),
+        click.option(
+            "--action-smoothing",
+            default=0,
+            show_default=True,
+            help="Moving-average window (odd, steps) of the agent's training actions (0: none).",
+        ),
         click.option("--seed", default=0, show_default=True),
     )
     for option in reversed(options):
@@ -297,6 +303,7 @@ def study(
     retrain: str,
     agent_hidden: int,
     consensus: int,
+    action_smoothing: int,
     seed: int,
     obs_horizon: int,
     gamma_map: str,
@@ -331,6 +338,7 @@ def study(
         retrain=retrain,
         agent_hidden=agent_hidden,
         consensus=consensus,
+        action_smoothing=action_smoothing,
         seed=seed,
         obs_horizon=obs_horizon,
         gamma_map=gamma_map,

@@ -97,6 +97,8 @@ class StudyConfig:
         retrain: ``finetune`` or ``refit``, how every round after the first trains the agent
             (:data:`~dexshare.learn.loop.RETRAIN_MODES`).
         consensus: samples per blended step (``JointLearningConfig.consensus``).
+        action_smoothing: moving-average window of the agent's training actions
+            (``JointLearningConfig.action_smoothing``; 0: none).
         reset_time_s: operator time per attempt for the reset [s].
         seed: base seed.
         obs_horizon: states the agent is conditioned on (:data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`).
@@ -122,6 +124,7 @@ class StudyConfig:
     agent_hidden: int = 0
     gamma_map: str = "steps"
     consensus: int = ASSIST_CONSENSUS
+    action_smoothing: int = 0
 
     def __post_init__(self) -> None:
         if self.operator not in TASK_OPERATORS:
@@ -167,6 +170,7 @@ class StudyConfig:
             agent_hidden=self.agent_hidden,
             gamma_map=self.gamma_map,
             consensus=self.consensus,
+            action_smoothing=self.action_smoothing,
         )
 
     def to_dict(self) -> dict[str, Any]:

@@ -98,6 +98,9 @@ class JointLearningConfig:
         obs_horizon: states the agent is conditioned on (the current one and the T - 1 before it;
             :data:`AGENT_OBS_HORIZON` by default, see there).
         agent_hidden: width of the agent's denoiser MLP (0: the agent config's default, 256).
+        action_smoothing: the agent's ``action_smoothing`` (:class:`~dexshare.agents.TrainConfig`): window of the
+            centred moving average its training actions are smoothed with at every fit and fine-tune (0: none);
+            the dataset keeps the actions as executed.
         consensus: samples per blended step of every γ > 0, in the rounds and the evaluations (the blenders'
             ``consensus``: the medoid of that many blends is executed; default
             :data:`~dexshare.learn.collect.ASSIST_CONSENSUS`).
@@ -127,10 +130,14 @@ class JointLearningConfig:
     agent_hidden: int = 0
     gamma_map: str = "steps"
     consensus: int = ASSIST_CONSENSUS
+    action_smoothing: int = 0
 
     def __post_init__(self) -> None:
         if self.operator not in TASK_OPERATORS:
             raise UnknownChoiceError("operator", self.operator, TASK_OPERATORS)
+        w = self.action_smoothing
+        if isinstance(w, bool) or not isinstance(w, int) or w < 0 or (w > 1 and w % 2 == 0):
+            raise InvalidFieldError("action_smoothing", w, "0 (none) or an odd integer >= 1 (window in steps)")
         if self.gamma_map not in GAMMA_MAPS:
             raise UnknownChoiceError("gamma_map", self.gamma_map, GAMMA_MAPS)
         if self.retrain not in RETRAIN_MODES:
@@ -306,7 +313,10 @@ class JointLearning:
             return None, len(valid), [f"round {rnd}: {len(s)} frame(s) of valid data, the agent is not trained"]
         if self.agent is None or cfg.retrain == "refit":
             agent_cfg = DiffusionConfig(
-                seed=cfg.agent_seed, obs_horizon=cfg.obs_horizon, hidden=cfg.agent_hidden or DiffusionConfig.hidden
+                seed=cfg.agent_seed,
+                obs_horizon=cfg.obs_horizon,
+                hidden=cfg.agent_hidden or DiffusionConfig.hidden,
+                action_smoothing=cfg.action_smoothing,
             )
             agent = DiffusionAgent(agent_cfg)
             res = agent.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=action_box(self.task))
