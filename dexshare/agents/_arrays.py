@@ -53,11 +53,14 @@ def as_states(x: Any, dim: int, name: str = "state") -> np.ndarray:
     return as_batch(name, x, dim, error=StateDimensionError)
 
 
-def training_arrays(states: Any, actions: Any, episode_ends: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def training_arrays(
+    states: Any, actions: Any, episode_ends: Any, *, smooth: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Validate a dataset: states (N, S), actions (N, D), episode_ends (E,) increasing ending at N.
 
     ``episode_ends`` follows the zarr/Diffusion Policy convention: the exclusive end index of every episode,
-    so the last entry is N. ``None`` means one episode.
+    so the last entry is N. ``None`` means one episode. ``smooth`` > 1: the actions returned are
+    :func:`smooth_episodes` of the given ones over that window (a new array; the input is not changed).
     """
     s = np.asarray(states, dtype=np.float64)
     a = np.asarray(actions, dtype=np.float64)
@@ -79,7 +82,7 @@ def training_arrays(states: Any, actions: Any, episode_ends: Any) -> tuple[np.nd
             raise ShapeMismatchError(
                 "episode_ends", ends.shape, [f"strictly increasing positive ends whose last entry is N = {n}"]
             )
-    return s, a, ends
+    return s, smooth_episodes(a, ends, smooth), ends
 
 
 def smooth_episodes(x: np.ndarray, ends: np.ndarray, window: int) -> np.ndarray:

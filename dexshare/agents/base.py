@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
-from dexshare.agents._arrays import RngLike, as_generator, as_states, smooth_episodes, training_arrays
+from dexshare.agents._arrays import RngLike, as_generator, as_states, training_arrays
 from dexshare.agents._bounds import box_tensors, check_action_bounds, clip_to_box, out_of_bounds_fraction, read_box
 from dexshare.agents._checkpoint import (
     CONFIG_FILE,
@@ -83,10 +83,8 @@ class TrainConfig:
             dimension that barely varies in the data (a resting object's height, the tilt components of a flat
             object's quaternion) is normalised over ``centre ± state_min_range``, so that a small deviation at
             run time stays a small input instead of a huge one; 0 = the data's own range.
-        action_smoothing: length (odd, in control steps) of the centred moving average that smooths each
-            episode's actions before every fit / finetune (the normalisers are fitted on the smoothed actions);
-            0 or 1 = train on the actions as given. Teleoperated actions carry the tracker's frame-to-frame
-            jitter, which a generative policy otherwise learns to reproduce. The data given are not changed.
+        action_smoothing: odd window [steps] of a centred moving average of each episode's actions before every
+            fit / finetune (normalisers fitted on the result; the caller's data unchanged); 0 or 1 = none.
         num_threads: torch intra-op threads while training (restored afterwards); 0 = leave torch's setting.
             The default 1 suits these small networks, whose steps are too short to split over threads; scale
             out with processes (DDP) instead.
@@ -109,15 +107,11 @@ class TrainConfig:
     num_threads: int = 1
 
     def __post_init__(self) -> None:
-        positive = {"hidden": self.hidden, "batch_size": self.batch_size, "steps": self.steps}
-        for name, v in positive.items():
-            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
-                raise InvalidFieldError(name, v, "an integer >= 1")
-        for name, v in {"finetune_steps": self.finetune_steps, "warmup_steps": self.warmup_steps}.items():
-            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                raise InvalidFieldError(name, v, "an integer >= 0")
-        if not isinstance(self.layers, int) or isinstance(self.layers, bool) or self.layers < 1:
-            raise InvalidFieldError("layers", self.layers, "an integer >= 1")
+        ints = {"hidden": 1, "batch_size": 1, "steps": 1, "layers": 1, "finetune_steps": 0, "warmup_steps": 0}
+        for name, lo in (ints | {"num_threads": 0, "action_smoothing": 0}).items():
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < lo:
+                raise InvalidFieldError(name, v, f"an integer >= {lo}")
         if not (isinstance(self.lr, (int, float)) and 0 < self.lr < 1):
             raise InvalidFieldError("lr", self.lr, "a number in (0, 1)")
         if not (isinstance(self.weight_decay, (int, float)) and self.weight_decay >= 0):
@@ -126,16 +120,13 @@ class TrainConfig:
             raise InvalidFieldError("lr_schedule", self.lr_schedule, "one of 'constant', 'cosine'")
         if not (isinstance(self.ema_decay, (int, float)) and 0 <= self.ema_decay < 1):
             raise InvalidFieldError("ema_decay", self.ema_decay, "a number in [0, 1) (0 = no EMA)")
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
-            raise InvalidFieldError("seed", self.seed, "an integer")
         floor = self.state_min_range
         if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not (np.isfinite(floor) and floor >= 0):
             raise InvalidFieldError("state_min_range", floor, "a finite number >= 0 (0 = the data's range)")
-        w = self.action_smoothing
-        if not isinstance(w, int) or isinstance(w, bool) or w < 0 or (w > 1 and w % 2 == 0):
-            raise InvalidFieldError("action_smoothing", w, "0 (none) or an odd integer >= 1 (window in steps)")
-        if not isinstance(self.num_threads, int) or isinstance(self.num_threads, bool) or self.num_threads < 0:
-            raise InvalidFieldError("num_threads", self.num_threads, "an integer >= 0 (0 = torch's default)")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
+            raise InvalidFieldError("seed", self.seed, "an integer")
+        if self.action_smoothing > 1 and self.action_smoothing % 2 == 0:
+            raise InvalidFieldError("action_smoothing", self.action_smoothing, "0 (none) or an odd window >= 1")
 
 
 @dataclass(frozen=True)
@@ -274,8 +265,7 @@ class Agent(ABC):
         """
         import torch
 
-        s, a, ends = training_arrays(states, actions, episode_ends)
-        a = smooth_episodes(a, ends, self.config.action_smoothing)
+        s, a, ends = training_arrays(states, actions, episode_ends, smooth=self.config.action_smoothing)
         bounds = None if action_bounds is None else check_action_bounds(action_bounds, a.shape[1])
         self.state_dim, self.action_dim = s.shape[1], a.shape[1]
         self.state_norm = MinMaxNormalizer.fit(s, min_half_range=self.config.state_min_range)
@@ -300,8 +290,7 @@ class Agent(ABC):
         (not only the new round) to avoid forgetting. A new optimiser is created for each call.
         """
         self._require_fitted("finetune")
-        s, a, ends = training_arrays(states, actions, episode_ends)
-        a = smooth_episodes(a, ends, self.config.action_smoothing)
+        s, a, ends = training_arrays(states, actions, episode_ends, smooth=self.config.action_smoothing)
         assert self.state_dim is not None and self.action_dim is not None
         if s.shape[1] != self.state_dim:
             raise StateDimensionError("states", s.shape, [f"(N, {self.state_dim})"])

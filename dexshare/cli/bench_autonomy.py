@@ -220,6 +220,7 @@ def bench_autonomy(
                     print_json(row)
                 else:
                     click.echo(
-                        f"{task} T={T} smoothing {window} consensus {n}: autonomy {row['autonomy_heldout']:.2f} held-out, "
+                        f"{task} T={T} smoothing {window} consensus {n}: "
+                        f"autonomy {row['autonomy_heldout']:.2f} held-out, "
                         f"{row['autonomy_train_seeds']} on training seeds ({len(valid)} valid episodes)"
                     )

@@ -137,7 +137,7 @@ class JointLearningConfig:
             raise UnknownChoiceError("operator", self.operator, TASK_OPERATORS)
         w = self.action_smoothing
         if isinstance(w, bool) or not isinstance(w, int) or w < 0 or (w > 1 and w % 2 == 0):
-            raise InvalidFieldError("action_smoothing", w, "0 (none) or an odd integer >= 1 (window in steps)")
+            raise InvalidFieldError("action_smoothing", w, "0 (none) or an odd window >= 1")
         if self.gamma_map not in GAMMA_MAPS:
             raise UnknownChoiceError("gamma_map", self.gamma_map, GAMMA_MAPS)
         if self.retrain not in RETRAIN_MODES:
