@@ -212,6 +212,8 @@ CLI: list[tuple[str, list[str], type[Exception]]] = [
     ("autonomy-episodes-zero", ["bench", "autonomy", "--episodes", "0"], E.InvalidFieldError),
     ("autonomy-eval-episodes-zero", ["bench", "autonomy", "--eval-episodes", "0"], E.InvalidFieldError),
     ("autonomy-train-steps-negative", ["bench", "autonomy", "--train-steps", "-1"], E.InvalidFieldError),
+    ("autonomy-smoothing-even", ["bench", "autonomy", "--action-smoothing", "0,4"], E.InvalidFieldError),
+    ("study-smoothing-even", ["study", "--action-smoothing", "4", "--out", "{folder}/st"], E.InvalidFieldError),
     ("train-steps-negative", ["train", "--dataset", "{dataset_dir}", "--out", "{folder}/t", "--steps", "-5"],
      E.InvalidFieldError),
     ("train-out-read-only", ["train", "--dataset", "{dataset_dir}", "--out", "{read_only_dir}"],

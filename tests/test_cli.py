@@ -58,12 +58,13 @@ def test_bench_autonomy_fits_and_evaluates_per_history_length():
     result = CliRunner().invoke(
         main,
         [*args, "--obs-horizons", "1,2", "--eval-episodes", "1", "--train-steps", "20", "--hidden", "32",
-         "--consensus", "1,3", "--json"],
+         "--consensus", "1,3", "--action-smoothing", "0,5", "--json"],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
     rows = [json.loads(line) for line in result.output.splitlines() if line.startswith("{")]
-    assert [r["obs_horizon"] for r in rows] == [1, 1, 2, 2] and {r["hidden"] for r in rows} == {32}
-    assert [r["consensus"] for r in rows] == [1, 3, 1, 3] and all(len(r["outcomes_heldout"]) == 1 for r in rows)
+    assert [r["obs_horizon"] for r in rows] == [1] * 4 + [2] * 4 and {r["hidden"] for r in rows} == {32}
+    assert [r["action_smoothing"] for r in rows] == [0, 0, 5, 5] * 2
+    assert [r["consensus"] for r in rows] == [1, 3] * 4 and all(len(r["outcomes_heldout"]) == 1 for r in rows)
     for r in rows:
         assert r["valid_episodes"] == 2 and r["train_steps"] == 20 and r["frames"] > 0  # the scripted expert succeeds
         assert 0.0 <= r["autonomy_heldout"] <= 1.0 and 0.0 <= r["autonomy_train_seeds"] <= 1.0
@@ -77,6 +78,9 @@ def test_bench_autonomy_fits_and_evaluates_per_history_length():
     for noise in ("0,x", "0,1.5", "0,,0.1", ""):
         bad = CliRunner().invoke(main, ["bench", "autonomy", "--cond-noise", noise])
         assert bad.exit_code != 0 and "--cond-noise" in bad.output and "numbers in [0, 1]" in bad.output
+    for window in ("0,4", "-1", "0,x", ""):
+        bad = CliRunner().invoke(main, ["bench", "autonomy", "--action-smoothing", window])
+        assert bad.exit_code != 0 and "--action-smoothing" in bad.output and "odd integers" in bad.output
 
 
 def test_bench_influence_on_a_collected_dataset(tmp_path):
