@@ -196,3 +196,28 @@ def test_bench_loop_json():
     assert [r["setting"] for r in data["results"]] == ["human", "shared"]
     for r in data["results"]:
         assert r["steps"] > 0 and r["steps_per_s"] > 0 and r["ms_per_step_sim"] > 0
+
+
+def test_study_collects_prior_demonstrations_first(tmp_path):
+    from dexshare.datasets.reader import DexshareDataset
+    from dexshare.experiments.study import PRIOR_SEED_OFFSET
+
+    args = ["study", "--task", "gripper_drawer", "--operator", "noisy_expert", "--skills", "novice", "--rounds", "1",
+            "--episodes", "2", "--eval-episodes", "1", "--eval-gammas", "0,1", "--train-steps", "20",
+            "--prior-episodes", "2", "--prior-skill", "expert", "--quiet", "--json", "--out", str(tmp_path / "s")]  # fmt: skip
+    data = _json(CliRunner().invoke(main, args))
+    prior = DexshareDataset(tmp_path / "s" / "prior")
+    assert len(prior.select(success=True)) == 2
+    assert all(int(e.extra["seed"]) >= PRIOR_SEED_OFFSET for e in prior.episodes)
+    assert all(e.operator == "noisy_expert:expert" for e in prior.episodes)
+    (skill,) = data["skills"]
+    assert skill["rounds"][0]["train"]["prior_episodes"] == 2
+    assert data["config"]["prior_episodes"] == 2 and data["config"]["prior_skill"] == "expert"
+    base = ["study", "--task", "gripper_drawer", "--out", str(tmp_path / "bad"), "--quiet", "--prior-episodes", "2"]
+    bad = CliRunner().invoke(main, [*base, "--prior", str(tmp_path / "s" / "prior")])
+    assert bad.exit_code != 0 and "InvalidFieldError" in bad.output and "prior_episodes" in bad.output
+    bad = CliRunner().invoke(main, [*base, "--prior-skill", "wizard"])
+    assert bad.exit_code != 0 and "wizard" in bad.output and "typical" in bad.output
+    bad = CliRunner().invoke(main, [*base[:-2], "--prior", str(tmp_path / "missing")])
+    assert bad.exit_code != 0 and "DatasetNotFoundError" in bad.output
+    assert not (tmp_path / "bad").exists()

@@ -311,3 +311,53 @@ def test_action_smoothing_reaches_the_loop_agent_and_the_dataset_keeps_the_execu
     assert not np.allclose(smoothed, a)  # the recorded actions are the executed ones, not smoothed
     np.testing.assert_allclose(agent.action_norm.lo, smoothed.min(0), rtol=1e-5)
     np.testing.assert_allclose(agent.action_norm.hi, smoothed.max(0), rtol=1e-5)
+
+
+def _prior(root, n=2, task_name=TASK):
+    from dexshare.learn.collect import collect_demonstrations
+
+    task = make(task_name)
+    op = build_operator("noisy_expert", task, skill="expert", seed=5)
+    return collect_demonstrations(task, op, n, root, seed=3_000_000, progress=False)
+
+
+def test_prior_demonstrations_join_every_training_and_stay_apart(tmp_path):
+    records = _prior(tmp_path / "prior")
+    prior_ds = DexshareDataset(tmp_path / "prior")
+    assert sum(r.success for r in records) == 2 and prior_ds.num_episodes == len(records)
+    ps, pa, pends, _ = valid_training_data(prior_ds)
+    cfg = JointLearningConfig(
+        task=TASK, operator="noisy_expert", skill="expert", rounds=1, episodes=2, train_steps=20,
+        prior=str(tmp_path / "prior"),
+    )  # fmt: skip
+    res = JointLearning(cfg, tmp_path / "run", progress=False).run()
+    (r0,) = res.rounds
+    own = DexshareDataset(res.dataset)
+    assert own.num_episodes == 2 and DexshareDataset(tmp_path / "prior").num_episodes == len(records)
+    s, a, ends, valid = valid_training_data(own)
+    assert r0.train["prior_episodes"] == 2 and r0.valid_episodes == len(valid)
+    assert r0.train["episodes"] == 2 + len(valid) and r0.train["samples"] == len(ps) + len(s)
+    agent = load_agent(res.checkpoint)
+    both = np.concatenate([pa, a])
+    np.testing.assert_allclose(agent.action_norm.lo, both.min(0), rtol=1e-5)
+    np.testing.assert_allclose(agent.action_norm.hi, both.max(0), rtol=1e-5)
+    # no successful episode of its own (a 2-step limit): the loop trains on the prior alone
+    short = JointLearningConfig(**{**cfg.to_dict(), "horizon": 2, "eval_gammas": ()})
+    r0 = JointLearning(short, tmp_path / "short", progress=False).run().rounds[0]
+    assert r0.valid_episodes == 0 and r0.train["episodes"] == 2 and r0.train["samples"] == len(ps)
+
+
+def test_a_prior_that_does_not_fit_is_refused_before_any_work(tmp_path):
+    from dexshare.errors import DatasetNotFoundError, PriorDatasetError
+
+    with pytest.raises(InvalidFieldError, match="prior"):
+        JointLearningConfig(prior="")
+    base = {"task": TASK, "operator": "noisy_expert", "skill": "expert", "rounds": 1, "episodes": 1}
+    with pytest.raises(DatasetNotFoundError):
+        JointLearning(JointLearningConfig(**base, prior=str(tmp_path / "nothing")), tmp_path / "a")
+    _prior(tmp_path / "pushes", n=1, task_name="gripper_push_cube")
+    with pytest.raises(PriorDatasetError, match=r"observation.state has shape \(20,\).*of shape \(16,\)"):
+        JointLearning(JointLearningConfig(**base, prior=str(tmp_path / "pushes")), tmp_path / "b")
+    with pytest.raises(PriorDatasetError, match="own dataset"):
+        JointLearning(JointLearningConfig(**base, prior=str(tmp_path / "c" / "dataset")), tmp_path / "c")
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists() and not (tmp_path / "c").exists()

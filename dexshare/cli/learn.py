@@ -82,6 +82,12 @@ def loop_options(command: Any) -> Any:
             show_default=True,
             help="Moving-average window (odd, steps) of the agent's training actions (0: none).",
         ),
+        click.option(
+            "--prior",
+            type=click.Path(file_okay=False),
+            default=None,
+            help="Dataset of earlier demonstrations of the task whose successful episodes join every training.",
+        ),
         click.option("--seed", default=0, show_default=True),
     )
     for option in reversed(options):
@@ -285,6 +291,13 @@ def train(
     show_default=True,
     help="k = round(gamma K) (steps), or the k that leaves the human 1 - gamma, measured per agent (share).",
 )
+@click.option(
+    "--prior-episodes",
+    default=0,
+    show_default=True,
+    help="First collect this many successful attempts at --prior-skill alone (OUT/prior) as every loop's prior.",
+)
+@click.option("--prior-skill", default="expert", show_default=True, help="Skill level of the --prior-episodes.")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder (default runs/study-...).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @click.option("--quiet", is_flag=True, help="No progress bars.")
@@ -304,9 +317,12 @@ def study(
     agent_hidden: int,
     consensus: int,
     action_smoothing: int,
+    prior: str | None,
     seed: int,
     obs_horizon: int,
     gamma_map: str,
+    prior_episodes: int,
+    prior_skill: str,
     out: str | None,
     as_json: bool,
     quiet: bool,
@@ -339,6 +355,9 @@ def study(
         agent_hidden=agent_hidden,
         consensus=consensus,
         action_smoothing=action_smoothing,
+        prior=prior,
+        prior_episodes=prior_episodes,
+        prior_skill=prior_skill,
         seed=seed,
         obs_horizon=obs_horizon,
         gamma_map=gamma_map,

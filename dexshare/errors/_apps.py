@@ -80,6 +80,14 @@ class NoValidEpisodesError(LoopError, ValueError):
         )
 
 
+class PriorDatasetError(LoopError, ValueError):
+    """A prior-demonstrations dataset given to the loop does not fit its task (or is the loop's own dataset)."""
+
+    def __init__(self, root: str, task: str, problem: str, expected: str) -> None:
+        self.root, self.task, self.problem, self.expected = root, task, problem, expected
+        super().__init__(f"prior dataset {root} does not fit task {task!r}: {problem}; valid: {expected}")
+
+
 # ------------------------------------------------------------------------------------------------ experiments
 class ExperimentError(DexshareError):
     """Base of the experiments layer's errors (result files, the generated results page)."""

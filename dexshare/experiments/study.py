@@ -18,7 +18,7 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -45,14 +45,20 @@ __all__ = [
     "DOWNSTREAM_AGENTS",
     "GOALS",
     "HAND_TASKS",
+    "PRIOR_SEED_OFFSET",
     "DownstreamConfig",
     "DownstreamResult",
     "SkillResult",
     "StudyConfig",
     "StudyResult",
+    "collect_prior",
     "run_downstream",
     "run_study",
 ]
+
+PRIOR_SEED_OFFSET = 3_000_000
+"""Prior demonstration ``i`` of :func:`collect_prior` uses task seed ``PRIOR_SEED_OFFSET + seed + i``, disjoint from
+the rounds' (``seed + r * ROUND_SEED_STRIDE + i``), the evaluations' and the operator calibration's seeds."""
 
 GOALS: Mapping[str, float] = {
     "success_gain": 0.30,
@@ -99,6 +105,11 @@ class StudyConfig:
         consensus: samples per blended step (``JointLearningConfig.consensus``).
         action_smoothing: moving-average window of the agent's training actions
             (``JointLearningConfig.action_smoothing``; 0: none).
+        prior: a dataset folder of earlier demonstrations of the task that joins every round's training data
+            (``JointLearningConfig.prior``), or None.
+        prior_episodes: instead of ``prior``, first collect this many successful attempts of the operator at
+            ``prior_skill`` alone into ``out/prior`` (:func:`collect_prior`), every skill level's prior; 0 = none.
+        prior_skill: the skill level of those prior demonstrations (default ``expert``).
         reset_time_s: operator time per attempt for the reset [s].
         seed: base seed.
         obs_horizon: states the agent is conditioned on (:data:`~dexshare.learn.loop.AGENT_OBS_HORIZON`).
@@ -125,6 +136,9 @@ class StudyConfig:
     gamma_map: str = "steps"
     consensus: int = ASSIST_CONSENSUS
     action_smoothing: int = 0
+    prior: str | None = None
+    prior_episodes: int = 0
+    prior_skill: str = "expert"
 
     def __post_init__(self) -> None:
         if self.operator not in TASK_OPERATORS:
@@ -135,6 +149,11 @@ class StudyConfig:
             _check_int(name, getattr(self, name), lo)
         _check_int("finetune_steps", self.finetune_steps, 0)
         _check_int("seed", self.seed, 0)
+        _check_int("prior_episodes", self.prior_episodes, 0)
+        if self.prior_episodes and self.prior is not None:
+            raise InvalidFieldError("prior", self.prior, "None when prior_episodes > 0 (the study collects them)")
+        if self.prior_episodes:
+            self.loop_config(self.prior_skill)  # the prior's operator and skill are valid before any work
         gammas = tuple(float(g) for g in self.gammas)
         if 0.0 not in gammas or 1.0 not in gammas:
             raise InvalidFieldError("gammas", self.gammas, "a sweep that includes 0 (unassisted) and 1 (autonomy)")
@@ -171,6 +190,7 @@ class StudyConfig:
             gamma_map=self.gamma_map,
             consensus=self.consensus,
             action_smoothing=self.action_smoothing,
+            prior=self.prior,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -329,10 +349,35 @@ def run_study(
     """Run the study of ``config.task``; each skill level's run folder is ``out/<skill>``."""
     t0 = time.perf_counter()
     results = []
+    prior = collect_prior(config, Path(out) / "prior", progress=progress, log=log) if config.prior_episodes else None
     for skill in config.skills:
-        run = JointLearning(config.loop_config(skill), Path(out) / skill, progress=progress, log=log).run()
+        loop = config.loop_config(skill)
+        loop = loop if prior is None else replace(loop, prior=str(prior))
+        run = JointLearning(loop, Path(out) / skill, progress=progress, log=log).run()
         results.append(SkillResult.from_run(skill, config.gamma, run))
     return StudyResult(config=config, skills=tuple(results), wall_s=time.perf_counter() - t0)
+
+
+def collect_prior(
+    config: StudyConfig, root: str | Path, *, progress: bool = True, log: Callable[[str], None] | None = None
+) -> Path:
+    """Collect ``config.prior_episodes`` successful attempts at ``config.prior_skill`` alone into ``root``.
+
+    :func:`~dexshare.learn.collect.collect_demonstrations` with at most 3 x that many attempts, seeded from
+    :data:`PRIOR_SEED_OFFSET` + ``config.seed``; returns ``root``.
+    """
+    from dexshare.learn.collect import collect_demonstrations
+    from dexshare.sim import make
+
+    task, seed = make(config.task), PRIOR_SEED_OFFSET + config.seed
+    op = build_operator(config.operator, task, skill=config.prior_skill, seed=seed)
+    name = f"{config.operator}:{config.prior_skill}"
+    records = collect_demonstrations(
+        task, op, config.prior_episodes, root, seed=seed, operator_name=name, progress=progress
+    )
+    if log is not None:
+        log(f"prior: {sum(r.success for r in records)} successful of {len(records)} attempts ({name})")
+    return Path(root)
 
 
 # ---------------------------------------------------------------------------------------------- downstream

@@ -25,7 +25,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexshare.errors import ExpertInputError, InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
+from dexshare.errors import (
+    ExpertInputError,
+    InvalidFieldError,
+    NoValidEpisodesError,
+    PriorDatasetError,
+    UnknownChoiceError,
+)
 from dexshare.learn.metrics import RESET_TIME_S, CollectionStats, EpisodeRecord, summarize
 from dexshare.operators.base import Operator
 
@@ -41,10 +47,12 @@ __all__ = [
     "ASSIST_CONSENSUS",
     "DEFAULT_ASSIST",
     "EVAL_SEED_OFFSET",
+    "collect_demonstrations",
     "collect_episodes",
     "evaluate",
     "make_assist",
     "make_ratio",
+    "prior_training_data",
     "valid_training_data",
 ]
 
@@ -343,3 +351,64 @@ def valid_training_data(
     data = dataset.frames(valid, ["observation.state", "action"])
     lengths = [dataset.episodes[i].length for i in valid]
     return data["observation.state"], data["action"], np.cumsum(lengths).astype(np.int64), valid
+
+
+def collect_demonstrations(
+    task: Task,
+    operator: Operator,
+    n: int,
+    root: str | Path,
+    *,
+    max_attempts: int = 0,
+    seed: int = 0,
+    operator_name: str | None = None,
+    progress: bool = True,
+) -> list[EpisodeRecord]:
+    """Record attempts of ``operator`` alone (γ = 0) into a new dataset at ``root`` until ``n`` have succeeded.
+
+    At most ``max_attempts`` attempts (0: 3 x ``n``), attempt ``i`` seeded ``seed + i``; every attempt is
+    committed, ``success`` saying which count. Raises :class:`~dexshare.errors.NoValidEpisodesError` (after
+    recording) if none succeeded, and :class:`~dexshare.errors.InvalidFieldError` for ``n`` < 1 before any work.
+    """
+    from dexshare.blend import FixedRatio, IdentityBlender
+
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise InvalidFieldError("n", n, "an integer >= 1 (successful demonstrations)")
+    with task_writer(task, root) as writer:
+        records = collect_episodes(
+            task,
+            operator,
+            IdentityBlender(task.action_size),
+            FixedRatio(0.0),
+            max_attempts or 3 * n,
+            writer=writer,
+            seed=seed,
+            until_successes=n,
+            operator_name=operator_name,
+            progress=progress,
+            desc="demonstrations",
+        )
+    if not any(r.success for r in records):
+        raise NoValidEpisodesError(str(root), len(records))
+    return records
+
+
+def prior_training_data(root: str | Path, task: Task) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(states, executed actions, episode_ends, human actions) of the successful episodes of a prior dataset.
+
+    The dataset must be one of ``task``: its ``observation.state`` and ``action`` features have the task's
+    sizes (:class:`~dexshare.errors.PriorDatasetError` otherwise, naming both), and at least one episode is
+    successful (:class:`~dexshare.errors.NoValidEpisodesError`); a folder without a dataset raises
+    :class:`~dexshare.errors.DatasetNotFoundError`. Nothing is written.
+    """
+    from dexshare.datasets.reader import DexshareDataset
+
+    ds = DexshareDataset(root)
+    for name, size in (("observation.state", task.obs_size), ("action", task.action_size)):
+        shape = tuple(ds.features[name].shape) if name in ds.features else None
+        if shape != (size,):
+            what = "no feature" if shape is None else f"shape {shape}"
+            raise PriorDatasetError(str(root), task.spec.name, f"{name} has {what}", f"{name} of shape ({size},)")
+    s, a, ends, valid = valid_training_data(ds)
+    human = ds.frames(valid, ["action.human"])["action.human"] if "action.human" in ds.features else a
+    return s, a, ends, human

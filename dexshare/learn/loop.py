@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexshare.errors import InvalidFieldError, NoValidEpisodesError, UnknownChoiceError
+from dexshare.errors import InvalidFieldError, NoValidEpisodesError, PriorDatasetError, UnknownChoiceError
 from dexshare.learn.collect import (
     ARBITRATIONS,
     ASSIST_CONSENSUS,
@@ -26,6 +26,7 @@ from dexshare.learn.collect import (
     collect_episodes,
     evaluate,
     make_assist,
+    prior_training_data,
     task_writer,
     valid_training_data,
 )
@@ -104,6 +105,11 @@ class JointLearningConfig:
         consensus: samples per blended step of every γ > 0, in the rounds and the evaluations (the blenders'
             ``consensus``: the medoid of that many blends is executed; default
             :data:`~dexshare.learn.collect.ASSIST_CONSENSUS`).
+        prior: a dataset folder of earlier demonstrations of the task (e.g. an experienced operator's), or None:
+            its successful episodes join every round's training data, before the loop's own valid ones (round 0's
+            agent is fitted on both; with no valid episode of its own yet the loop trains on the prior alone).
+            It is only read; the loop's dataset holds the loop's episodes alone. Checked when the loop is built
+            (:func:`~dexshare.learn.collect.prior_training_data`).
         gamma_map: how γ sets the diffusion blend's k: ``steps`` (the method's k = round(γ K)) or ``share``
             (after every training, the human's share at every k is measured on the valid episodes,
             :func:`~dexshare.blend.influence.share_table`, and k is the step that leaves the human 1 − γ).
@@ -131,8 +137,11 @@ class JointLearningConfig:
     gamma_map: str = "steps"
     consensus: int = ASSIST_CONSENSUS
     action_smoothing: int = 0
+    prior: str | None = None
 
     def __post_init__(self) -> None:
+        if self.prior is not None and (not isinstance(self.prior, str) or not self.prior):
+            raise InvalidFieldError("prior", self.prior, "a dataset folder (a non-empty path) or None")
         if self.operator not in TASK_OPERATORS:
             raise UnknownChoiceError("operator", self.operator, TASK_OPERATORS)
         w = self.action_smoothing
@@ -242,6 +251,22 @@ def _key(gamma: float | str) -> str:
     return gamma if isinstance(gamma, str) else f"{gamma:g}"
 
 
+def _join(
+    prior: tuple[np.ndarray, ...], own: tuple[np.ndarray, ...] | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The prior's training arrays followed by the loop's own (states, actions, episode ends, human actions)."""
+    ps, pa, pends, ph = prior
+    if own is None:
+        return ps, pa, pends, ph
+    s, a, ends, h = own
+    return (
+        np.concatenate([ps, s]),
+        np.concatenate([pa, a]),
+        np.concatenate([pends, ends + len(ps)]),
+        np.concatenate([ph, h]),
+    )
+
+
 def _train_summary(result: Any, kind: str) -> dict[str, Any]:
     return {
         "kind": kind,
@@ -284,6 +309,11 @@ class JointLearning:
         self.operator_name = config.operator + (f":{config.skill}" if config.skill else "")
         self.agent: DiffusionAgent | None = None
         self._share: np.ndarray | None = None  # the human's share at every k (gamma_map="share")
+        self._prior: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        if config.prior is not None:
+            if Path(config.prior).resolve() == self.dataset_dir.resolve():
+                raise PriorDatasetError(config.prior, config.task, "it is the loop's own dataset", "another folder")
+            self._prior = prior_training_data(config.prior, self.task)
 
     @property
     def dataset_dir(self) -> Path:
@@ -305,10 +335,17 @@ class JointLearning:
 
         cfg = self.config
         ds = DexshareDataset(self.dataset_dir)
+        own = None
+        valid: list[int] = []
         try:
             s, a, ends, valid = valid_training_data(ds)
+            human = ds.frames(valid, ["action.human"])["action.human"] if cfg.gamma_map == "share" else a
+            own = (s, a, ends, human)
         except NoValidEpisodesError:
-            return None, 0, [f"round {rnd}: no valid (successful) episode yet, the agent is not trained"]
+            if self._prior is None:
+                return None, 0, [f"round {rnd}: no valid (successful) episode yet, the agent is not trained"]
+        if self._prior is not None:
+            s, a, ends, human = _join(self._prior, own)
         if len(s) < 2:
             return None, len(valid), [f"round {rnd}: {len(s)} frame(s) of valid data, the agent is not trained"]
         if self.agent is None or cfg.retrain == "refit":
@@ -326,16 +363,20 @@ class JointLearning:
             res = self.agent.finetune(s, a, ends, steps=cfg.finetune_steps or None)
             summary = _train_summary(res, "finetune") | {k: float(v) for k, v in res.info.items()}
         self.agent.save(self.checkpoint_dir)
+        prior = 0 if self._prior is None else len(self._prior[2])
+        if prior:
+            summary["prior_episodes"] = prior
         if cfg.gamma_map == "share":
             from dexshare.blend import DiffusionBlender
             from dexshare.blend.influence import share_table
 
-            human = ds.frames(valid, ["action.human"])["action.human"]
             idx = np.linspace(0, len(s) - 1, min(SHARE_TABLE_STATES, len(s))).round().astype(int)
             self._share = share_table(DiffusionBlender(self.agent), s[idx], human[idx])
             summary["share_table"] = [round(float(x), 4) for x in self._share]
         self.log(
-            f"round {rnd}: {summary['kind']} on {len(valid)} valid episodes ({len(s)} frames), "
+            f"round {rnd}: {summary['kind']} on {len(valid)} valid episodes"
+            + (f" and {prior} prior ones" if prior else "")
+            + f" ({len(s)} frames), "
             f"{summary['steps']} steps, loss {summary['loss_first']:.3f} -> {summary['loss_last']:.3f}"
         )
         return summary, len(valid), []
