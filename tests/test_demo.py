@@ -204,7 +204,8 @@ def test_study_collects_prior_demonstrations_first(tmp_path):
 
     args = ["study", "--task", "gripper_drawer", "--operator", "noisy_expert", "--skills", "novice", "--rounds", "1",
             "--episodes", "2", "--eval-episodes", "1", "--eval-gammas", "0,1", "--train-steps", "20",
-            "--prior-episodes", "2", "--prior-skill", "expert", "--quiet", "--json", "--out", str(tmp_path / "s")]  # fmt: skip
+            "--prior-episodes", "2", "--prior-skill", "expert", "--quiet", "--json",
+            "--out", str(tmp_path / "s")]  # fmt: skip
     data = _json(CliRunner().invoke(main, args))
     prior = DexshareDataset(tmp_path / "s" / "prior")
     assert len(prior.select(success=True)) == 2

@@ -325,7 +325,7 @@ def test_prior_demonstrations_join_every_training_and_stay_apart(tmp_path):
     records = _prior(tmp_path / "prior")
     prior_ds = DexshareDataset(tmp_path / "prior")
     assert sum(r.success for r in records) == 2 and prior_ds.num_episodes == len(records)
-    ps, pa, pends, _ = valid_training_data(prior_ds)
+    ps, pa, _, _ = valid_training_data(prior_ds)
     cfg = JointLearningConfig(
         task=TASK, operator="noisy_expert", skill="expert", rounds=1, episodes=2, train_steps=20,
         prior=str(tmp_path / "prior"),
@@ -334,7 +334,7 @@ def test_prior_demonstrations_join_every_training_and_stay_apart(tmp_path):
     (r0,) = res.rounds
     own = DexshareDataset(res.dataset)
     assert own.num_episodes == 2 and DexshareDataset(tmp_path / "prior").num_episodes == len(records)
-    s, a, ends, valid = valid_training_data(own)
+    s, a, _, valid = valid_training_data(own)
     assert r0.train["prior_episodes"] == 2 and r0.valid_episodes == len(valid)
     assert r0.train["episodes"] == 2 + len(valid) and r0.train["samples"] == len(ps) + len(s)
     agent = load_agent(res.checkpoint)
