@@ -331,7 +331,8 @@ def study(
 
     Each skill level runs Algorithm 1 (round 0 at gamma 0, then assisted rounds, fine-tuning on all valid data);
     after every round the operator is evaluated on the same held-out seeds at every gamma of EVAL_GAMMAS (and at
-    a named GAMMA). Writes OUT/<skill>/{dataset,agent}, OUT/report.html and OUT/study.json.
+    a named GAMMA). Writes OUT/<skill>/{dataset,agent}, OUT/prior (with --prior-episodes), OUT/report.html and
+    OUT/study.json.
     """
     from dexshare.experiments.report import COMPARISON_HEADER, ROUND_HEADER, comparison_rows, round_rows, write_report
     from dexshare.experiments.report import joint_learning_figures as figures
