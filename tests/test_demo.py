@@ -41,6 +41,21 @@ def test_demo_quick_json(tmp_path):
     assert json.loads((out / "result.json").read_text())["assisted"] == data["assisted"]
 
 
+def test_demo_with_prior_demonstrations(tmp_path):
+    from dexshare.datasets.reader import DexshareDataset
+
+    out = tmp_path / "demo"
+    args = ["demo", "--quick", "--json", "--quiet", "--operator", "noisy_expert", "--prior-episodes", "2",
+            "--prior-skill", "expert", "--out", str(out)]  # fmt: skip
+    data = _json(CliRunner().invoke(main, args))
+    assert data["prior"] == str(out / "prior") and len(DexshareDataset(out / "prior").select(success=True)) == 2
+    assert DexshareDataset(out / "dataset").num_episodes == 6  # the loop's own episodes only
+    bad = CliRunner().invoke(main, [*args[:-2], "--prior", str(out / "prior"), "--out", str(tmp_path / "b")])
+    assert bad.exit_code != 0 and "InvalidFieldError" in bad.output and not (tmp_path / "b").exists()
+    bad = CliRunner().invoke(main, [*args[:-4], "--prior-skill", "wizard", "--out", str(tmp_path / "c")])
+    assert bad.exit_code != 0 and "wizard" in bad.output and not (tmp_path / "c").exists()
+
+
 def test_demo_retarget_only_keeps_the_retargeting_demo():
     data = _json(CliRunner().invoke(main, ["demo", "--retarget-only", "--json", "--frames", "5"]))
     assert {r["robot"] for r in data["retargeting"]} >= {"allegro_right", "panda_gripper"}
@@ -200,7 +215,7 @@ def test_bench_loop_json():
 
 def test_study_collects_prior_demonstrations_first(tmp_path):
     from dexshare.datasets.reader import DexshareDataset
-    from dexshare.experiments.study import PRIOR_SEED_OFFSET
+    from dexshare.learn.collect import PRIOR_SEED_OFFSET
 
     args = ["study", "--task", "gripper_drawer", "--operator", "noisy_expert", "--skills", "novice", "--rounds", "1",
             "--episodes", "2", "--eval-episodes", "1", "--eval-gammas", "0,1", "--train-steps", "20",

@@ -117,6 +117,22 @@ def _ratio(a: float | None, b: float | None) -> float | None:
     return None if a is None or b is None or b == 0 else a / b
 
 
+def _with_prior(cfg: Any, n: int, skill: str, root: Path, *, progress: bool) -> Any:
+    """``cfg`` with ``n`` successful attempts of its operator at ``skill`` (collected into ``root``) as its prior."""
+    from dataclasses import replace
+
+    from dexshare.errors import InvalidFieldError
+    from dexshare.learn.collect import collect_prior
+
+    if cfg.prior is not None:
+        raise InvalidFieldError("--prior", cfg.prior, "no --prior with --prior-episodes (the demo collects them)")
+    if n < 0:
+        raise InvalidFieldError("--prior-episodes", n, "an integer >= 0")
+    replace(cfg, skill=skill)  # the prior's skill is valid before any work
+    collect_prior(cfg.task, cfg.operator, skill, n, root, seed=cfg.seed, progress=progress)
+    return replace(cfg, prior=str(root))
+
+
 @click.command()
 @click.option("--task", default=DEMO_TASK, show_default=True, help="Simulated task (dexshare tasks).")
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default=DEMO_OPERATOR, show_default=True)
@@ -149,6 +165,8 @@ def demo(
     consensus: int,
     action_smoothing: int,
     prior: str | None,
+    prior_episodes: int,
+    prior_skill: str,
     seed: int,
     quick: bool,
     out: str | None,
@@ -212,6 +230,8 @@ def demo(
     )
     folder = Path(out) if out else Path("runs") / f"demo-{time.strftime('%Y%m%d-%H%M%S')}"
     log = None if quiet else (lambda line: click.echo(line, err=True))
+    if prior_episodes:
+        cfg = _with_prior(cfg, prior_episodes, prior_skill, folder / "prior", progress=not quiet)
     jl = JointLearning(cfg, folder, progress=not quiet, log=log)
     res = jl.run()
     last = res.rounds[-1].eval
@@ -249,6 +269,7 @@ def demo(
             for r in res.rounds
         ],
         "eval_episodes": eval_episodes,
+        "prior": cfg.prior,
         "reset_time_s": cfg.reset_time_s,
         "notes": notes,
         "out": str(folder),

@@ -88,6 +88,13 @@ def loop_options(command: Any) -> Any:
             default=None,
             help="Dataset of earlier demonstrations of the task whose successful episodes join every training.",
         ),
+        click.option(
+            "--prior-episodes",
+            default=0,
+            show_default=True,
+            help="Instead of --prior, first collect this many successful attempts at --prior-skill alone (OUT/prior).",
+        ),
+        click.option("--prior-skill", default="expert", show_default=True, help="Skill of the --prior-episodes."),
         click.option("--seed", default=0, show_default=True),
     )
     for option in reversed(options):
@@ -291,13 +298,6 @@ def train(
     show_default=True,
     help="k = round(gamma K) (steps), or the k that leaves the human 1 - gamma, measured per agent (share).",
 )
-@click.option(
-    "--prior-episodes",
-    default=0,
-    show_default=True,
-    help="First collect this many successful attempts at --prior-skill alone (OUT/prior) as every loop's prior.",
-)
-@click.option("--prior-skill", default="expert", show_default=True, help="Skill level of the --prior-episodes.")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder (default runs/study-...).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @click.option("--quiet", is_flag=True, help="No progress bars.")

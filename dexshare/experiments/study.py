@@ -28,6 +28,7 @@ from dexshare.learn.collect import (
     DEFAULT_ASSIST,
     EVAL_SEED_OFFSET,
     collect_episodes,
+    collect_prior,
     valid_training_data,
 )
 from dexshare.learn.loop import (
@@ -45,20 +46,14 @@ __all__ = [
     "DOWNSTREAM_AGENTS",
     "GOALS",
     "HAND_TASKS",
-    "PRIOR_SEED_OFFSET",
     "DownstreamConfig",
     "DownstreamResult",
     "SkillResult",
     "StudyConfig",
     "StudyResult",
-    "collect_prior",
     "run_downstream",
     "run_study",
 ]
-
-PRIOR_SEED_OFFSET = 3_000_000
-"""Prior demonstration ``i`` of :func:`collect_prior` uses task seed ``PRIOR_SEED_OFFSET + seed + i``, disjoint from
-the rounds' (``seed + r * ROUND_SEED_STRIDE + i``), the evaluations' and the operator calibration's seeds."""
 
 GOALS: Mapping[str, float] = {
     "success_gain": 0.30,
@@ -108,7 +103,8 @@ class StudyConfig:
         prior: a dataset folder of earlier demonstrations of the task that joins every round's training data
             (``JointLearningConfig.prior``), or None.
         prior_episodes: instead of ``prior``, first collect this many successful attempts of the operator at
-            ``prior_skill`` alone into ``out/prior`` (:func:`collect_prior`), every skill level's prior; 0 = none.
+            ``prior_skill`` alone into ``out/prior`` (:func:`~dexshare.learn.collect.collect_prior`), every skill
+            level's prior; 0 = none.
         prior_skill: the skill level of those prior demonstrations (default ``expert``).
         reset_time_s: operator time per attempt for the reset [s].
         seed: base seed.
@@ -349,35 +345,25 @@ def run_study(
     """Run the study of ``config.task``; each skill level's run folder is ``out/<skill>``."""
     t0 = time.perf_counter()
     results = []
-    prior = collect_prior(config, Path(out) / "prior", progress=progress, log=log) if config.prior_episodes else None
+    prior = Path(out) / "prior" if config.prior_episodes else None
+    if prior is not None:
+        recs = collect_prior(
+            config.task,
+            config.operator,
+            config.prior_skill,
+            config.prior_episodes,
+            prior,
+            seed=config.seed,
+            progress=progress,
+        )
+        if log is not None:
+            log(f"prior: {sum(r.success for r in recs)} successful of {len(recs)} attempts at {config.prior_skill}")
     for skill in config.skills:
         loop = config.loop_config(skill)
         loop = loop if prior is None else replace(loop, prior=str(prior))
         run = JointLearning(loop, Path(out) / skill, progress=progress, log=log).run()
         results.append(SkillResult.from_run(skill, config.gamma, run))
     return StudyResult(config=config, skills=tuple(results), wall_s=time.perf_counter() - t0)
-
-
-def collect_prior(
-    config: StudyConfig, root: str | Path, *, progress: bool = True, log: Callable[[str], None] | None = None
-) -> Path:
-    """Collect ``config.prior_episodes`` successful attempts at ``config.prior_skill`` alone into ``root``.
-
-    :func:`~dexshare.learn.collect.collect_demonstrations` with at most 3 x that many attempts, seeded from
-    :data:`PRIOR_SEED_OFFSET` + ``config.seed``; returns ``root``.
-    """
-    from dexshare.learn.collect import collect_demonstrations
-    from dexshare.sim import make
-
-    task, seed = make(config.task), PRIOR_SEED_OFFSET + config.seed
-    op = build_operator(config.operator, task, skill=config.prior_skill, seed=seed)
-    name = f"{config.operator}:{config.prior_skill}"
-    records = collect_demonstrations(
-        task, op, config.prior_episodes, root, seed=seed, operator_name=name, progress=progress
-    )
-    if log is not None:
-        log(f"prior: {sum(r.success for r in records)} successful of {len(records)} attempts ({name})")
-    return Path(root)
 
 
 # ---------------------------------------------------------------------------------------------- downstream

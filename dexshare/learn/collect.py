@@ -47,8 +47,10 @@ __all__ = [
     "ASSIST_CONSENSUS",
     "DEFAULT_ASSIST",
     "EVAL_SEED_OFFSET",
+    "PRIOR_SEED_OFFSET",
     "collect_demonstrations",
     "collect_episodes",
+    "collect_prior",
     "evaluate",
     "make_assist",
     "make_ratio",
@@ -65,6 +67,10 @@ DEFAULT_ASSIST = "confidence"
 calibration`` (the calibration seeds, disjoint from every reported one), among fixed γ, ``auto`` and
 confidence floors, as the setting that best keeps a good operator's success while lifting the noisy and typical
 ones; the figures, on those seeds and on the held-out ones, are in ``docs/results.md``."""
+
+PRIOR_SEED_OFFSET = 3_000_000
+"""Prior demonstration ``i`` of :func:`collect_prior` uses task seed ``PRIOR_SEED_OFFSET + seed + i``, disjoint from
+the loop's rounds (``seed + r * ROUND_SEED_STRIDE + i``), the evaluations' and the operator calibration's seeds."""
 
 ASSIST_CONSENSUS = 1
 """Samples per blended step of the assisted setting (:func:`make_assist`; the blenders' ``consensus``: every step
@@ -391,6 +397,23 @@ def collect_demonstrations(
     if not any(r.success for r in records):
         raise NoValidEpisodesError(str(root), len(records))
     return records
+
+
+def collect_prior(
+    task_name: str, operator: str, skill: str | None, n: int, root: str | Path, *, seed: int = 0, progress: bool = True
+) -> list[EpisodeRecord]:
+    """A loop's prior demonstrations: :func:`collect_demonstrations` of the registered ``operator`` at ``skill``.
+
+    ``n`` successful attempts (at most 3 x ``n``) into a new dataset at ``root``, seeded from
+    :data:`PRIOR_SEED_OFFSET` + ``seed``; give ``root`` as ``JointLearningConfig.prior``.
+    """
+    from dexshare.operators.registry import build_operator
+    from dexshare.sim import make
+
+    task, first = make(task_name), PRIOR_SEED_OFFSET + seed
+    op = build_operator(operator, task, skill=skill, seed=first)
+    name = operator + (f":{skill}" if skill else "")
+    return collect_demonstrations(task, op, n, root, seed=first, operator_name=name, progress=progress)
 
 
 def prior_training_data(root: str | Path, task: Task) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
