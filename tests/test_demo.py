@@ -25,9 +25,10 @@ def test_demo_quick_json(tmp_path):
     args = ["demo", "--quick", "--json", "--quiet", "--operator", "noisy_expert", "--task", "gripper_drawer"]
     data = _json(CliRunner().invoke(main, [*args, "--out", str(out)]))
     assert set(data["assisted"]) == FIGURES and set(data["unassisted"]) == FIGURES
-    assert 0.0 <= data["assisted"]["success_rate"] <= 1.0 and data["gamma"] == "confidence"
+    assert 0.0 <= data["assisted"]["success_rate"] <= 1.0 and data["gamma"] == 0.5  # the demo's own setting
     assert [r["round"] for r in data["rounds"]] == [0, 1] and data["rounds"][0]["gamma"] == 0.0
-    assert set(data["success_vs_gamma"]) == {"0.0", "0.25", "0.5", "0.75", "1.0", "confidence"}
+    assert set(data["success_vs_gamma"]) == {"0.0", "0.25", "0.5", "0.75", "1.0"}
+    assert data["prior"] == str(out / "prior") and len(DexshareDataset(out / "prior").select(success=True)) == 2
     gain = data["assisted"]["success_rate"] - data["unassisted"]["success_rate"]
     assert data["paired"]["vs_unassisted"]["diff"] == round(gain, 4) and "vs_agent_alone" in data["paired"]
     # the run folder: dataset, checkpoint, self-contained report
@@ -52,6 +53,8 @@ def test_demo_with_prior_demonstrations(tmp_path):
     assert DexshareDataset(out / "dataset").num_episodes == 6  # the loop's own episodes only
     bad = CliRunner().invoke(main, [*args[:-2], "--prior", str(out / "prior"), "--out", str(tmp_path / "b")])
     assert bad.exit_code != 0 and "InvalidFieldError" in bad.output and not (tmp_path / "b").exists()
+    given = CliRunner().invoke(main, [*args[:6], "--prior", str(out / "prior"), "--out", str(tmp_path / "g")])
+    assert _json(given)["prior"] == str(out / "prior") and not (tmp_path / "g" / "prior").exists()
     bad = CliRunner().invoke(main, [*args[:-4], "--prior-skill", "wizard", "--out", str(tmp_path / "c")])
     assert bad.exit_code != 0 and "wizard" in bad.output and not (tmp_path / "c").exists()
 

@@ -24,6 +24,11 @@ from dexshare.cli.learn import OPERATOR_CHOICES, loop_options
 DEMO_TASK = "gripper_drawer"
 DEMO_OPERATOR = "simulated_human"
 DEMO_SKILL = "typical"
+# Its assistance: 20 expert demonstrations as the loop's prior, then a fixed gamma 0.5 with the medoid of 8 samples
+# (chosen on the calibration seeds of gripper_drawer: `assist-cal-prior-gripper_drawer-*` in docs/results.md).
+DEMO_PRIOR_EPISODES = 20
+DEMO_GAMMA = "0.5"
+DEMO_CONSENSUS = 8
 
 
 def retarget_motion(robot_name: str, frames: int, method: str | None = None) -> dict[str, Any]:
@@ -117,6 +122,11 @@ def _ratio(a: float | None, b: float | None) -> float | None:
     return None if a is None or b is None or b == 0 else a / b
 
 
+def _defaulted(name: str) -> bool:
+    """Whether the current command's parameter ``name`` took its default (was not given)."""
+    return click.get_current_context().get_parameter_source(name) is click.core.ParameterSource.DEFAULT
+
+
 def _with_prior(cfg: Any, n: int, skill: str, root: Path, *, progress: bool) -> Any:
     """``cfg`` with ``n`` successful attempts of its operator at ``skill`` (collected into ``root``) as its prior."""
     from dataclasses import replace
@@ -142,7 +152,7 @@ def _with_prior(cfg: Any, n: int, skill: str, root: Path, *, progress: bool) -> 
     help=f"Operator skill level (simulated_human: expert, typical, novice; default {DEMO_SKILL}; noisy_expert: "
     "expert, novice; default novice).",
 )
-@loop_options
+@loop_options(gamma=DEMO_GAMMA, consensus=DEMO_CONSENSUS, prior_episodes=DEMO_PRIOR_EPISODES)
 @click.option("--quick", is_flag=True, help="Tiny sizes (a smoke run in well under a minute; figures meaningless).")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder (default runs/demo-<time>).")
 @click.option("--json", "as_json", is_flag=True, help="Print the figures as one JSON line.")
@@ -177,11 +187,12 @@ def demo(
 ) -> None:
     """Joint learning end to end: a simulated operator collects with a diffusion assistant that learns round by round.
 
-    Round 0: the operator alone (gamma 0); the agent is trained on the valid episodes. Next rounds: the agent
-    shares control at GAMMA and is fine-tuned on all valid episodes. Then the operator is evaluated on the same
-    held-out seeds alone (unassisted, gamma 0) and with the final agent (assisted, and at every gamma of
-    0, 0.25, 0.5, 0.75, 1). Prints the comparison, writes OUT/dataset (LeRobot v3.0), OUT/agent (checkpoint),
-    OUT/report.html and OUT/result.json.
+    First PRIOR_EPISODES successful attempts of the operator at PRIOR_SKILL alone (OUT/prior), the loop's prior
+    (0: none). Round 0: the operator alone (gamma 0); the agent is trained on the prior and the valid episodes.
+    Next rounds: the agent shares control at GAMMA (the medoid of CONSENSUS blends per step) and is fine-tuned on
+    all of them. Then the operator is evaluated on the same held-out seeds alone (unassisted, gamma 0) and with
+    the final agent (assisted, and at every gamma of 0, 0.25, 0.5, 0.75, 1). Prints the comparison, writes
+    OUT/dataset (LeRobot v3.0), OUT/agent (checkpoint), OUT/report.html and OUT/result.json.
     """
     if retarget_only:
         retarget_demo(frames, as_json)
@@ -205,6 +216,7 @@ def demo(
     g = parse_gamma(gamma, allow_zero=False)
     if quick:
         rounds, episodes, eval_episodes = min(rounds, 2), min(episodes, 3), min(eval_episodes, 3)
+        prior_episodes = min(prior_episodes, 2)
         train_steps, finetune_steps = train_steps or 200, finetune_steps or 50
     sweep: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
     if not isinstance(g, str) and g not in sweep:
@@ -230,6 +242,8 @@ def demo(
     )
     folder = Path(out) if out else Path("runs") / f"demo-{time.strftime('%Y%m%d-%H%M%S')}"
     log = None if quiet else (lambda line: click.echo(line, err=True))
+    if prior is not None and _defaulted("prior_episodes"):
+        prior_episodes = 0  # a dataset given replaces the demo's own prior demonstrations
     if prior_episodes:
         cfg = _with_prior(cfg, prior_episodes, prior_skill, folder / "prior", progress=not quiet)
     jl = JointLearning(cfg, folder, progress=not quiet, log=log)

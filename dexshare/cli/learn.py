@@ -48,18 +48,39 @@ def single_core() -> None:
     one_core()
 
 
-def loop_options(command: Any) -> Any:
-    """The options of Algorithm 1 that ``study`` and ``demo`` share: rounds, attempts, γ, evaluation, training, seed."""
+def loop_options(command: Any = None, **defaults: Any) -> Any:
+    """The options of Algorithm 1 that ``study`` and ``demo`` share: rounds, attempts, γ, evaluation, training, seed.
+
+    Used bare (``@loop_options``) or with a command's own defaults by parameter name
+    (``@loop_options(gamma="0.5", consensus=8)``).
+    """
+    if command is None:
+        return lambda cmd: loop_options(cmd, **defaults)
+    d: dict[str, Any] = {
+        "gamma": DEFAULT_ASSIST,
+        "eval_episodes": 30,
+        "consensus": ASSIST_CONSENSUS,
+        "prior_episodes": 0,
+    }
+    unknown = set(defaults) - set(d)
+    if unknown:
+        raise TypeError(f"loop_options: no defaults for {sorted(unknown)}; valid: {sorted(d)}")
+    d |= defaults
     options = (
         click.option("--rounds", default=3, show_default=True, help="Rounds, round 0 (gamma 0) included."),
         click.option("--episodes", default=10, show_default=True, help="Attempts per round."),
         click.option(
             "--gamma",
-            default=DEFAULT_ASSIST,
+            default=d["gamma"],
             show_default=True,
             help="Assisted gamma in (0, 1], 'auto' or 'confidence'.",
         ),
-        click.option("--eval-episodes", default=20, show_default=True, help="Held-out attempts per evaluated gamma."),
+        click.option(
+            "--eval-episodes",
+            default=d["eval_episodes"],
+            show_default=True,
+            help="Held-out attempts per evaluated gamma.",
+        ),
         click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000)."),
         click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: the agent's 2000)."),
         click.option(
@@ -72,7 +93,7 @@ def loop_options(command: Any) -> Any:
         click.option("--agent-hidden", default=0, show_default=True, help="Agent MLP width (0: the agent's 256)."),
         click.option(
             "--consensus",
-            default=ASSIST_CONSENSUS,
+            default=d["consensus"],
             show_default=True,
             help="Blends per assisted step whose medoid is executed (the blenders' consensus).",
         ),
@@ -90,7 +111,7 @@ def loop_options(command: Any) -> Any:
         ),
         click.option(
             "--prior-episodes",
-            default=0,
+            default=d["prior_episodes"],
             show_default=True,
             help="Instead of --prior, first collect this many successful attempts at --prior-skill alone (OUT/prior).",
         ),
