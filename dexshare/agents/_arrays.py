@@ -85,6 +85,11 @@ def training_arrays(
     return s, smooth_episodes(a, ends, smooth), ends
 
 
+def is_smoothing_window(window: object) -> bool:
+    """Whether ``window`` is a window :func:`smooth_episodes` takes: 0 or 1 (none) or an odd integer > 1."""
+    return isinstance(window, int) and not isinstance(window, bool) and window >= 0 and (window <= 1 or window % 2 == 1)
+
+
 def smooth_episodes(x: np.ndarray, ends: np.ndarray, window: int) -> np.ndarray:
     """``x`` (N, F) with each episode's rows replaced by their centred moving average over ``window`` rows.
 

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
-from dexshare.agents._arrays import RngLike, as_generator, as_states, training_arrays
+from dexshare.agents._arrays import RngLike, as_generator, as_states, is_smoothing_window, training_arrays
 from dexshare.agents._bounds import box_tensors, check_action_bounds, clip_to_box, out_of_bounds_fraction, read_box
 from dexshare.agents._checkpoint import (
     CONFIG_FILE,
@@ -125,7 +125,7 @@ class TrainConfig:
             raise InvalidFieldError("state_min_range", floor, "a finite number >= 0 (0 = the data's range)")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise InvalidFieldError("seed", self.seed, "an integer")
-        if self.action_smoothing > 1 and self.action_smoothing % 2 == 0:
+        if not is_smoothing_window(self.action_smoothing):
             raise InvalidFieldError("action_smoothing", self.action_smoothing, "0 (none) or an odd window >= 1")
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import itertools
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import click
@@ -29,16 +30,24 @@ from dexshare.cli._util import dexshare_errors, one_core, print_json, unit_numbe
 from dexshare.cli.learn import OPERATOR_CHOICES
 
 
-def _horizons(text: str) -> list[int]:
+def _int_list(
+    option: str, text: str, expected: str, ok: Callable[[int], bool], *, skip_empty: bool = False
+) -> list[int]:
+    """The integers of a comma-separated option value, each passing ``ok``; else a named error with ``expected``."""
     from dexshare.errors import InvalidFieldError
 
     try:
-        values = [int(x) for x in text.split(",") if x.strip()]
+        values = [int(x) for x in text.split(",") if x.strip() or not skip_empty]
     except ValueError:
-        raise InvalidFieldError("--obs-horizons", text, "comma-separated integers >= 1, e.g. 1,2,4") from None
-    if not values or min(values) < 1:
-        raise InvalidFieldError("--obs-horizons", text, "comma-separated integers >= 1, e.g. 1,2,4")
+        raise InvalidFieldError(option, text, expected) from None
+    if not values or not all(ok(v) for v in values):
+        raise InvalidFieldError(option, text, expected)
     return values
+
+
+def _horizons(text: str) -> list[int]:
+    expected = "comma-separated integers >= 1, e.g. 1,2,4"
+    return _int_list("--obs-horizons", text, expected, lambda v: v >= 1, skip_empty=True)
 
 
 def _noises(text: str) -> list[float]:
@@ -49,29 +58,14 @@ def _noises(text: str) -> list[float]:
 
 
 def _consensus(text: str) -> list[int]:
-    from dexshare.errors import InvalidFieldError
-
-    expected = "comma-separated integers >= 1, e.g. 1,8"
-    try:
-        values = [int(x) for x in text.split(",")]
-    except ValueError:
-        raise InvalidFieldError("--consensus", text, expected) from None
-    if min(values) < 1:
-        raise InvalidFieldError("--consensus", text, expected)
-    return values
+    return _int_list("--consensus", text, "comma-separated integers >= 1, e.g. 1,8", lambda v: v >= 1)
 
 
 def _windows(text: str) -> list[int]:
-    from dexshare.errors import InvalidFieldError
+    from dexshare.agents._arrays import is_smoothing_window
 
     expected = "comma-separated windows: 0 (none) or odd integers >= 1, e.g. 0,5"
-    try:
-        values = [int(x) for x in text.split(",")]
-    except ValueError:
-        raise InvalidFieldError("--action-smoothing", text, expected) from None
-    if any(v < 0 or (v > 1 and v % 2 == 0) for v in values):
-        raise InvalidFieldError("--action-smoothing", text, expected)
-    return values
+    return _int_list("--action-smoothing", text, expected, is_smoothing_window)
 
 
 @click.command("autonomy")
@@ -134,10 +128,10 @@ def bench_autonomy(
 ) -> None:
     """Autonomy (γ = 1) of the diffusion agent fitted on the operator's demonstrations, per state history."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
-    from dexshare.blend import DiffusionBlender, FixedRatio, IdentityBlender
+    from dexshare.blend import DiffusionBlender, FixedRatio
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.errors import InvalidFieldError
-    from dexshare.learn.collect import collect_episodes, evaluate, task_writer, valid_training_data
+    from dexshare.learn.collect import collect_demonstrations, collect_episodes, evaluate, valid_training_data
     from dexshare.operators.registry import build_operator
     from dexshare.sim import make
     from dexshare.sim.bounds import action_box
@@ -161,18 +155,7 @@ def bench_autonomy(
     name = operator + ("" if operator == "expert" else f":{skill}")
     with tempfile.TemporaryDirectory(prefix="dexshare-autonomy-") as tmp:
         root = Path(out) if out else Path(tmp) / "dataset"
-        with task_writer(t, root) as w:
-            attempts = collect_episodes(
-                t,
-                op,
-                IdentityBlender(t.action_size),
-                FixedRatio(0.0),
-                max_attempts or 3 * episodes,
-                writer=w,
-                seed=seed,
-                until_successes=episodes,
-                progress=False,
-            )
+        attempts = collect_demonstrations(t, op, episodes, root, max_attempts=max_attempts, seed=seed, progress=False)
         ds = DexshareDataset(root)
         s, a, ends, valid = valid_training_data(ds)
         train_seeds = [int(ds.episodes[i].extra["seed"]) for i in valid[:eval_episodes]]

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from dexshare.agents._arrays import is_smoothing_window
 from dexshare.errors import InvalidFieldError, NoValidEpisodesError, PriorDatasetError, UnknownChoiceError
 from dexshare.learn.collect import (
     ARBITRATIONS,
@@ -144,9 +145,8 @@ class JointLearningConfig:
             raise InvalidFieldError("prior", self.prior, "a dataset folder (a non-empty path) or None")
         if self.operator not in TASK_OPERATORS:
             raise UnknownChoiceError("operator", self.operator, TASK_OPERATORS)
-        w = self.action_smoothing
-        if isinstance(w, bool) or not isinstance(w, int) or w < 0 or (w > 1 and w % 2 == 0):
-            raise InvalidFieldError("action_smoothing", w, "0 (none) or an odd window >= 1")
+        if not is_smoothing_window(self.action_smoothing):
+            raise InvalidFieldError("action_smoothing", self.action_smoothing, "0 (none) or an odd window >= 1")
         if self.gamma_map not in GAMMA_MAPS:
             raise UnknownChoiceError("gamma_map", self.gamma_map, GAMMA_MAPS)
         if self.retrain not in RETRAIN_MODES:
