@@ -17,7 +17,7 @@ from dexshare.agents import (
     NoiseSchedule,
     load_agent,
 )
-from dexshare.agents._arrays import future_windows, history_windows, smooth_episodes
+from dexshare.agents._arrays import active_frames, future_windows, history_windows, smooth_episodes
 from dexshare.agents.schedule import make_betas
 from dexshare.errors import (
     CheckpointError,
@@ -82,6 +82,13 @@ def test_config_validation():
         {"action_smoothing": 4},
         {"action_smoothing": -1},
         {"action_smoothing": 2.0},
+        {"idle_window": 1},
+        {"idle_window": -2},
+        {"idle_window": 10.0},
+        {"idle_keep": -1},
+        {"idle_move_m": 0.0},
+        {"idle_turn_rad": float("nan")},
+        {"idle_fingers": True},
     ):
         with pytest.raises(InvalidFieldError):
             DiffusionConfig(**bad)
@@ -363,3 +370,73 @@ def test_a_barely_varying_state_dimension_is_normalised_over_at_least_the_floor(
     assert np.all(agent.state_norm.scale >= 0.05)
     with pytest.raises(InvalidFieldError, match="state_min_range"):
         DiffusionConfig(state_min_range=-1.0)
+
+
+def _pausing_episode(rng, move=20, hold=30, jitter=0.0):
+    """[dp, dr, 2 fingers]: ``move`` frames moving 1 cm a frame, ``hold`` frames holding, then ``move`` more."""
+    a = np.zeros((2 * move + hold, 8))
+    a[:move, 0] = a[move + hold :, 2] = 0.01
+    a[move:, 6:] = 1.0  # the fingers close at the start of the hold and stay closed
+    return a + jitter * rng.standard_normal(a.shape)
+
+
+def test_active_frames_drops_a_pause_but_its_first_frames_and_keeps_every_move():
+    rng = np.random.default_rng(0)
+    a = _pausing_episode(rng)
+    ends = np.array([len(a)])
+    keep = active_frames(a, ends, 10, move_m=0.02, turn_rad=0.1, fingers=0.05, keep=2)
+    moving = np.r_[np.arange(0, 20), np.arange(50, 70)]
+    assert keep[moving].all()  # a wrist move of 1 cm a frame is never a pause
+    # a hold frame starts a pause once the 10 frames before it have the fingers it keeps (frame 30 on: the 10
+    # frames after the fingers close are kept, the hand still closing) up to frame 41, whose window holds one
+    # 1 cm move (under the 2 cm); of that run 30 .. 41 the first two stay
+    dropped = np.flatnonzero(~keep)
+    assert dropped.tolist() == list(range(32, 42))
+    assert active_frames(a, ends, 0, move_m=0.02, turn_rad=0.1, fingers=0.05, keep=2).all()
+    # planted defect check: a criterion on single-frame actions would drop nothing under tracker jitter
+    noisy = _pausing_episode(rng, jitter=0.004)
+    keep_noisy = active_frames(noisy, ends, 10, move_m=0.02, turn_rad=0.1, fingers=0.05, keep=2)
+    assert 5 <= int((~keep_noisy[20:50]).sum()) <= 11 and keep_noisy[moving[:15]].all()
+
+
+def test_active_frames_never_crosses_an_episode_and_keeps_each_episodes_finish():
+    rng = np.random.default_rng(0)
+    a = np.concatenate([_pausing_episode(rng), np.zeros((12, 8))])  # a second episode: all still
+    ends = np.array([70, 82])
+    keep = active_frames(a, ends, 10, move_m=0.02, turn_rad=0.1, fingers=0.05, keep=0)
+    assert keep[73:].all()  # fewer than 10 frames left in the episode: kept
+    assert not keep[70:73].any()  # the second episode's own pause, judged within it (keep 0)
+    assert keep[:20].all()
+
+
+@pytest.mark.parametrize("cls, cfg", [(BCAgent, None), (DiffusionAgent, DiffusionConfig)])
+def test_idle_window_trains_on_the_active_frames_with_their_demonstrated_history(cls, cfg):
+    from dexshare.agents import BCConfig
+
+    rng = np.random.default_rng(0)
+    a = np.concatenate([_pausing_episode(rng), _pausing_episode(rng)])
+    s = np.cumsum(a[:, :3], axis=0)
+    s = np.concatenate([s, a[:, 6:]], axis=1)
+    e = np.array([70, 140])
+    make = cfg or BCConfig
+    extra = {"obs_horizon": 2} if cls is DiffusionAgent else {}
+    filtered = cls(make(steps=5, hidden=16, batch_size=8, idle_window=10, **extra))
+    res = filtered.fit(s, a, e)
+    keep = active_frames(a, e, 10, move_m=0.02, turn_rad=0.1, fingers=0.05, keep=2)
+    assert res.info["idle_frames_dropped"] == pytest.approx(1.0 - keep.mean()) and 0 < res.info["idle_frames_dropped"]
+    plain = cls(make(steps=5, hidden=16, batch_size=8, **extra))
+    assert "idle_frames_dropped" not in plain.fit(s, a, e).info
+    # the samples trained on are the rows of the whole-episode dataset at the kept frames (history included)
+    full = filtered._dataset(filtered.state_norm.normalize(s), filtered.action_norm.normalize(a), e)
+    captured = {}
+    original = filtered._loop
+
+    def spy(train_net, net, opt, sched, gen, data, n, *rest):
+        captured.update(data=data, n=n)
+        return original(train_net, net, opt, sched, gen, data, n, *rest)
+
+    filtered._loop = spy
+    filtered.finetune(s, a, e, steps=2)
+    assert captured["n"] == int(keep.sum())
+    for k, v in full.items():
+        assert np.allclose(captured["data"][k].numpy(), v[keep].astype(np.float32))

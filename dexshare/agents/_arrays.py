@@ -114,6 +114,65 @@ def smooth_episodes(x: np.ndarray, ends: np.ndarray, window: int) -> np.ndarray:
     return out
 
 
+def is_idle_window(window: object) -> bool:
+    """Whether ``window`` is a window :func:`active_frames` takes: 0 (no filter) or an integer >= 2."""
+    return isinstance(window, int) and not isinstance(window, bool) and (window == 0 or window >= 2)
+
+
+def active_frames(
+    actions: np.ndarray,
+    ends: np.ndarray,
+    window: int,
+    *,
+    move_m: float,
+    turn_rad: float,
+    fingers: float,
+    keep: int,
+) -> np.ndarray:
+    """(N,) bool: the frames of a demonstration set that are *not* inside a pause of the demonstrator.
+
+    The actions follow the SDK's convention ``[dp (3) m, dr (3) rad, fingers (F)]``. Frame t starts a pause
+    when, over the ``window`` frames t .. t + window - 1 of its episode, the commanded wrist moves less than
+    ``move_m`` (the norm of the summed dp: tracker jitter, a difference of successive estimates, cancels in
+    the sum) and turns less than ``turn_rad`` (the norm of the summed dr), and the mean finger command of
+    those frames differs from the mean of the ``window`` frames before t by less than ``fingers`` times the
+    range of that finger dimension over the whole set, in every dimension. Of each run of consecutive
+    pause-starting frames the first ``keep`` are kept (the state a pause starts in still teaches "wait here");
+    the rest are dropped. Frames with fewer than ``window`` frames left in their episode are always kept, so
+    an episode's last frames (the finish) stay. ``window`` 0 keeps everything.
+    """
+    n = actions.shape[0]
+    mask = np.ones(n, dtype=bool)
+    if window == 0 or n == 0:
+        return mask
+    f = actions[:, 6:]
+    span = np.ptp(f, axis=0) if f.shape[1] else np.zeros(0)
+    tol = fingers * np.where(span > 0, span, np.inf)
+    begin = 0
+    for end in ends.tolist():
+        a = actions[begin:end]
+        length = a.shape[0]
+        c = np.concatenate([np.zeros((1, a.shape[1])), np.cumsum(a, axis=0)])
+        run = 0
+        for t in range(length):
+            still = False
+            if t + window <= length:
+                ahead = c[t + window] - c[t]
+                lo = max(0, t - window)
+                prev = (c[t] - c[lo]) / (t - lo) if t > lo else a[0]
+                df = np.abs(ahead[6:] / window - prev[6:])
+                still = (
+                    float(np.linalg.norm(ahead[:3])) < move_m
+                    and float(np.linalg.norm(ahead[3:6])) < turn_rad
+                    and bool(np.all(df < tol))
+                )
+            run = run + 1 if still else 0
+            if run > keep:
+                mask[begin + t] = False
+        begin = end
+    return mask
+
+
 def episode_starts(ends: np.ndarray, n: int) -> np.ndarray:
     """For every sample index, the index of the first sample of its episode, (N,)."""
     starts = np.concatenate([[0], ends[:-1]])

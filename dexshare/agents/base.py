@@ -27,7 +27,15 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
-from dexshare.agents._arrays import RngLike, as_generator, as_states, is_smoothing_window, training_arrays
+from dexshare.agents._arrays import (
+    RngLike,
+    active_frames,
+    as_generator,
+    as_states,
+    is_idle_window,
+    is_smoothing_window,
+    training_arrays,
+)
 from dexshare.agents._bounds import box_tensors, check_action_bounds, clip_to_box, out_of_bounds_fraction, read_box
 from dexshare.agents._checkpoint import (
     CONFIG_FILE,
@@ -85,6 +93,15 @@ class TrainConfig:
             run time stays a small input instead of a huge one; 0 = the data's own range.
         action_smoothing: odd window [steps] of a centred moving average of each episode's actions before every
             fit / finetune (normalisers fitted on the result; the caller's data unchanged); 0 or 1 = none.
+        idle_window: drop the demonstrator's pauses from the training samples (0 = keep every frame): a frame
+            that starts ``idle_window`` frames in which the commanded wrist moves less than ``idle_move_m``,
+            turns less than ``idle_turn_rad`` and the fingers change by less than ``idle_fingers`` of their
+            demonstrated range is a pause frame; of each run of pause frames the first ``idle_keep`` are kept
+            (:func:`~dexshare.agents._arrays.active_frames`). The state history and action-chunk windows are
+            built from the whole episodes first, so a kept sample's history is the one it was demonstrated in.
+            The normalisers are fitted on every frame.
+        idle_move_m, idle_turn_rad, idle_fingers, idle_keep: the thresholds of ``idle_window`` [m], [rad],
+            [fraction of each finger dimension's range], [frames].
         num_threads: torch intra-op threads while training (restored afterwards); 0 = leave torch's setting.
             The default 1 suits these small networks, whose steps are too short to split over threads; scale
             out with processes (DDP) instead.
@@ -104,11 +121,16 @@ class TrainConfig:
     seed: int = 0
     state_min_range: float = 0.05
     action_smoothing: int = 0
+    idle_window: int = 0
+    idle_move_m: float = 0.02
+    idle_turn_rad: float = 0.1
+    idle_fingers: float = 0.05
+    idle_keep: int = 2
     num_threads: int = 1
 
     def __post_init__(self) -> None:
         ints = {"hidden": 1, "batch_size": 1, "steps": 1, "layers": 1, "finetune_steps": 0, "warmup_steps": 0}
-        for name, lo in (ints | {"num_threads": 0, "action_smoothing": 0}).items():
+        for name, lo in (ints | {"num_threads": 0, "action_smoothing": 0, "idle_keep": 0}).items():
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < lo:
                 raise InvalidFieldError(name, v, f"an integer >= {lo}")
@@ -127,6 +149,12 @@ class TrainConfig:
             raise InvalidFieldError("seed", self.seed, "an integer")
         if not is_smoothing_window(self.action_smoothing):
             raise InvalidFieldError("action_smoothing", self.action_smoothing, "0 (none) or an odd window >= 1")
+        if not is_idle_window(self.idle_window):
+            raise InvalidFieldError("idle_window", self.idle_window, "0 (keep every frame) or an integer >= 2 [frames]")
+        for name in ("idle_move_m", "idle_turn_rad", "idle_fingers"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (np.isfinite(v) and v > 0):
+                raise InvalidFieldError(name, v, "a finite number > 0")
 
 
 @dataclass(frozen=True)
@@ -330,6 +358,18 @@ class Agent(ABC):
             )
         local = cfg.batch_size // world
         data_np = self._dataset(self.state_norm.normalize(s), self.action_norm.normalize(a), ends)
+        if cfg.idle_window:
+            keep = active_frames(
+                a,
+                ends,
+                cfg.idle_window,
+                move_m=cfg.idle_move_m,
+                turn_rad=cfg.idle_turn_rad,
+                fingers=cfg.idle_fingers,
+                keep=cfg.idle_keep,
+            )
+            data_np = {k: v[keep] for k, v in data_np.items()}
+            info = info | {"idle_frames_dropped": float(1.0 - keep.mean())}
         data = {k: torch.from_numpy(np.ascontiguousarray(v, dtype=np.float32)) for k, v in data_np.items()}
         n = next(iter(data.values())).shape[0]
         net = self._net

@@ -150,6 +150,10 @@ def at_severity(severity: float, name: str = "custom", reaction_time_s: float = 
     return replace(UNIT, name=name, reaction_time_s=reaction_time_s, **values)
 
 
+#: No failure mode and no reaction time: the scripted expert's own decisions, carried out by the operator's hand
+#: (what is left is the teleoperation path itself: camera, canonical frame, retargeting).
+PERFECT = SkillLevel("perfect")
+
 #: A trained operator: a quicker reaction (150 ms) and a tenth of the unit failure rates (a modelling choice).
 EXPERT = at_severity(0.1, "expert", reaction_time_s=0.15)
 
