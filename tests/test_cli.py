@@ -58,7 +58,8 @@ def test_bench_autonomy_fits_and_evaluates_per_history_length():
     result = CliRunner().invoke(
         main,
         [*args, "--obs-horizons", "1,2", "--eval-episodes", "1", "--train-steps", "20", "--hidden", "32",
-         "--consensus", "1,3", "--action-smoothing", "0,5", "--json"],
+         "--consensus", "1,3", "--action-smoothing", "0,5", "--idle-window", "0", "--holdout-episodes", "0",
+         "--json"],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
     rows = [json.loads(line) for line in result.output.splitlines() if line.startswith("{")]
@@ -67,7 +68,10 @@ def test_bench_autonomy_fits_and_evaluates_per_history_length():
     assert [r["consensus"] for r in rows] == [1, 3] * 4 and all(len(r["outcomes_heldout"]) == 1 for r in rows)
     for r in rows:
         assert r["valid_episodes"] == 2 and r["train_steps"] == 20 and r["frames"] > 0  # the scripted expert succeeds
-        assert 0.0 <= r["autonomy_heldout"] <= 1.0 and 0.0 <= r["autonomy_train_seeds"] <= 1.0
+        assert r["autonomy_heldout"] == float(r["outcomes_heldout"][0])  # one episode: the rate is its outcome
+        assert r["action_error_holdout"] is None and r["idle_frames_dropped"] == 0.0
+        out = r["failures"]["outcomes"]
+        assert sum(out.values()) == 1 and out["success"] == int(r["outcomes_heldout"][0])
     bad = CliRunner().invoke(main, ["bench", "autonomy", "--obs-horizons", "0,x"])
     assert bad.exit_code != 0 and "comma-separated integers >= 1" in bad.output
     bad = CliRunner().invoke(main, ["bench", "autonomy", "--hidden", "-3"])
@@ -81,6 +85,38 @@ def test_bench_autonomy_fits_and_evaluates_per_history_length():
     for window in ("0,4", "-1", "0,x", ""):
         bad = CliRunner().invoke(main, ["bench", "autonomy", "--action-smoothing", window])
         assert bad.exit_code != 0 and "--action-smoothing" in bad.output and "odd integers" in bad.output
+    for window in ("1", "0,-3", "x", ""):
+        bad = CliRunner().invoke(main, ["bench", "autonomy", "--idle-window", window])
+        assert bad.exit_code != 0 and "--idle-window" in bad.output and "integers >= 2" in bad.output
+    bad = CliRunner().invoke(main, ["bench", "autonomy", "--sources", "scripted,telepathy"])
+    assert bad.exit_code != 0 and "UnknownChoiceError" in bad.output and "human-perfect" in bad.output
+
+
+def test_bench_autonomy_diagnoses_each_demonstration_source_on_the_same_seeds():
+    """Scripted vs teleoperated demonstrations: the diagnosis names what each is made of and how the agent fails."""
+    args = ["bench", "autonomy", "--task", "hand_hammer", "--sources", "scripted,human-perfect", "--episodes", "2"]
+    result = CliRunner().invoke(
+        main,
+        [*args, "--obs-horizons", "2", "--eval-episodes", "1", "--train-steps", "20", "--hidden", "32",
+         "--holdout-episodes", "1", "--idle-window", "0,10", "--json"],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    rows = [json.loads(line) for line in result.output.splitlines() if line.startswith("{")]
+    assert [(r["operator"], r["idle_window"]) for r in rows] == [
+        ("expert", 0), ("expert", 10), ("simulated_human:perfect:no_noise", 0),
+        ("simulated_human:perfect:no_noise", 10),
+    ]  # fmt: skip
+    scripted, teleop = rows[0]["demonstrations"], rows[2]["demonstrations"]
+    for d in (scripted, teleop):
+        assert d["episodes"] == 2 and abs(sum(d["phase_share"].values()) - 1.0) < 0.01
+    # the teleoperated hand waits at the grasp: longer episodes, a larger share of them closing and pausing
+    assert teleop["mean_steps"] > 1.5 * scripted["mean_steps"]
+    assert teleop["phase_share"]["close"] > 2 * scripted["phase_share"]["close"]
+    assert teleop["pause_frames"] > scripted["pause_frames"] + 0.2
+    assert rows[3]["idle_frames_dropped"] > 0.2 and rows[2]["idle_frames_dropped"] == 0.0
+    for r in rows:
+        err = r["action_error_holdout"]
+        assert err["frames"] > 0 and err["all"] > 0 and err["wrist"] > 0 and err["fingers"] > 0
 
 
 def test_bench_influence_on_a_collected_dataset(tmp_path):

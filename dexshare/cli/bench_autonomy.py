@@ -42,6 +42,7 @@ import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json, unit_numbers
 from dexshare.cli.learn import OPERATOR_CHOICES
+from dexshare.learn.loop import AGENT_IDLE_WINDOW
 
 
 def _int_list(
@@ -155,7 +156,7 @@ def _windows(text: str) -> list[int]:
 )
 @click.option(
     "--idle-window",
-    default="0",
+    default=str(AGENT_IDLE_WINDOW),
     show_default=True,
     help="Comma-separated pause windows of the training frames (DiffusionConfig.idle_window; 0: keep every frame) "
     "to compare.",

@@ -11,7 +11,7 @@ import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json, unit_numbers
 from dexshare.learn.collect import ASSIST_CONSENSUS, DEFAULT_ASSIST
-from dexshare.learn.loop import AGENT_OBS_HORIZON, GAMMA_MAPS, RETRAIN_MODES
+from dexshare.learn.loop import AGENT_IDLE_WINDOW, AGENT_OBS_HORIZON, GAMMA_MAPS, RETRAIN_MODES
 from dexshare.operators.registry import TASK_OPERATORS
 
 OPERATOR_CHOICES = TASK_OPERATORS
@@ -102,6 +102,12 @@ def loop_options(command: Any = None, **defaults: Any) -> Any:
             default=0,
             show_default=True,
             help="Moving-average window (odd, steps) of the agent's training actions (0: none).",
+        ),
+        click.option(
+            "--idle-window",
+            default=AGENT_IDLE_WINDOW,
+            show_default=True,
+            help="Pauses of this many frames are dropped from the agent's training samples (0: keep every frame).",
         ),
         click.option(
             "--prior",
@@ -338,6 +344,7 @@ def study(
     agent_hidden: int,
     consensus: int,
     action_smoothing: int,
+    idle_window: int,
     prior: str | None,
     seed: int,
     obs_horizon: int,
@@ -377,6 +384,7 @@ def study(
         agent_hidden=agent_hidden,
         consensus=consensus,
         action_smoothing=action_smoothing,
+        idle_window=idle_window,
         prior=prior,
         prior_episodes=prior_episodes,
         prior_skill=prior_skill,

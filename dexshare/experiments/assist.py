@@ -177,11 +177,11 @@ def fit_expert_agent(
 ) -> tuple[DiffusionAgent, dict[str, Any]]:
     """A default diffusion agent (the loop's state history, the task's action box) on expert episodes."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
-    from dexshare.learn.loop import AGENT_OBS_HORIZON
+    from dexshare.learn.loop import AGENT_IDLE_WINDOW, AGENT_OBS_HORIZON
     from dexshare.sim.bounds import action_box
 
     s, a, ends, wins = expert_training_data(task, demos, source, seed)
-    agent = DiffusionAgent(DiffusionConfig(obs_horizon=AGENT_OBS_HORIZON, seed=seed))
+    agent = DiffusionAgent(DiffusionConfig(obs_horizon=AGENT_OBS_HORIZON, idle_window=AGENT_IDLE_WINDOW, seed=seed))
     t0 = time.perf_counter()
     res = agent.fit(s, a, ends, steps=train_steps or None, action_bounds=action_box(task))
     facts = {

@@ -32,6 +32,7 @@ from dexshare.learn.collect import (
     valid_training_data,
 )
 from dexshare.learn.loop import (
+    AGENT_IDLE_WINDOW,
     AGENT_OBS_HORIZON,
     ROUND_SEED_STRIDE,
     JointLearning,
@@ -100,6 +101,8 @@ class StudyConfig:
         consensus: samples per blended step (``JointLearningConfig.consensus``).
         action_smoothing: moving-average window of the agent's training actions
             (``JointLearningConfig.action_smoothing``; 0: none).
+        idle_window: the demonstrator's pauses dropped from the agent's training samples
+            (``JointLearningConfig.idle_window``; default :data:`~dexshare.learn.loop.AGENT_IDLE_WINDOW`).
         prior: a dataset folder of earlier demonstrations of the task that joins every round's training data
             (``JointLearningConfig.prior``), or None.
         prior_episodes: instead of ``prior``, first collect this many successful attempts of the operator at
@@ -132,6 +135,7 @@ class StudyConfig:
     gamma_map: str = "steps"
     consensus: int = ASSIST_CONSENSUS
     action_smoothing: int = 0
+    idle_window: int = AGENT_IDLE_WINDOW
     prior: str | None = None
     prior_episodes: int = 0
     prior_skill: str = "expert"
@@ -186,6 +190,7 @@ class StudyConfig:
             gamma_map=self.gamma_map,
             consensus=self.consensus,
             action_smoothing=self.action_smoothing,
+            idle_window=self.idle_window,
             prior=self.prior,
         )
 
@@ -464,14 +469,16 @@ class DownstreamResult:
         }
 
 
-def _make_agent(kind: str, seed: int, obs_horizon: int = AGENT_OBS_HORIZON) -> Any:
+def _make_agent(
+    kind: str, seed: int, obs_horizon: int = AGENT_OBS_HORIZON, idle_window: int = AGENT_IDLE_WINDOW
+) -> Any:
     from dexshare.agents import BCAgent, BCConfig, BCRNNAgent, BCRNNConfig, DiffusionAgent, DiffusionConfig
 
     if kind == "bc":
-        return BCAgent(BCConfig(seed=seed))
+        return BCAgent(BCConfig(seed=seed, idle_window=idle_window))
     if kind == "bc_rnn":
-        return BCRNNAgent(BCRNNConfig(seed=seed))
-    return DiffusionAgent(DiffusionConfig(seed=seed, obs_horizon=obs_horizon))
+        return BCRNNAgent(BCRNNConfig(seed=seed, idle_window=idle_window))
+    return DiffusionAgent(DiffusionConfig(seed=seed, obs_horizon=obs_horizon, idle_window=idle_window))
 
 
 def run_downstream(
@@ -538,7 +545,9 @@ def run_downstream(
         notes.append("10H: the human episodes differ from the first ones of 40H (a non-deterministic operator)")
     s, a, ends, _ = valid_training_data(ds_m)
     box = action_box(task)
-    assistant = DiffusionAgent(DiffusionConfig(seed=cfg.seed, obs_horizon=cfg.obs_horizon))
+    assistant = DiffusionAgent(
+        DiffusionConfig(seed=cfg.seed, obs_horizon=cfg.obs_horizon, idle_window=AGENT_IDLE_WINDOW)
+    )
     assistant.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=box)
     with writer("10H+30S") as w:
         attempts_m += collect(

@@ -25,6 +25,7 @@ _LAZY: dict[str, str] = {
     "EpisodeRecord": "dexshare.learn.metrics",
     "collection_speed": "dexshare.learn.metrics",
     "summarize": "dexshare.learn.metrics",
+    "AGENT_IDLE_WINDOW": "dexshare.learn.loop",
     "AGENT_OBS_HORIZON": "dexshare.learn.loop",
     "GAMMA_MAPS": "dexshare.learn.loop",
     "JointLearning": "dexshare.learn.loop",

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexshare.agents._arrays import is_smoothing_window
+from dexshare.agents._arrays import is_idle_window, is_smoothing_window
 from dexshare.errors import InvalidFieldError, NoValidEpisodesError, PriorDatasetError, UnknownChoiceError
 from dexshare.learn.collect import (
     ARBITRATIONS,
@@ -40,6 +40,7 @@ if TYPE_CHECKING:
     from dexshare.datasets.writer import DatasetWriter
 
 __all__ = [
+    "AGENT_IDLE_WINDOW",
     "AGENT_OBS_HORIZON",
     "GAMMA_MAPS",
     "RETRAIN_MODES",
@@ -55,6 +56,14 @@ __all__ = [
 AGENT_OBS_HORIZON = 2
 """States the loop's diffusion agent is conditioned on by default (``DiffusionConfig.obs_horizon``), Diffusion
 Policy's default; ``dexshare bench autonomy`` compares history lengths."""
+
+AGENT_IDLE_WINDOW = 10
+"""The loop's agents drop the demonstrator's pauses from their training samples by default
+(``TrainConfig.idle_window``: a frame that starts 10 frames in which the commanded wrist moves under 2 cm, turns
+under 0.1 rad and the fingers stay put; the first 2 frames of each pause are kept). Teleoperated demonstrations
+hold still while the operator waits (for a grasp to close, to look), and a policy cloned from frames that are
+mostly holds learns to hold; ``dexshare bench autonomy --idle-window 0,10`` measures it per demonstration
+source."""
 
 GAMMA_MAPS = ("steps", "share")
 """How γ sets the diffusion blend's k (``JointLearningConfig.gamma_map``)."""
@@ -103,6 +112,9 @@ class JointLearningConfig:
         action_smoothing: the agent's ``action_smoothing`` (:class:`~dexshare.agents.TrainConfig`): window of the
             centred moving average its training actions are smoothed with at every fit and fine-tune (0: none);
             the dataset keeps the actions as executed.
+        idle_window: the agent's ``idle_window`` (:class:`~dexshare.agents.TrainConfig`): the demonstrator's
+            pauses of this many frames are dropped from its training samples (0: keep every frame;
+            :data:`AGENT_IDLE_WINDOW` by default); the dataset keeps every frame.
         consensus: samples per blended step of every γ > 0, in the rounds and the evaluations (the blenders'
             ``consensus``: the medoid of that many blends is executed; default
             :data:`~dexshare.learn.collect.ASSIST_CONSENSUS`).
@@ -138,6 +150,7 @@ class JointLearningConfig:
     gamma_map: str = "steps"
     consensus: int = ASSIST_CONSENSUS
     action_smoothing: int = 0
+    idle_window: int = AGENT_IDLE_WINDOW
     prior: str | None = None
 
     def __post_init__(self) -> None:
@@ -147,6 +160,8 @@ class JointLearningConfig:
             raise UnknownChoiceError("operator", self.operator, TASK_OPERATORS)
         if not is_smoothing_window(self.action_smoothing):
             raise InvalidFieldError("action_smoothing", self.action_smoothing, "0 (none) or an odd window >= 1")
+        if not is_idle_window(self.idle_window):
+            raise InvalidFieldError("idle_window", self.idle_window, "0 (keep every frame) or an integer >= 2 [frames]")
         if self.gamma_map not in GAMMA_MAPS:
             raise UnknownChoiceError("gamma_map", self.gamma_map, GAMMA_MAPS)
         if self.retrain not in RETRAIN_MODES:
@@ -354,6 +369,7 @@ class JointLearning:
                 obs_horizon=cfg.obs_horizon,
                 hidden=cfg.agent_hidden or DiffusionConfig.hidden,
                 action_smoothing=cfg.action_smoothing,
+                idle_window=cfg.idle_window,
             )
             agent = DiffusionAgent(agent_cfg)
             res = agent.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=action_box(self.task))
