@@ -2,6 +2,10 @@
 
 The order is the data flow of the SDK (docs/architecture.md). Every ``import dexshare.X`` / ``from dexshare.X
 import ...`` in the package is parsed, including imports inside functions and ``TYPE_CHECKING`` blocks.
+
+No two modules import each other at run time, directly or through others, also through imports inside
+functions (a circle such an import hides is still a circle); ``TYPE_CHECKING`` imports do not run and are left
+out of that check.
 """
 
 from __future__ import annotations
@@ -84,6 +88,108 @@ def test_the_check_can_fail(tmp_path):
     (fake / "robot").mkdir(parents=True)
     (fake / "robot" / "__init__.py").write_text("def f():\n    from dexshare.learn.loop import JointLearning\n")
     assert _violations(fake) == ["robot/__init__.py:2: robot imports learn, a layer above it"]
+
+
+# ------------------------------------------------------------------------------------------ import circles
+# Circles known and kept, each with its reason (the test fails when one is gone, so that the entry goes too).
+KNOWN_CYCLES: dict[frozenset[str], str] = {
+    frozenset({"dexshare.agents", "dexshare.agents.base", "dexshare.agents.bc", "dexshare.agents.diffusion"}): (
+        "agents/base.py load_agent imports the package to register every agent kind before it reads a "
+        "checkpoint's kind; the package imports base, bc and diffusion (a registry filled on import)"
+    ),
+}
+
+
+def _module(path: Path, package: Path) -> str:
+    parts = list(path.relative_to(package.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _runtime_imports(tree: ast.AST) -> list[tuple[str, str | None]]:
+    """``(module, name)`` of every import that runs: at module level or in a function, not under TYPE_CHECKING."""
+    out: list[tuple[str, str | None]] = []
+
+    def visit(node: ast.AST) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.If) and "TYPE_CHECKING" in ast.unparse(child.test):
+                for other in child.orelse:
+                    visit(other)
+                continue
+            if isinstance(child, ast.Import):
+                out.extend((a.name, None) for a in child.names)
+            elif isinstance(child, ast.ImportFrom) and child.module and child.level == 0:
+                out.extend((child.module, a.name) for a in child.names)
+            visit(child)
+
+    visit(tree)
+    return out
+
+
+def _import_graph(package: Path) -> dict[str, set[str]]:
+    modules = {_module(p, package): p for p in package.rglob("*.py")}
+    graph: dict[str, set[str]] = {}
+    for name, path in modules.items():
+        edges = set()
+        for module, imported in _runtime_imports(ast.parse(path.read_text(), str(path))):
+            target = f"{module}.{imported}" if imported and f"{module}.{imported}" in modules else module
+            if target in modules and target != name:
+                edges.add(target)
+        graph[name] = edges
+    return graph
+
+
+def _cycles(package: Path = PACKAGE) -> list[frozenset[str]]:
+    """The strongly connected groups of more than one module (Tarjan), each a set of module names."""
+    graph = _import_graph(package)
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[frozenset[str]] = []
+
+    def connect(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                connect(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            group = set()
+            while True:
+                w = stack.pop()
+                group.add(w)
+                if w == v:
+                    break
+            if len(group) > 1:
+                found.append(frozenset(group))
+
+    for v in sorted(graph):
+        if v not in index:
+            connect(v)
+    return found
+
+
+def test_no_import_circles():
+    cycles = _cycles()
+    assert [sorted(c) for c in cycles if c not in KNOWN_CYCLES] == []
+    assert [sorted(c) for c in KNOWN_CYCLES if c not in cycles] == [], "a known circle is gone: drop its entry"
+
+
+def test_the_circle_check_sees_an_import_inside_a_function(tmp_path):
+    """Planted defect: a <-> b, b's half hidden in a function (the calibration <-> human circle of old)."""
+    fake = tmp_path / "dexshare"
+    (fake / "operators").mkdir(parents=True)
+    (fake / "__init__.py").write_text("")
+    (fake / "operators" / "__init__.py").write_text("")
+    (fake / "operators" / "a.py").write_text("from dexshare.operators.b import f\n")
+    (fake / "operators" / "b.py").write_text("def f():\n    from dexshare.operators.a import g\n")
+    assert _cycles(fake) == [frozenset({"dexshare.operators.a", "dexshare.operators.b"})]
+    (fake / "operators" / "b.py").write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from dexshare.operators.a import g\n"
+    )
+    assert _cycles(fake) == []  # a type-only import does not run
 
 
 @pytest.mark.parametrize("path", sorted(PACKAGE.rglob("*.py")), ids=lambda p: str(p.relative_to(PACKAGE)))

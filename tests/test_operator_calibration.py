@@ -61,9 +61,42 @@ def test_cli_bad_target_writes_nothing(tmp_path):
     assert res.exit_code != 0 and "gripper_drawer" in res.output  # lists the valid tasks
 
 
-def _fit(task: str, severity: float) -> cal.SeverityFit:
-    r = cal.Rollouts(30, 15, 0.5, wilson_interval(15, 30), 100.0, 90.0, 200, (0, 29), 1.0)
+def _fit(task: str, severity: float, first_seed: int = CALIBRATION_SEED_OFFSET) -> cal.SeverityFit:
+    seeds = (first_seed, first_seed + 29)
+    r = cal.Rollouts(30, 15, 0.5, wilson_interval(15, 30), 100.0, 90.0, 200, seeds, 1.0)
     return cal.SeverityFit(task, 0.5, severity, r, ((0.0, 1.0), (severity, 0.5)), {"name": "typical"})
+
+
+def _seed_problems(entry: dict) -> list[str]:
+    """What is wrong with the seeds a calibration entry's episodes actually ran on (``result.seeds``)."""
+    first, last = entry["result"]["seeds"]
+    problems = []
+    if first != CALIBRATION_SEED_OFFSET:
+        problems.append(f"first seed {first}, not the calibration seeds' {CALIBRATION_SEED_OFFSET}")
+    if last - first + 1 != entry["result"]["episodes"]:
+        problems.append(f"seeds {first}..{last} are not {entry['result']['episodes']} consecutive seeds")
+    if entry["seed_offset"] != first:
+        problems.append(f"seed_offset {entry['seed_offset']} is not the first seed used, {first}")
+    return problems
+
+
+def test_the_seed_check_fails_on_a_fit_run_on_the_evaluation_seeds(tmp_path):
+    """Planted defect: a fit whose episodes ran on the evaluation seeds (1_000_000 + i) is caught."""
+    path = tmp_path / "cal.json"
+    write_calibration([_fit("gripper_drawer", 0.5), _fit("hand_door", 0.5, first_seed=1_000_000)], path)
+    tasks = json.loads(path.read_text())["tasks"]
+    assert _seed_problems(tasks["gripper_drawer"]) == []
+    assert _seed_problems(tasks["hand_door"]) == ["first seed 1000000, not the calibration seeds' 2000000"]
+
+
+def test_the_file_records_the_commit_and_date(tmp_path):
+    path = tmp_path / "cal.json"
+    write_calibration([_fit("gripper_drawer", 0.5)], path, "dexshare calibrate operator", commit="abc", date="D")
+    entry = json.loads(path.read_text())["tasks"]["gripper_drawer"]
+    assert (entry["command"], entry["commit"], entry["date"]) == ("dexshare calibrate operator", "abc", "D")
+    write_calibration([_fit("gripper_drawer", 0.5)], path)  # defaults: this checkout's HEAD, now
+    entry = json.loads(path.read_text())["tasks"]["gripper_drawer"]
+    assert len(entry["commit"]) == 40 and entry["date"].endswith("Z")
 
 
 def test_the_file_is_written_atomically_and_keeps_the_other_tasks(tmp_path, monkeypatch):
@@ -95,7 +128,7 @@ def test_the_committed_file_holds_every_task_fitted_on_calibration_seeds():
     assert set(data["tasks"]) == set(list_tasks()) == set(TARGET_SUCCESS)
     for name, entry in data["tasks"].items():
         assert entry["target"] == TARGET_SUCCESS[name]
-        assert entry["seed_offset"] == CALIBRATION_SEED_OFFSET >= 2_000_000
+        assert _seed_problems(entry) == [], name  # the seeds its episodes ran on, not a constant written beside them
         assert entry["result"]["episodes"] >= 30
         assert "calibrate operator" in entry["command"]
         assert abs(entry["result"]["success"] - entry["target"]) <= 0.1

@@ -17,8 +17,8 @@ import pytest
 from click.testing import CliRunner
 
 from dexshare.cli import main
-from dexshare.errors import DexshareError, ExperimentError, ResultFileError, ResultWithoutCommandError
 from dexshare.cli.results import command_inputs, command_problem
+from dexshare.errors import DexshareError, ExperimentError, ResultFileError, ResultWithoutCommandError
 from dexshare.experiments import headline as H
 from dexshare.experiments import results as R
 from dexshare.experiments import results_page as P
@@ -311,7 +311,9 @@ def _study(name: str, task: str, date: str, assisted: float) -> dict:
         "rounds": [{}, {}, {}],
     }
     record = {"task": task, "config": {"gamma": "confidence"}, "skills": [skill]}
-    return _result(name, date=date, command=["study", "--task", task, "--json", "--out", f"/tmp/{name}"], records=[record])
+    return _result(
+        name, date=date, command=["study", "--task", task, "--json", "--out", f"/tmp/{name}"], records=[record]
+    )
 
 
 def test_a_new_file_of_a_known_command_joins_its_table(tmp_path):

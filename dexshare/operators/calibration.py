@@ -21,11 +21,13 @@ The result is written atomically (:func:`write_calibration`: a temporary file re
 
 from __future__ import annotations
 
+import datetime as _dt
 import json
 import math
 import os
+import subprocess
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -36,11 +38,11 @@ from dexshare.errors import (
     CalibrationTargetError,
     ExpertInputError,
     InvalidFieldError,
-    OperatorNotCalibratedError,
     UnknownChoiceError,
     UnreachableTargetError,
 )
-from dexshare.operators.skill import MAX_SEVERITY, SkillLevel, at_severity
+from dexshare.operators.human import SimulatedHuman
+from dexshare.operators.skill import CALIBRATION_PATH, MAX_SEVERITY, SkillLevel, at_severity, calibrated_severity
 from dexshare.stats import wilson_interval
 
 if TYPE_CHECKING:
@@ -74,8 +76,6 @@ TARGET_SUCCESS: dict[str, float] = {
 #: Calibration episode ``i`` uses task seed ``CALIBRATION_SEED_OFFSET + i``: disjoint from collection seeds
 #: (``seed + round * 10_000 + i``) and from evaluation seeds (``1_000_000 + i``).
 CALIBRATION_SEED_OFFSET = 2_000_000
-#: The committed calibration file (``dexshare calibrate operator --write``).
-CALIBRATION_PATH = Path(__file__).with_name("operator_calibration.json")
 #: Severity below which the log-bisection does not go (the range's low end, often 0, is evaluated itself).
 SEVERITY_FLOOR = 1.0 / 16.0
 #: The literature's pilots over the task's scripted expert: ``noisy:<ε>`` (NoisyPilot), ``laggy:<p>`` (LaggyPilot).
@@ -257,7 +257,6 @@ def fit_severity(
     the range's ends do not bracket the target (both name the task), before or after the two end evaluations.
 
     """
-    from dexshare.operators.human import SimulatedHuman
     from dexshare.sim import list_tasks, make
 
     if task_name not in list_tasks():
@@ -305,20 +304,41 @@ def fit_severity(
     return SeverityFit(task_name, target, best, results[best], trace, asdict(skill))
 
 
-def write_calibration(fits: Sequence[SeverityFit], path: Path | None = None, command: str = "") -> Path:
+def _git_head() -> str:
+    """``git rev-parse HEAD`` of the checkout this module is in, or ``"unknown"`` outside one."""
+    proc = subprocess.run(
+        ["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, check=False
+    )
+    return proc.stdout.strip() if proc.returncode == 0 and proc.stdout.strip() else "unknown"
+
+
+def write_calibration(
+    fits: Sequence[SeverityFit],
+    path: Path | None = None,
+    command: str = "",
+    *,
+    commit: str | None = None,
+    date: str | None = None,
+) -> Path:
     """Write ``fits`` into the calibration file atomically (the other tasks' entries kept); returns the path.
 
-    The new file is written in full to a temporary file beside the target and renamed over it, so a reader
-    sees the old file or the new one, never a part.
+    Each task's entry records the fit, the command that made it, the commit (default: ``git rev-parse HEAD``)
+    and the UTC date (default: now), and ``seed_offset``, the first seed its episodes actually ran on. The new
+    file is written in full to a temporary file beside the target and renamed over it, so a reader sees the old
+    file or the new one, never a part.
     """
     out = CALIBRATION_PATH if path is None else Path(path)
     data: dict[str, Any] = {"tasks": {}}
     if out.exists():
         data = json.loads(out.read_text())
+    commit = _git_head() if commit is None else commit
+    date = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ") if date is None else date
     for fit in fits:
         entry = fit.to_dict()
-        entry["seed_offset"] = CALIBRATION_SEED_OFFSET
+        entry["seed_offset"] = int(fit.result.seeds[0])
         entry["command"] = command
+        entry["commit"] = commit
+        entry["date"] = date
         data["tasks"][fit.task] = entry
     data["method"] = (
         "severity s scales every SkillLevel failure-mode parameter (at_severity); the SimulatedHuman runs "
@@ -336,12 +356,3 @@ def write_calibration(fits: Sequence[SeverityFit], path: Path | None = None, com
     finally:
         tmp.unlink(missing_ok=True)
     return out
-
-
-def calibrated_severity(task_name: str, path: Path | None = None) -> float:
-    """The fitted severity of ``task_name`` (:class:`OperatorNotCalibratedError` if the file lacks it)."""
-    src = CALIBRATION_PATH if path is None else Path(path)
-    tasks: Mapping[str, Any] = json.loads(src.read_text())["tasks"] if src.exists() else {}
-    if task_name not in tasks:
-        raise OperatorNotCalibratedError(task_name, str(src), sorted(tasks))
-    return float(tasks[task_name]["severity"])

@@ -60,6 +60,7 @@ from dexshare.operators.skill import (
     FailureModes,
     SkillLevel,
     at_severity,
+    calibrated_severity,
 )
 
 if TYPE_CHECKING:
@@ -103,8 +104,6 @@ def resolve_skill(skill: str | SkillLevel, task_name: str) -> SkillLevel:
         raise UnknownChoiceError("skill level", skill, SKILL_LEVELS)
     if skill == "expert":
         return EXPERT
-    from dexshare.operators.calibration import calibrated_severity
-
     severity = calibrated_severity(task_name)
     if skill == "typical":
         return at_severity(severity, "typical")

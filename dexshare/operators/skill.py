@@ -8,19 +8,24 @@ per-episode random state, stepped by :class:`~dexshare.operators.human.Simulated
 Skill levels by name: ``expert`` is fixed (:data:`EXPERT`); ``typical`` is :func:`at_severity` of the
 severity fitted per task to the measured unassisted human baseline (``dexshare calibrate operator``,
 :mod:`dexshare.operators.calibration`); ``novice`` is :data:`NOVICE_FACTOR` x that severity with a slower
-reaction, so the three bracket each other.
+reaction, so the three bracket each other. :func:`calibrated_severity` reads the fitted severity from
+:data:`CALIBRATION_PATH`, for :func:`~dexshare.operators.human.resolve_skill`.
 """
 
 from __future__ import annotations
 
+import json
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from dexshare.errors import InvalidFieldError
+from dexshare.errors import InvalidFieldError, OperatorNotCalibratedError
 
 __all__ = [
+    "CALIBRATION_PATH",
     "EXPERT",
     "LAPSE_S",
     "MAX_SEVERITY",
@@ -34,6 +39,7 @@ __all__ = [
     "FailureModes",
     "SkillLevel",
     "at_severity",
+    "calibrated_severity",
 ]
 
 #: Correlation time [s] of the tracker drift. A modelling choice: "slow" against the 20 Hz frame-to-frame
@@ -224,3 +230,16 @@ class FailureModes:
             self.release_left = self.release_steps - 1
             return 0.0, True
         return closure * (1.0 - self.closure_u), False
+
+
+#: The committed calibration file (``dexshare calibrate operator --write``, :mod:`dexshare.operators.calibration`).
+CALIBRATION_PATH = Path(__file__).with_name("operator_calibration.json")
+
+
+def calibrated_severity(task_name: str, path: Path | None = None) -> float:
+    """The fitted severity of ``task_name`` (:class:`OperatorNotCalibratedError` if the file lacks it)."""
+    src = CALIBRATION_PATH if path is None else Path(path)
+    tasks: Mapping[str, Any] = json.loads(src.read_text())["tasks"] if src.exists() else {}
+    if task_name not in tasks:
+        raise OperatorNotCalibratedError(task_name, str(src), sorted(tasks))
+    return float(tasks[task_name]["severity"])
