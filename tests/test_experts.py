@@ -27,8 +27,12 @@ def get(built: dict, name: str):
     return built[name]
 
 
-def rollout(task, expert, seed: int, perturb: int = 0, steps: int | None = None):
-    """(obs, info) pairs along an expert episode, after ``perturb`` random steps; the final info."""
+def rollout(task, expert, seed: int, perturb: int = 0, steps: int | None = None, executed: list | None = None):
+    """(obs, info) pairs along an expert episode, after ``perturb`` random steps; the final info.
+
+    ``executed``, if given, receives ``(obs, action)`` for every step: the observation and the action the expert
+    gave for it and the task then executed.
+    """
     obs, info = task.reset(seed)
     expert.reset()
     seen = []
@@ -43,27 +47,60 @@ def rollout(task, expert, seed: int, perturb: int = 0, steps: int | None = None)
             action = expert.act(obs, info)
         except ExpertInputError:  # the scene left the task (an object off the table): a failed episode
             return seen, {**info, "success": False}
+        if executed is not None:
+            executed.append((np.array(obs, copy=True), np.array(action, copy=True)))
         obs, _, terminated, truncated, info = task.step(action)
         done = terminated or truncated
     return seen, info
 
 
+def history_dependent_steps(task, expert, seed: int, perturb: int) -> tuple[int, list[int]]:
+    """Over one whole episode: (steps executed, the steps whose executed action a fresh expert would not give).
+
+    A fresh expert (no history) is asked the observation of every step, with no info; the action it gives must
+    be the one the rollout's expert gave and the task executed.
+    """
+    executed: list = []
+    rollout(task, expert, seed, perturb, executed=executed)
+    return len(executed), [
+        i for i, (obs, action) in enumerate(executed) if not np.array_equal(task.make_expert().act(obs), action)
+    ]
+
+
+class _CountingExpert:
+    """Planted defect: the task's expert, but its action halves once it has been called 20 times in an episode."""
+
+    def __init__(self, task):
+        self.inner, self.calls = task.make_expert(), 0
+
+    def reset(self):
+        self.inner.reset()
+        self.calls = 0
+
+    def act(self, obs, info=None):
+        self.calls += 1
+        action = np.array(self.inner.act(obs, info), dtype=float)
+        return action * (0.5 if self.calls > 20 else 1.0)
+
+
 @pytest.mark.parametrize("name", TASKS)
 def test_the_expert_is_a_function_of_the_observation(name, built):
-    # The Markov test: along rollouts (from the task's start and from a perturbed start) the expert's action
-    # equals that of a fresh expert given the same observation and no info at all.
+    # The Markov test: along whole episodes (from the task's start and from a perturbed start) every action the
+    # expert gave, and the task executed, is the action of a fresh expert given the same observation and no info.
     task = get(built, name)
     expert = task.make_expert()
     assert isinstance(expert, ReactiveExpert)
     for seed, perturb in ((0, 0), (1, 12)):
-        seen, _ = rollout(task, expert, seed, perturb, steps=80)
-        assert len(seen) > 10
-        for obs in seen[::3]:
-            a = expert.act(obs, {"state": "ignored"})
-            fresh = task.make_expert()
-            np.testing.assert_array_equal(fresh.act(obs), a)
-        # and the history does not matter either: the same expert asked again, in another order
-        np.testing.assert_array_equal(expert.act(seen[0]), task.make_expert().act(seen[0]))
+        steps, differing = history_dependent_steps(task, expert, seed, perturb)
+        assert steps > 10
+        assert differing == [], (name, seed, differing[:5])
+
+
+def test_the_markov_check_fails_on_an_expert_with_a_step_counter(built):
+    """Planted defect: an expert with a step counter; its executed actions differ from a fresh expert's."""
+    task = get(built, "gripper_drawer")
+    steps, differing = history_dependent_steps(task, _CountingExpert(task), 0, 0)
+    assert steps > 20 and differing and differing[0] == 20
 
 
 @pytest.mark.parametrize("name", TASKS)
