@@ -5,11 +5,24 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from dexshare.cli import main
+from dexshare.stats import wilson_interval
 
 FIGURES = {"success_rate", "wilson95", "horizon", "collection_speed"}
+
+
+def _rate_problems(stats: dict, n: int) -> list[str]:
+    """What is wrong with a success rate over ``n`` attempts: not ``k / n``, or not beside k's Wilson interval."""
+    rate, problems = stats["success_rate"], []
+    k = round(rate * n)
+    if abs(rate - k / n) > 1e-9:
+        problems.append(f"{rate} is not k / {n}")
+    if stats["wilson95"] != pytest.approx([round(v, 4) for v in wilson_interval(k, n)], abs=1e-4):
+        problems.append(f"interval {stats['wilson95']} is not the Wilson 95 % interval of {k} / {n}")
+    return problems
 
 
 def _json(result):
@@ -25,7 +38,14 @@ def test_demo_quick_json(tmp_path):
     args = ["demo", "--quick", "--json", "--quiet", "--operator", "noisy_expert", "--task", "gripper_drawer"]
     data = _json(CliRunner().invoke(main, [*args, "--out", str(out)]))
     assert set(data["assisted"]) == FIGURES and set(data["unassisted"]) == FIGURES
-    assert 0.0 <= data["assisted"]["success_rate"] <= 1.0 and data["gamma"] == 0.5  # the demo's own setting
+    n = data["eval_episodes"]
+    for arm in ("assisted", "unassisted", "autonomy"):  # k of the n held-out attempts, with k's Wilson interval
+        assert _rate_problems(data[arm], n) == [], arm
+    assert _rate_problems({"success_rate": 0.55, "wilson95": [0.0, 1.0]}, 2) == [  # planted: no k of 2 gives it
+        "0.55 is not k / 2",
+        "interval [0.0, 1.0] is not the Wilson 95 % interval of 1 / 2",
+    ]
+    assert data["gamma"] == 0.5  # the demo's own setting
     assert [r["round"] for r in data["rounds"]] == [0, 1] and data["rounds"][0]["gamma"] == 0.0
     assert set(data["success_vs_gamma"]) == {"0.0", "0.25", "0.5", "0.75", "1.0"}
     assert data["prior"] == str(out / "prior") and len(DexshareDataset(out / "prior").select(success=True)) == 2

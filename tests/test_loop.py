@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -229,6 +231,19 @@ def test_agent_width_reaches_the_loop_agent(tmp_path):
     assert agent.config.hidden == 48 and agent.config.obs_horizon == 2
 
 
+def _gamma_problems(res) -> list[str]:
+    """The rounds whose reported mean γ is not the mean of the γ recorded in their episodes' frames."""
+    ds = DexshareDataset(res.dataset)
+    frames: dict[int, list[float]] = {}
+    for i, episode in enumerate(ds.episodes):
+        frames.setdefault(episode.round, []).extend(np.ravel(ds.episode(i, ["gamma"])["gamma"]).tolist())
+    return [
+        f"round {r.round}"
+        for r in res.rounds
+        if r.collection.gamma_mean != pytest.approx(float(np.mean(frames[r.round])), abs=1e-6)
+    ]
+
+
 def test_joint_learning_with_the_confidence_blender(tmp_path):
     from dexshare.blend import ConfidenceBlender
 
@@ -250,7 +265,13 @@ def test_joint_learning_with_the_confidence_blender(tmp_path):
     assert isinstance(jl._blender("confidence")[0], ConfidenceBlender)
     assert jl._blender("confidence")[0].consensus == 3 and jl._blender(0.5)[0].consensus == 3
     assert res.rounds[1].assisted and res.rounds[1].gamma == "confidence"
-    assert 0.0 <= res.rounds[1].collection.gamma_mean <= 1.0
+    # the reported γ is the blend's, step by step: each round's mean is the mean of its frames' γ, and round 0 is
+    # the operator alone (γ = 0 exactly)
+    assert _gamma_problems(res) == []
+    assert res.rounds[0].collection.gamma_mean == 0.0
+    # planted defect: a round reporting the γ it asked for (0.5) instead of the blend's
+    planted = replace(res.rounds[1], collection=replace(res.rounds[1].collection, gamma_mean=0.5))
+    assert _gamma_problems(replace(res, rounds=(res.rounds[0], planted))) == ["round 1"]
     assert set(res.rounds[1].eval) == {0.0, "confidence"}
     assert jl.agent is not None and jl.agent.action_bounds is not None  # the loop fits with the task's box
 
