@@ -10,6 +10,7 @@ from click.testing import CliRunner
 from dexshare.cli import main
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
 from dexshare.experiments.assist import AssistConfig, parse_arms, run_assist
+from dexshare.stats import wilson_interval
 
 
 def test_parse_arms_normalises_and_validates():
@@ -88,9 +89,9 @@ def test_a_small_run_reports_every_arm_on_the_same_seeds():
     assert [r["arm"] for r in out["arms"]] == ["0", "confidence", "1"]
     assert out["seeds"] == [1_000_000, 1_000_001] and out["operator"] == "noisy_pilot:0.6"
     assert out["seed_set"] == "heldout"
-    for r in out["arms"]:
-        lo, hi = r["wilson95"]
-        assert 0.0 <= lo <= r["success"] <= hi <= 1.0
+    for r in out["arms"]:  # k of the 2 seeds, beside k's Wilson interval
+        assert r["success"] == pytest.approx(r["wins"] / 2, abs=1e-4)
+        assert r["wilson95"] == pytest.approx(list(wilson_interval(r["wins"], 2)), abs=1e-4)
     assert "vs_operator_alone" in out["arms"][1] and "vs_agent_alone" in out["arms"][1]
     assert out["arms"][0]["gamma_mean"] == 0.0 and out["arms"][2]["gamma_mean"] == 1.0
     for r in out["arms"]:

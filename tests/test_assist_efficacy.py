@@ -58,6 +58,11 @@ def _operators(task):
     return NoisyPilot(ExpertOperator(task), EPSILON, low, high, seed=0), ExpertOperator(task)
 
 
+def _lifts(paired_gain: float) -> bool:
+    """The efficacy check: assistance lifts the struggling pilot's success by at least 0.2 on the same seeds."""
+    return paired_gain >= 0.2
+
+
 def test_assistance_lifts_a_struggling_operator_and_costs_a_good_one_nothing(setup):
     task, agent = setup
     struggling, good = _operators(task)
@@ -68,11 +73,11 @@ def test_assistance_lifts_a_struggling_operator_and_costs_a_good_one_nothing(set
     gain = float(np.mean(assisted - alone))
     msg = f"noisy pilot: alone {alone.mean():.2f}, assisted {assisted.mean():.2f} (paired gain {gain:+.2f})"
     print(msg)
-    assert gain >= 0.2, msg
-    # With IdentityBlender in the assisted arm the run replays the unassisted one seed for seed (its gain is 0), so
-    # the assertion above fails if the blender is replaced: check that replay holds.
-    identity = _success(task, struggling, IdentityBlender(task.action_size))
-    assert np.array_equal(identity, alone), "seeded collection with the same blender must repeat itself"
+    assert _lifts(gain), msg
+    # Planted defect: the assisted arm's blender replaced by IdentityBlender (no assistance). The same check must
+    # reject it: its paired gain is that of the operator alone against itself.
+    unassisted_gain = float(np.mean(_success(task, struggling, IdentityBlender(task.action_size)) - alone))
+    assert not _lifts(unassisted_gain), f"a blender that does not assist passes the check ({unassisted_gain:+.2f})"
     good_alone = _success(task, good, IdentityBlender(task.action_size))
     good_assisted = _success(task, good, default)
     loss = float(np.mean(good_alone - good_assisted))

@@ -18,11 +18,12 @@ def test_fixed_ratio():
 def test_manual_ratio_is_thread_safe_and_never_clips():
     r = ManualRatio(0.0)
     values = [i / 100 for i in range(101)]
+    allowed = set(values) | {0.0}
 
     def setter(vs):
         for v in vs:
             r.set(v)
-            assert 0.0 <= r.gamma <= 1.0
+            assert r.gamma in allowed  # one of the values set, whole: never clipped, never torn
 
     threads = [threading.Thread(target=setter, args=(values[i::4],)) for i in range(4)]
     for t in threads:

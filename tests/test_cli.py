@@ -1,9 +1,12 @@
 import json
 
 import click
+import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from dexshare.cli import main
+from dexshare.stats import wilson_interval
 
 
 def _walk(group: click.Group, ctx: click.Context, prefix: list[str]):
@@ -67,7 +70,10 @@ def test_bench_autonomy_fits_and_evaluates_per_history_length():
     assert [r["consensus"] for r in rows] == [1, 3] * 4 and all(len(r["outcomes_heldout"]) == 1 for r in rows)
     for r in rows:
         assert r["valid_episodes"] == 2 and r["train_steps"] == 20 and r["frames"] > 0  # the scripted expert succeeds
-        assert 0.0 <= r["autonomy_heldout"] <= 1.0 and 0.0 <= r["autonomy_train_seeds"] <= 1.0
+        # the held-out rate is the mean of its outcomes (one here), beside that count's Wilson interval
+        assert r["autonomy_heldout"] == float(np.mean(r["outcomes_heldout"]))
+        assert r["wilson95_heldout"] == pytest.approx(wilson_interval(sum(r["outcomes_heldout"]), 1), abs=1e-4)
+        assert r["autonomy_train_seeds"] in (0.0, 0.5, 1.0)  # k of the 2 training seeds
     bad = CliRunner().invoke(main, ["bench", "autonomy", "--obs-horizons", "0,x"])
     assert bad.exit_code != 0 and "comma-separated integers >= 1" in bad.output
     bad = CliRunner().invoke(main, ["bench", "autonomy", "--hidden", "-3"])

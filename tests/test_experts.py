@@ -167,6 +167,6 @@ def test_bench_experts_reports_the_perturbed_success():
     row = json.loads(out.output)["tasks"][0]
     for key in ("task", "success", "horizon", "mean_steps", "steps_per_s", "episode_s_max", "sim_warnings"):
         assert key in row
-    assert row["perturb_steps"] == [5, 8] and 0.0 <= row["success_perturbed"] <= 1.0
+    assert row["perturb_steps"] == [5, 8] and row["success_perturbed"] in (0.0, 0.5, 1.0)  # k of the 2 episodes
     bad = CliRunner().invoke(main, ["bench", "experts", "--task", "gripper_drawer", "--perturb-steps", "9-3"])
     assert bad.exit_code != 0 and "A-B" in bad.output
