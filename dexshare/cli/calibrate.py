@@ -45,7 +45,7 @@ def calibrate() -> None:
 @click.option("--control-hz", default=20.0, show_default=True, help="Control rate the lag is converted to [Hz].")
 @click.option("--max-frames", default=None, type=int, help="Only the first N frames.")
 @click.option("--write", "write_path", is_flag=False, flag_value="", default=None, help=(
-    "Write the calibration JSON (no value: the committed dexshare/learn/calibration.json)."
+    "Write the calibration JSON (no value: the committed dexshare/hand/calibration.json)."
 ))  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
 @dexshare_errors

@@ -31,18 +31,19 @@
   (``fit_wrist_frame``, i.e. ``HandKeypoints.to_wrist``) on the estimator's camera-frame keypoints, its
   rotation's residual from a Savitzky-Golay fit of the rotation vectors (see :func:`_frame_jitter`).
 - **the noise's structure** (:func:`fit_vision_noise`): independent per-keypoint noise turns the fitted frame
-  about its z by ~53 rad per m of noise (the frame's roll comes from the 2.6 cm index-middle MCP line), so the
-  i.i.d. model that reproduces the keypoint jitter (1.06 mm) gives 0.058 rad of roll where MediaPipe shows
-  0.019 rad. MediaPipe's error is largely common to the hand; ``VisionNoise`` models it as independent noise
-  on every keypoint (``jitter_m``), further independent noise on the keypoints that do not define the wrist
-  frame (``finger_jitter_m``), a rigid rotation of the hand about its wrist (``rigid_rot_rad``) and a rigid
-  translation (``rigid_pos_m``, the camera-frame wrist jitter: the translation is fitted by reprojection, so
-  its depth component is much noisier than the shape), fitted so that the keypoint, wrist-rotation and
-  wrist-position measures are reproduced on the ``human_hand`` model.
+  about its z far more than MediaPipe's jitter does (the frame's roll comes from the short index-middle MCP
+  line), so an i.i.d. model that reproduces the keypoint jitter overstates the wrist roll (the measured jitter
+  is in ``calibration.json``, ``measured``). MediaPipe's error is largely common to the hand; ``VisionNoise`` models
+  it as independent noise on every keypoint (``jitter_m``), further independent noise on the keypoints that do
+  not define the wrist frame (``finger_jitter_m``), a rigid rotation of the hand about its wrist
+  (``rigid_rot_rad``) and a rigid translation (``rigid_pos_m``, the camera-frame wrist jitter: the translation
+  is fitted by reprojection, so its depth component is much noisier than the shape), fitted so that the
+  keypoint, wrist-rotation and wrist-position measures are reproduced on the ``human_hand`` model.
 
-The committed result is ``dexshare/learn/calibration.json`` (``dexshare calibrate ... --write``);
-:func:`calibrated_noise` reads it (``SimulatedHuman(noise="calibrated")``). The lag depends on the machine that
-ran the command; the other figures only on the video, the model and mediapipe's version.
+The committed result is ``dexshare/hand/calibration.json`` (:data:`CALIBRATION_PATH`, written by ``dexshare
+calibrate ... --write``); :func:`calibrated_noise` reads it (``SimulatedHuman(noise="calibrated")``). The lag
+depends on the machine that ran the command; the other figures only on the video, the model and mediapipe's
+version.
 """
 
 from __future__ import annotations
@@ -448,7 +449,7 @@ def calibrate_video(
 
 
 def load_calibration(path: str | os.PathLike[str] | None = None) -> dict[str, Any]:
-    """The calibration JSON (default: the committed ``dexshare/learn/calibration.json``).
+    """The calibration JSON (default: the committed ``dexshare/hand/calibration.json``).
 
     Raises:
         CalibrationError: the file is missing or not a calibration (the message says how to make one).
