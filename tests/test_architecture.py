@@ -192,6 +192,37 @@ def test_the_circle_check_sees_an_import_inside_a_function(tmp_path):
     assert _cycles(fake) == []  # a type-only import does not run
 
 
+# --------------------------------------------------------------------------------------------- dead code
+def _unused_functions(package: Path, *elsewhere: Path) -> list[str]:
+    """Module-level functions whose name appears nowhere but in their own definition (decorated ones, e.g. the
+    CLI's commands, are registered by their decorator and left out)."""
+    import re
+    from collections import Counter
+
+    sources = {p: p.read_text() for root in (package, *elsewhere) if root.is_dir() for p in sorted(root.rglob("*.py"))}
+    words = Counter(re.findall(r"\w+", "\n".join(sources.values())))
+    found = []
+    for path in sorted(package.rglob("*.py")):
+        for node in ast.parse(sources[path]).body:
+            if isinstance(node, ast.FunctionDef) and not node.decorator_list and not node.name.startswith("__"):
+                if words[node.name] <= 1:
+                    found.append(f"{path.relative_to(package)}:{node.lineno}: {node.name}")
+    return found
+
+
+def test_no_dead_functions():
+    root = PACKAGE.parent
+    assert _unused_functions(PACKAGE, root / "tests", root / "examples") == []
+
+
+def test_the_dead_code_check_can_fail(tmp_path):
+    """Planted defect: a helper nothing calls (as ``wrap_quarter`` and ``finger_flexion`` were)."""
+    fake = tmp_path / "dexshare"
+    fake.mkdir()
+    (fake / "m.py").write_text("def used():\n    return 1\n\n\ndef wrap_quarter(y):\n    return y\n\n\nX = used()\n")
+    assert _unused_functions(fake) == ["m.py:5: wrap_quarter"]
+
+
 @pytest.mark.parametrize("path", sorted(PACKAGE.rglob("*.py")), ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_module_size(path):
     """No module over 600 lines (docs/architecture.md gives the reason for every one over 400)."""

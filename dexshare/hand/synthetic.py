@@ -150,16 +150,6 @@ def flexion_q(flexion: Sequence[float] | np.ndarray) -> np.ndarray:
     return q
 
 
-def finger_flexion(q: np.ndarray) -> np.ndarray:
-    """Five flexions (thumb..pinky) of a ``human_hand`` joint vector: mean flexion-joint angle [rad] per finger."""
-    hand = _human_hand()
-    out = np.zeros(5)
-    for k, finger in enumerate(_FINGER_ORDER):
-        cols = [i for i, n in enumerate(hand.joint_names) if n.startswith(finger + "_") and "abd" not in n]
-        out[k] = float(np.mean(q[cols]))
-    return out
-
-
 class SyntheticHand(HandEstimator):
     """A simulated operator's hand with a vision tracker's errors.
 

@@ -32,11 +32,6 @@ def finger_yaw(R_world_palm: np.ndarray) -> float:
     return float(np.arctan2(R_world_palm[1, 2], R_world_palm[0, 2]))
 
 
-def wrap_quarter(yaw: float) -> float:
-    """``yaw`` modulo pi/2, in [-pi/4, pi/4) (the yaws of a square's faces)."""
-    return float((yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4)
-
-
 def body_yaw(xmat: np.ndarray) -> float:
     """Heading of a body from its (9,) or (3, 3) rotation."""
     return yaw_of(np.asarray(xmat).reshape(3, 3))
