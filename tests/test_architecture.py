@@ -192,6 +192,47 @@ def test_the_circle_check_sees_an_import_inside_a_function(tmp_path):
     assert _cycles(fake) == []  # a type-only import does not run
 
 
+# ----------------------------------------------------------------------------------- long parameter lists
+MAX_PARAMETERS = 8
+LONG_LIST_LAYERS = ("learn", "experiments", "operators")
+
+
+def _long_parameter_lists(package: Path = PACKAGE) -> dict[str, int]:
+    """``{"layer/module.py: name": count}`` of the functions over 8 parameters (``self``, ``cls`` not counted)."""
+    found = {}
+    for layer in LONG_LIST_LAYERS:
+        for path in sorted((package / layer).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    a = node.args
+                    names = [x.arg for x in (*a.posonlyargs, *a.args, *a.kwonlyargs)]
+                    n = len(names) + (a.vararg is not None) + (a.kwarg is not None) - (names[:1] in (["self"], ["cls"]))
+                    if n > MAX_PARAMETERS:
+                        found[f"{path.relative_to(package)}: {node.name}"] = n
+    return found
+
+
+def test_long_parameter_lists_have_a_reason_in_the_architecture_page():
+    page = (PACKAGE.parent / "docs" / "architecture.md").read_text()
+    section = page.split("## Functions with more than 8 parameters", 1)[1]
+    listed = {
+        line.split("|")[1].strip().strip("`"): int(line.split("|")[2])
+        for line in section.splitlines()
+        if line.startswith("| `")
+    }
+    assert _long_parameter_lists() == listed  # each one listed with its count, and no stale entry
+
+
+def test_the_parameter_check_can_fail(tmp_path):
+    """Planted defect: a nine-parameter function in learn/ (a method's self is not counted)."""
+    (tmp_path / "learn").mkdir()
+    (tmp_path / "learn" / "m.py").write_text(
+        "def nine(a, b, c, d, e, *, f, g, h, i):\n    pass\n\n\n"
+        "class C:\n    def eight(self, a, b, c, d, e, f, g, h):\n        pass\n"
+    )
+    assert _long_parameter_lists(tmp_path) == {"learn/m.py: nine": 9}
+
+
 # --------------------------------------------------------------------------------------------- dead code
 def _unused_functions(package: Path, *elsewhere: Path) -> list[str]:
     """Module-level functions whose name appears nowhere but in their own definition (decorated ones, e.g. the
