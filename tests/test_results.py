@@ -358,3 +358,21 @@ def test_cells_hold_values_not_json():
     assert P.value_text([True, False, True]) == "2 of 3 true"
     assert P.value_text(list(range(30))) == "30 values (in the file)"
     assert P.value_text({"a": 1, "b": [0.5, 0.25]}) == "2 entries (in the file)"
+
+
+def test_new_autonomy_and_downstream_files_join_their_tables(tmp_path):
+    autonomy = {"task": "hand_door", "operator": "simulated_human:expert", "valid_episodes": 40, "consensus": 1}
+    autonomy |= {"obs_horizon": 2, "autonomy_heldout": 0.9, "wilson95_heldout": [0.74, 0.97]}
+    _write(tmp_path, _result("autonomy-later-hand_door", command=["bench", "autonomy", "--json"], records=[autonomy]))
+    stats = {"success_rate": 0.5, "wilson95": [0.3, 0.7]}
+    downstream = {"task": "gripper_push_cube", "policies": {"diffusion": {"40H": stats, "10H+30S": stats}}}
+    downstream |= {"paired": {"diffusion": {"diff": 0.0, "ci95": [-0.2, 0.2]}}, "goals": {"diffusion": True}}
+    _write(tmp_path, _result("downstream-later", command=["downstream", "--json"], records=[downstream]))
+    results = R.load_results(tmp_path)
+    (alone,) = H.agent_alone_rows(results)
+    expected = ("hand_door", "40 of simulated_human:expert", "obs_horizon 2, consensus 1", "0.90 [0.74, 0.97]")
+    assert alone.cells[:4] == expected
+    (down,) = H.downstream_rows(results)
+    assert down.cells[:7] == ("gripper_push_cube", "diffusion", "0.50 [0.30, 0.70]", "0.50 [0.30, 0.70]",
+                              "+0.00 [-0.20, +0.20]", "within 0.05: met", H.METHOD["diffusion_40H"])  # fmt: skip
+    assert [r.name for r in H.headline_results(results)] == ["autonomy-later-hand_door", "downstream-later"]
