@@ -121,6 +121,13 @@ def _newest(rows: Iterable[Row]) -> list[Row]:
     return [best[k] for k in sorted(best, key=lambda k: tuple(str(p) for p in k))]
 
 
+def _goal(value: Any, at_least: float) -> str:
+    """``met`` / ``missed`` for a rate against its goal; ``—`` when the file has no rate."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return "—"
+    return "met" if value >= at_least else "missed"
+
+
 def _skill(operator: Any) -> str:
     text = str(operator or "")
     return text.split(":", 1)[1] if ":" in text else text
@@ -213,8 +220,7 @@ def loop_autonomy_rows(results: Sequence[Result]) -> list[Row]:
     """The agent alone after the loop's last round, per task and the skill that trained it."""
     rows = []
     for result, task, skill, _, sk in _loop_runs(results):
-        autonomy = (sk.get("autonomy") or {}).get("success_rate")
-        goal = "—" if num(autonomy) == "—" else ("met" if autonomy >= GOALS["autonomy"] else "missed")
+        goal = _goal((sk.get("autonomy") or {}).get("success_rate"), GOALS["autonomy"])
         cells = (
             task,
             skill,
@@ -242,7 +248,7 @@ def agent_alone_rows(results: Sequence[Result]) -> list[Row]:
         for rec in result.records:
             setting = tuple((k, rec.get(k)) for k in _SETTING if k in rec)
             value = rec.get("autonomy_heldout")
-            goal = "—" if num(value) == "—" else ("met" if value >= GOALS["autonomy"] else "missed")
+            goal = _goal(value, GOALS["autonomy"])
             stats = {"success_rate": value, "wilson95": rec.get("wilson95_heldout")}
             cells = (
                 str(rec.get("task")),
