@@ -62,8 +62,8 @@ ARBITRATIONS = ("auto", "confidence")
 """The γ settings that are not a number: the adaptive ratio, and the confidence-reading blender."""
 
 DEFAULT_ASSIST = "confidence"
-"""The default γ setting of the assisted rounds (loop, study, downstream, demo): the
-:class:`~dexshare.blend.ConfidenceBlender` at its defaults. Chosen with ``dexshare bench assist --seed-set
+"""The default γ setting of the assisted rounds (loop, study, downstream; ``dexshare demo`` sets its own, see
+``dexshare demo --help``): the :class:`~dexshare.blend.ConfidenceBlender` at its defaults. Chosen with ``dexshare bench assist --seed-set
 calibration`` (the calibration seeds, disjoint from every reported one), among fixed γ, ``auto`` and
 confidence floors, as the setting that best keeps a good operator's success while lifting the noisy and typical
 ones; the figures, on those seeds and on the held-out ones, are in ``docs/results.md``."""
@@ -74,9 +74,8 @@ the loop's rounds (``seed + r * ROUND_SEED_STRIDE + i``), the evaluations' and t
 
 ASSIST_CONSENSUS = 1
 """Samples per blended step of the assisted setting (:func:`make_assist`; the blenders' ``consensus``: every step
-is blended this many times and the medoid executed). The medoid follows the agent more consistently than one
-sample does: with a late-round agent that lifts a typical operator on the calibration seeds, with an agent
-fitted on 3 episodes it costs that operator more than the 0.05 allowed, so the default stays one sample."""
+is blended this many times and the medoid executed): one sample per step. ``dexshare bench assist`` compares
+consensus arms (``confidence*8``); their figures are in ``docs/results.md``."""
 
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""

@@ -143,7 +143,7 @@ class SimulatedHuman(Operator):
         skill: ``"expert"``, ``"typical"``, ``"novice"`` (:data:`SKILL_LEVELS`, :func:`resolve_skill`) or a
             :class:`SkillLevel`.
         noise: the camera's :class:`VisionNoise`, ``"calibrated"`` (the values measured on the real video,
-            ``dexshare/learn/calibration.json``, lag converted to control steps), or ``None`` (a perfect camera).
+            ``dexshare/hand/calibration.json``, lag converted to control steps), or ``None`` (a perfect camera).
         seed: the operator's own seed; ``reset(seed)`` mixes it with the episode seed.
         retarget_method: the retargeting method (default: the robot kind's default, ``vector`` / ``gripper``).
         blend_frames: frames over which the :class:`~dexshare.hand.filters.TrackingGuard` blends the fingers
