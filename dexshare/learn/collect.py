@@ -63,10 +63,10 @@ ARBITRATIONS = ("auto", "confidence")
 
 DEFAULT_ASSIST = "confidence"
 """The default γ setting of the assisted rounds (loop, study, downstream; ``dexshare demo`` sets its own, see
-``dexshare demo --help``): the :class:`~dexshare.blend.ConfidenceBlender` at its defaults. Chosen with ``dexshare bench assist --seed-set
-calibration`` (the calibration seeds, disjoint from every reported one), among fixed γ, ``auto`` and
-confidence floors, as the setting that best keeps a good operator's success while lifting the noisy and typical
-ones; the figures, on those seeds and on the held-out ones, are in ``docs/results.md``."""
+``dexshare demo --help``): the :class:`~dexshare.blend.ConfidenceBlender` at its defaults. Chosen with
+``dexshare bench assist --seed-set calibration`` (the calibration seeds, disjoint from every reported one),
+among fixed γ, ``auto`` and confidence floors, as the setting that best keeps a good operator's success while
+lifting the noisy and typical ones; the figures, on those seeds and on the held-out ones, are in ``docs/results.md``."""
 
 PRIOR_SEED_OFFSET = 3_000_000
 """Prior demonstration ``i`` of :func:`collect_prior` uses task seed ``PRIOR_SEED_OFFSET + seed + i``, disjoint from
