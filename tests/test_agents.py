@@ -435,6 +435,9 @@ def test_idle_window_trains_on_the_active_frames_with_their_demonstrated_history
         captured.update(data=data, n=n)
         return original(train_net, net, opt, sched, gen, data, n, *rest)
 
+    small = cls(make(steps=5, hidden=16, batch_size=8, idle_window=10, **extra))
+    with pytest.raises(InvalidFieldError, match="idle_window"):  # not the SDK's [dp, dr, fingers] layout
+        small.fit(s[:, :3], a[:, :4], e)
     filtered._loop = spy
     filtered.finetune(s, a, e, steps=2)
     assert captured["n"] == int(keep.sum())

@@ -272,6 +272,10 @@ class Agent(ABC):
         local = cfg.batch_size // world
         data_np = self._dataset(self.state_norm.normalize(s), self.action_norm.normalize(a), ends)
         if cfg.idle_window:
+            if a.shape[1] < 6:
+                raise InvalidFieldError(
+                    "idle_window", cfg.idle_window, f"0 for {a.shape[1]}-D actions (a pause is read from [dp, dr, ...])"
+                )
             keep = active_frames(
                 a,
                 ends,
