@@ -376,3 +376,21 @@ def test_new_autonomy_and_downstream_files_join_their_tables(tmp_path):
     assert down.cells[:7] == ("gripper_push_cube", "diffusion", "0.50 [0.30, 0.70]", "0.50 [0.30, 0.70]",
                               "+0.00 [-0.20, +0.20]", "within 0.05: met", H.METHOD["diffusion_40H"])  # fmt: skip
     assert [r.name for r in H.headline_results(results)] == ["autonomy-later-hand_door", "downstream-later"]
+
+
+def test_an_autonomy_file_with_the_diagnosis_joins_the_diagnosis_table(tmp_path):
+    """The diagnosis table reads bench autonomy rows that carry it; a row without it is left out (planted)."""
+    base = {"task": "hand_hammer", "valid_episodes": 20, "obs_horizon": 2, "consensus": 1, "idle_window": 10}
+    demos = {"frames": 2597, "mean_steps": 129.9, "pause_frames": 0.61, "phase_share": {"close": 0.7, "lift": 0.3}}
+    fails = {"outcomes": {"success": 20, "timeout": 9, "left_task": 1}, "stalled_in": {"lift": 7, "approach": 3}}
+    row = base | {"operator": "simulated_human:perfect:no_noise", "autonomy_heldout": 0.67}
+    row |= {"wilson95_heldout": [0.49, 0.81], "idle_frames_dropped": 0.55, "demonstrations": demos}
+    row |= {"failures": fails, "action_error_holdout": {"all": 0.2345}}
+    bare = base | {"operator": "expert", "autonomy_heldout": 0.97, "wilson95_heldout": [0.83, 0.99]}
+    _write(tmp_path, _result("autonomy-sources-x", command=["bench", "autonomy", "--json"], records=[row, bare]))
+    (diag,) = H.diagnosis_rows(R.load_results(tmp_path))
+    assert diag.cells[:11] == (
+        "hand_hammer", "20 of simulated_human:perfect:no_noise", "window 10: 0.55 dropped", "2597", "129.9",
+        "0.61", "close 0.70", "0.67 [0.49, 0.81]", "9 / 1", "lift 7, approach 3", "0.234",
+    )  # fmt: skip
+    assert "### Why the agent alone fails" in P.render(tmp_path)

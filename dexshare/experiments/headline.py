@@ -3,7 +3,8 @@
 Each table reads the result files of the commands that measure its claim (chosen by command, not by file
 name, so a new file of a known command joins its table): :func:`assistance_rows` the studies and the demo,
 :func:`loop_autonomy_rows` the agent alone after their loops, :func:`agent_alone_rows` ``bench autonomy``,
-:func:`downstream_rows` ``downstream``. Where several files measure the same row (same task, operator and
+:func:`diagnosis_rows` how the agent alone fails (``bench autonomy`` with its diagnosis), :func:`downstream_rows`
+``downstream``. Where several files measure the same row (same task, operator and
 setting), the newest one is the row. Each row gives the goals it meets (:data:`~dexshare.experiments.study.GOALS`),
 links its file and says whether that file was run at the current release; :data:`METHOD` holds the method's own
 figures, the only figures not read from a result file.
@@ -24,6 +25,7 @@ __all__ = [
     "Row",
     "agent_alone_rows",
     "assistance_rows",
+    "diagnosis_rows",
     "downstream_rows",
     "headline",
     "headline_results",
@@ -236,7 +238,7 @@ def loop_autonomy_rows(results: Sequence[Result]) -> list[Row]:
 
 
 AGENT_ALONE_HEADER = ("task", "demonstrations", "setting", "agent alone (held out)", "goal", "file", "at release")
-_SETTING = ("obs_horizon", "consensus", "action_smoothing", "cond_noise", "hidden")
+_SETTING = ("obs_horizon", "consensus", "action_smoothing", "idle_window", "cond_noise", "hidden")
 
 
 def agent_alone_rows(results: Sequence[Result]) -> list[Row]:
@@ -260,6 +262,58 @@ def agent_alone_rows(results: Sequence[Result]) -> list[Row]:
                 release_cell(result),
             )
             key = (str(rec.get("task")), str(rec.get("operator")), str(rec.get("valid_episodes")), str(setting))
+            rows.append(Row(key, cells, result))
+    return _newest(rows)
+
+
+DIAGNOSIS_HEADER = (
+    "task",
+    "demonstrations",
+    "pause filter",
+    "frames",
+    "steps / episode",
+    "pause frames",
+    "largest phase",
+    "agent alone (held out)",
+    "held-out failures: timeout / left",
+    "failures stalled in",
+    "action error (held-out demos)",
+    "file",
+)
+
+
+def diagnosis_rows(results: Sequence[Result]) -> list[Row]:
+    """How the agent alone fails, per demonstration source (``bench autonomy`` rows with the diagnosis)."""
+    rows = []
+    for result in results:
+        if kind(result) != "bench autonomy":
+            continue
+        for rec in result.records:
+            demos, fails = rec.get("demonstrations"), rec.get("failures")
+            if not isinstance(demos, Mapping) or not isinstance(fails, Mapping):
+                continue
+            phase, share = max(demos.get("phase_share", {}).items(), key=lambda kv: kv[1], default=("—", 0.0))
+            out = fails.get("outcomes", {})
+            stalled = ", ".join(
+                f"{k} {v}" for k, v in sorted(fails.get("stalled_in", {}).items(), key=lambda kv: -kv[1])
+            )
+            err = rec.get("action_error_holdout")
+            cells = (
+                str(rec.get("task")),
+                f"{rec.get('valid_episodes', '—')} of {rec.get('operator', '—')}",
+                f"window {rec.get('idle_window', 0)}: {num(rec.get('idle_frames_dropped', 0.0))} dropped",
+                str(demos.get("frames", "—")),
+                num(demos.get("mean_steps"), 1),
+                num(demos.get("pause_frames")),
+                f"{phase} {num(share)}",
+                rate({"success_rate": rec.get("autonomy_heldout"), "wilson95": rec.get("wilson95_heldout")}),
+                f"{out.get('timeout', '—')} / {out.get('left_task', '—')}",
+                stalled or "—",
+                num(err.get("all"), 3) if isinstance(err, Mapping) else "—",
+                link(result),
+            )
+            key = ("diagnosis", str(rec.get("task")), str(rec.get("operator")), str(rec.get("idle_window")),
+                   str(rec.get("obs_horizon")), str(rec.get("consensus")))  # fmt: skip
             rows.append(Row(key, cells, result))
     return _newest(rows)
 
@@ -362,6 +416,16 @@ def headline(results: Sequence[Result]) -> str:
             AGENT_ALONE_HEADER,
             [],
             agent_alone_rows(results),
+        ),
+        (
+            "Why the agent alone fails: scripted vs teleoperated demonstrations",
+            "`dexshare bench autonomy --sources ...`: what the demonstrations are made of (frames, steps per "
+            "episode, the share of frames inside a pause of the demonstrator, the task expert's phase with the "
+            "most frames), the agent alone on held-out seeds, how its failures ended and the phase they stalled "
+            "in, and its action error on held-out demonstrations (normalised units).",
+            DIAGNOSIS_HEADER,
+            [],
+            diagnosis_rows(results),
         ),
         (
             "Downstream: 40H vs 10H+30S",
