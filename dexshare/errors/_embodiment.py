@@ -50,6 +50,85 @@ class InvalidJointsError(RobotError, ValueError):
     """A joint vector has the wrong shape or non-finite values."""
 
 
+class RobotDescriptionError(RobotError, ValueError):
+    """A robot description file (URDF or MJCF) cannot be used; ``.path`` is the file, ``.element`` the element."""
+
+    def __init__(self, path: str, element: str, message: str) -> None:
+        self.path = str(path)
+        self.element = element
+        super().__init__(f"{self.path}: {element}: {message}")
+
+
+class KinematicLoopError(RobotDescriptionError):
+    """The URDF's links do not form a tree: a link has two parent joints, or a joint chain closes on itself."""
+
+
+class MimicCycleError(RobotDescriptionError):
+    """Mimic joints follow each other in a cycle, so no actuated joint drives them."""
+
+
+class MimicLeaderNotFoundError(RobotDescriptionError, LookupError):
+    """A mimic joint follows a joint that is not in the robot (``robot.yaml`` ``mimic`` can name the right one)."""
+
+
+class JointLimitsError(RobotDescriptionError):
+    """A movable joint has no finite limits (a ``continuous`` joint, or a ``revolute`` one without ``<limit>``)."""
+
+
+class MeshNotFoundError(RobotDescriptionError, FileNotFoundError):
+    """A mesh that the robot description names does not resolve to a file."""
+
+
+class MjcfFeatureError(RobotDescriptionError):
+    """An MJCF model uses a feature the MJCF-to-URDF extraction cannot express (ball or free joints...)."""
+
+
+class NoFingertipCandidatesError(RobotDescriptionError):
+    """``robots init``: the URDF has no leaf link at the end of a chain of movable joints to call a fingertip."""
+
+
+class HandSideMismatchError(RobotError, ValueError):
+    """A hand's ``side`` disagrees with its geometry (where its thumb and index sit in the human frame)."""
+
+    def __init__(self, robot: str, declared: str, geometric: str, *, source: str = "", hint: str = "") -> None:
+        self.robot = robot
+        self.declared = declared
+        self.geometric = geometric
+        where = f"{source}: " if source else ""
+        super().__init__(
+            f"{where}robot {robot!r} is declared side: {declared} but its geometry is a {geometric} hand"
+            + (f" ({hint})" if hint else "")
+            + f"; valid choices: side: {geometric}, or a human_frame_rpy that puts the index on the "
+            f"{'radial (+y)' if declared == 'right' else 'ulnar (-y)'} side"
+        )
+
+
+class PassiveJointError(RobotError, ValueError):
+    """A joint command names a passive (mimic) joint: it follows its leader and cannot be commanded."""
+
+    def __init__(self, joint: str, leader: str, *, robot: str = "", actuated: Iterable[str] = ()) -> None:
+        self.joint = joint
+        self.leader = leader
+        self.actuated = tuple(actuated)
+        where = f" of robot {robot!r}" if robot else ""
+        super().__init__(
+            f"joint {joint!r}{where} is passive (it mimics {leader!r}); command {leader!r} instead; "
+            f"actuated joints: {_choices(self.actuated)}"
+        )
+
+
+class HandPackageNotFoundError(RobotError, ModuleNotFoundError):
+    """The Python package that ships a robot's model (``urdf.source: package``) is not installed."""
+
+    def __init__(self, package: str, robot: str = "") -> None:
+        self.package = package
+        where = f" (robot {robot!r})" if robot else ""
+        super().__init__(
+            f"the package {package!r} that ships this robot's model{where} is not installed; "
+            f"pip install 'dexshare[hands]' (or pip install {package})"
+        )
+
+
 # ------------------------------------------------------------------------------------ hand and retargeting
 class HandError(DexshareError):
     """Base of the hand layer (``dexshare.hand``): keypoints, estimators, filters or the calibration failed."""

@@ -10,7 +10,8 @@ from dexshare.errors import InvalidFieldError
 ROBOT_KINDS = ("hand", "gripper", "arm")
 SIDES = ("left", "right", "none")
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
-URDF_SOURCES = ("example-robot-data", "file")
+URDF_SOURCES = ("example-robot-data", "file", "package")
+MODEL_FORMATS = ("urdf", "mjcf")
 #: MediaPipe's 21 hand landmarks, in order; index i is keypoint i everywhere in dexshare.
 KEYPOINT_NAMES = (
     "wrist",
@@ -26,25 +27,67 @@ FINGERTIP_KEYPOINTS = {"thumb": 4, "index": 8, "middle": 12, "ring": 16, "pinky"
 
 @dataclass(frozen=True)
 class UrdfSource:
-    """Where a robot's URDF comes from.
+    """Where a robot's model comes from.
 
     Attributes:
-        source: ``example-robot-data`` (``path`` is relative to that package's ``share/example-robot-data``)
-            or ``file`` (``path`` is relative to the folder of the robot.yaml, or absolute).
-        path: the URDF file.
-        root_link: if set, only the subtree below this link is used (e.g. the Panda hand without the arm).
+        source: ``example-robot-data`` (``path`` is relative to that package's ``share/example-robot-data``),
+            ``file`` (``path`` is relative to the folder of the robot.yaml, or absolute) or ``package`` (``path`` is
+            relative to the installed Python package ``package``, e.g. ``ghand``: the ``[hands]`` extra).
+        path: the model file.
+        root_link: if set, only the subtree below this link (MJCF: body) is used (e.g. one hand of a humanoid).
+        package: the Python package of ``source: package``.
+        format: ``urdf`` or ``mjcf`` (an MJCF is turned into a URDF at load time; needs the ``[sim]`` extra).
 
     """
 
-    source: Literal["example-robot-data", "file"]
+    source: Literal["example-robot-data", "file", "package"]
     path: str
     root_link: str | None = None
+    package: str | None = None
+    format: Literal["urdf", "mjcf"] = "urdf"
 
     def __post_init__(self) -> None:
         if self.source not in URDF_SOURCES:
             raise InvalidFieldError("urdf.source", self.source, "one of " + ", ".join(URDF_SOURCES))
         if not self.path:
             raise InvalidFieldError("urdf.path", self.path, "a non-empty path")
+        if self.source == "package" and not self.package:
+            raise InvalidFieldError("urdf.package", self.package, "the Python package that ships the model")
+        if self.format not in MODEL_FORMATS:
+            raise InvalidFieldError("urdf.format", self.format, "one of " + ", ".join(MODEL_FORMATS))
+
+
+@dataclass(frozen=True)
+class MimicSpec:
+    """A passive joint driven through its leader: ``q[joint] = multiplier * q[leader] + offset``.
+
+    Attributes:
+        joint: the leader joint (the URDF's ``<mimic joint=...>``).
+        multiplier, offset: the coupling [rad/rad, rad] (or [m/m, m]).
+
+    """
+
+    joint: str
+    multiplier: float = 1.0
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.joint:
+            raise InvalidFieldError("mimic.joint", self.joint, "the name of the leader joint")
+
+
+@dataclass(frozen=True)
+class FrameSpec:
+    """A frame added to the model at load time (a fingertip a URDF lacks): a fixed child of ``parent``.
+
+    Attributes:
+        parent: the link it is fixed to.
+        xyz: its position [m] in ``parent``'s frame (same orientation).
+
+    """
+
+    parent: str
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -63,8 +106,11 @@ class RobotConfig:
         human_frame_rpy: roll, pitch, yaw [rad] of the human canonical wrist frame expressed in ``palm_frame``
             (the rotation R_palm_human, URDF convention R = Rz(yaw) Ry(pitch) Rx(roll)).
         scaling: robot length / human length, applied to human vectors before retargeting.
-        action_joints: the joint order of ``q`` everywhere in dexshare; empty means all movable joints in URDF
-            order. Mimic joints are not listed: they follow their leader.
+        action_joints: the joint order of ``q`` everywhere in dexshare; empty means all actuated joints in URDF
+            order. Mimic (passive) joints are not listed: they follow their leader.
+        frames: frames to add to the model (name -> parent link and offset), e.g. fingertips a URDF lacks.
+        mimic: passive joint -> its coupling to a leader; adds to, or corrects, the URDF's ``<mimic>`` tags (a
+            coupling the model file lacks, or a mimic tag that names its leader wrongly).
         description: free text.
 
     """
@@ -80,6 +126,8 @@ class RobotConfig:
     human_frame_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     scaling: float = 1.0
     action_joints: tuple[str, ...] = ()
+    frames: dict[str, FrameSpec] = field(default_factory=dict)
+    mimic: dict[str, MimicSpec] = field(default_factory=dict)
     description: str = ""
 
     def __post_init__(self) -> None:
@@ -103,3 +151,6 @@ class RobotConfig:
             raise InvalidFieldError("scaling", self.scaling, "a positive number")
         if len(set(self.action_joints)) != len(self.action_joints):
             raise InvalidFieldError("action_joints", self.action_joints, "joint names without repeats")
+        for joint in self.mimic:
+            if joint in self.action_joints:
+                raise InvalidFieldError(f"mimic.{joint}", joint, "a passive joint, not one of action_joints")

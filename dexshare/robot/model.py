@@ -8,10 +8,18 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dexshare.errors import FrameNotFoundError, InvalidJointsError, JointNotFoundError, RobotError
+from dexshare.errors import (
+    FrameNotFoundError,
+    HandSideMismatchError,
+    InvalidJointsError,
+    JointNotFoundError,
+    PassiveJointError,
+    RobotDescriptionError,
+    RobotError,
+)
 from dexshare.extras import require
 from dexshare.robot.config import RobotConfig
-from dexshare.robot.urdf import Mimic, load_urdf_xml, read_mimics, resolve_urdf_path
+from dexshare.robot.urdf import Mimic, add_frames, load_urdf_xml, read_mimics, resolve_urdf_path
 
 if TYPE_CHECKING:
     import pinocchio
@@ -49,15 +57,18 @@ class RobotModel:
 
         self.config = config
         self.config_dir = config_dir
-        self.urdf_path = resolve_urdf_path(config.urdf, config_dir)
-        self.urdf_xml = load_urdf_xml(self.urdf_path, config.urdf.root_link)
+        self.urdf_path = resolve_urdf_path(config.urdf, config_dir, config.name)
+        self.urdf_xml = add_frames(
+            load_urdf_xml(self.urdf_path, config.urdf.root_link, config.urdf.format), config.frames, str(self.urdf_path)
+        )
         try:
             self.model: pinocchio.Model = pin.buildModelFromXML(self.urdf_xml)
         except (RuntimeError, ValueError) as exc:
             raise RobotError(f"pinocchio cannot load {self.urdf_path}: {exc}") from None
         self.data: pinocchio.Data = self.model.createData()
-        self.mimics: list[Mimic] = read_mimics(self.urdf_xml)
+        self.mimics: list[Mimic] = read_mimics(self.urdf_xml, config.mimic, str(self.urdf_path))
         mimic_names = {m.joint for m in self.mimics}
+        mimic_of = {m.joint: m.leader for m in self.mimics}
 
         movable = [n for n in list(self.model.names)[1:]]
         for name in movable:
@@ -70,6 +81,8 @@ class RobotModel:
         actuated = [n for n in movable if n not in mimic_names]
         if config.action_joints:
             for name in config.action_joints:
+                if name in mimic_of:
+                    raise PassiveJointError(name, mimic_of[name], robot=config.name, actuated=actuated)
                 if name not in actuated:
                     raise JointNotFoundError(name, actuated, robot=config.name)
             self.joint_names: tuple[str, ...] = tuple(config.action_joints)
@@ -92,6 +105,20 @@ class RobotModel:
             )
         self.lower = np.asarray(self.model.lowerPositionLimit)[self._q_index].astype(float)
         self.upper = np.asarray(self.model.upperPositionLimit)[self._q_index].astype(float)
+        # A leader's range is narrowed so that every joint mimicking it stays within its own limits.
+        for i, leader, mult, off in self._mimic_rows:
+            lo_f, hi_f = self.model.lowerPositionLimit[i], self.model.upperPositionLimit[i]
+            if mult == 0.0:
+                continue
+            a, b = sorted(((lo_f - off) / mult, (hi_f - off) / mult))
+            self.lower[leader], self.upper[leader] = max(self.lower[leader], a), min(self.upper[leader], b)
+            if not self.lower[leader] < self.upper[leader]:
+                raise RobotDescriptionError(
+                    str(self.urdf_path),
+                    f"joint {self.joint_names[leader]!r}",
+                    "no value of this leader keeps the joints that mimic it within their limits",
+                )
+        self.passive_joint_names: tuple[str, ...] = tuple(m.joint for m in self.mimics)
         self._q_neutral = pin.neutral(self.model)
         for name in self._fixed:  # joints left out of action_joints stay at 0 if in limits, else mid-range
             i = self.model.idx_qs[self.model.getJointId(name)]
@@ -110,6 +137,52 @@ class RobotModel:
                 raise FrameNotFoundError(name, self.frame_names, robot=config.name)
         self.named_frames: tuple[str, ...] = tuple(dict.fromkeys(wanted))
         self.R_palm_human = _rpy_to_matrix(config.human_frame_rpy)
+        if config.kind == "hand":
+            self._check_side(config_dir)
+
+    def _check_side(self, config_dir: Path) -> None:
+        """Raise :class:`HandSideMismatchError` if ``side`` and the geometry disagree (index vs the other fingers)."""
+        side = self.geometric_side()
+        if side is not None and side != self.side:
+            raise HandSideMismatchError(
+                self.name,
+                self.side,
+                side,
+                source=str(config_dir / "robot.yaml"),
+                hint="in the human frame of robot.yaml the index finger's base lies on the other side of the others",
+            )
+
+    def finger_bases(self) -> dict[str, np.ndarray]:
+        """The base (the first movable joint's origin) of each finger's chain, (3,) [m] in the human canonical frame.
+
+        ``R_palm_human^T R_root_palm^T (p - p_palm)`` at the neutral pose; fingers without a movable joint are left out.
+        """
+        import pinocchio as pin
+
+        pin.forwardKinematics(self.model, self.data, self.full_q(self.neutral()))
+        T_palm = self.fk(self.neutral(), [self.config.palm_frame])[self.config.palm_frame]
+        out = {}
+        for finger, frame in self.config.fingertips.items():
+            jid = self.model.frames[self._frame_ids[frame]].parentJoint
+            base = None
+            while jid > 0:
+                base, jid = jid, self.model.parents[jid]
+            if base is None:
+                continue
+            p = np.array(self.data.oMi[base].translation)
+            out[finger] = self.R_palm_human.T @ T_palm[:3, :3].T @ (p - T_palm[:3, 3])
+        return out
+
+    def geometric_side(self) -> str | None:
+        """``right`` or ``left`` from the geometry (the index base radial (+y) of the others: right), or ``None``.
+
+        ``None`` where the hand has no index finger or no other non-thumb finger to compare it with.
+        """
+        bases = self.finger_bases()
+        others = [bases[f][1] for f in ("middle", "ring", "pinky") if f in bases]
+        if "index" not in bases or not others:
+            return None
+        return "right" if bases["index"][1] > float(np.mean(others)) else "left"
 
     # ------------------------------------------------------------------------------------------ properties
     @property
@@ -165,6 +238,26 @@ class RobotModel:
     def random_q(self, rng: np.random.Generator) -> np.ndarray:
         """A uniformly random configuration within the joint limits."""
         return rng.uniform(self.lower, self.upper)
+
+    def q_from_joints(self, joints: dict[str, float]) -> np.ndarray:
+        """``q`` (nq,) from ``{joint name: value}`` of every actuated joint.
+
+        Raises:
+            PassiveJointError: a name is a passive (mimic) joint: command its leader instead.
+            JointNotFoundError: a name is not a joint of ``q``.
+            InvalidJointsError: an actuated joint is missing, or a value is not finite.
+
+        """
+        leaders = {m.joint: m.leader for m in self.mimics}
+        for name in joints:
+            if name in leaders:
+                raise PassiveJointError(name, leaders[name], robot=self.name, actuated=self.joint_names)
+            if name not in self.joint_names:
+                raise JointNotFoundError(name, self.joint_names, robot=self.name)
+        missing = [n for n in self.joint_names if n not in joints]
+        if missing:
+            raise InvalidJointsError(f"robot {self.name!r}: joint values missing for {missing}")
+        return self.check_q([joints[n] for n in self.joint_names])
 
     def full_q(self, q: Any) -> np.ndarray:
         """The pinocchio configuration (all model joints, mimics filled) for a ``q`` in :attr:`joint_names` order."""
