@@ -216,14 +216,16 @@ def test_bad_inputs_raise_with_the_expected_shape(allegro):
         view.remove_object("nothing")
 
 
-def test_skeleton_follows_keypoints_in_the_palm_frame(allegro, human_hand):
+def test_skeleton_follows_keypoints_where_the_retargeter_aims_them(allegro, human_hand):
+    from dexshare.retarget.hand import hand_correspondence, keypoints_in_robot
+
     view = HandView(allegro)
     kp = _kp(human_hand)
     T = _pose([0.2, 0.1, -0.1], (0.3, 0.0, 0.5))
     view.update(q_human=allegro.neutral(), q_shared=allegro.neutral(), keypoints=kp, T_world_wrist=T)
-    T_palm = T @ np.linalg.inv(allegro.fk(allegro.neutral())[allegro.config.wrist_frame]) @ \
-        allegro.fk(allegro.neutral())[allegro.config.palm_frame]  # fmt: skip
-    expected = (T_palm[:3, :3] @ (allegro.config.scaling * allegro.R_palm_human @ kp.T)).T + T_palm[:3, 3]
+    T_root = T @ np.linalg.inv(allegro.fk(allegro.neutral())[allegro.config.wrist_frame])
+    pts = keypoints_in_robot(hand_correspondence(allegro, allegro.config.scaling), kp)
+    expected = pts @ T_root[:3, :3].T + T_root[:3, 3]
     tpl = _skeleton_template(view.config)
     vertices, faces, colors = _skeleton_mesh(tpl, expected)
     n = len(tpl["sphere_v"])

@@ -13,7 +13,8 @@ from dexshare.cli._util import dexshare_errors, one_core, print_json
 def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> dict[str, object]:
     robot = rt.robot
     times, tip_err, violations, iters = [], [], 0, []
-    tips = [i for i, n in enumerate(rt.target_names) if n.split("-")[0] in robot.config.fingertips.values()]
+    tip_frames = set(robot.config.fingertips.values())
+    tips = [i for i, n in enumerate(rt.target_names) if n in tip_frames or n.removesuffix("-base") in tip_frames]
     for k in keypoints:
         t0 = time.perf_counter()
         res = rt.retarget(k)
@@ -53,8 +54,44 @@ def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> di
     }
 
 
+def _bench_one(robot_name: str, method: str, data: np.ndarray, solvers: str, roundtrip_samples: int, hold: int):
+    from dexshare.hand.keypoints import HandKeypoints
+    from dexshare.retarget import SolverConfig, load_retargeter
+
+    rows = {}
+    variants = {"lm": ("lm", "auto"), "lm-numpy": ("lm", "numpy"), "placo": ("placo", "auto")}
+    aliases = {"gn": "lm", "gn-numpy": "lm-numpy"}  # deprecated names
+    for solver in solvers.split(","):
+        if aliases.get(solver, solver) not in variants:
+            from dexshare.errors import UnknownChoiceError
+
+            raise UnknownChoiceError("bench solver", solver, variants)
+        name, backend = variants[aliases.get(solver, solver)]
+        options = {"solver": name, "solver_config": SolverConfig(backend=backend)}
+        rt = load_retargeter(robot_name, method, **options)
+        kps = [HandKeypoints(k, side="right") for k in data]  # the recording is of a right hand
+        if rt.side == "left":
+            kps = [k.mirrored() for k in kps]
+        t0 = time.perf_counter()
+        load_retargeter(robot_name, method, **options).retarget(kps[0])  # compiles (or loads) the numba kernel
+        warmup_s = time.perf_counter() - t0
+        rows[solver] = _measure(rt, np.stack([k.positions for k in kps]), roundtrip_samples, hold)
+        rows[solver]["backend"] = getattr(getattr(rt, "solver", None), "backend", name)
+        rows[solver]["warmup_s"] = round(warmup_s, 3)
+        rows[solver]["actuated_joints"] = rt.robot.nq
+        rows[solver]["passive_joints"] = len(rt.robot.passive_joint_names)
+    return rows
+
+
 @click.command("retarget")
-@click.option("--robot", "robot_name", default="allegro_right", show_default=True, help="A hand robot.")
+@click.option(
+    "--robot",
+    "robot_name",
+    default="allegro_right",
+    show_default=True,
+    help="A hand robot, a comma-separated list of them, or 'hands' (every registered hand but human_hand); with "
+    "several, each row also gives its time against allegro_right's in the same run, scaled by joints / 16.",
+)
 @click.option("--method", default="vector", show_default=True, help="vector, position or dexpilot.")
 @click.option(
     "--keypoints",
@@ -81,42 +118,44 @@ def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_sample
     retarget from a reset, the pose held for --hold frames -> mean fingertip distance to FK(q).
     Before timing, one frame on a throwaway retargeter loads the compiled solver (``warmup_s``).
     """
-    from dexshare.hand.keypoints import HandKeypoints
-    from dexshare.retarget import SolverConfig, load_retargeter
     from dexshare.robot import list_robots, load_robot
 
-    robot = load_robot(robot_name)
-    if robot.kind != "hand":  # the round trip maps hand keypoint frames back to human keypoints
-        from dexshare.errors import UnknownChoiceError
-
-        hands = [r for r in list_robots() if load_robot(r).kind == "hand"]
-        raise UnknownChoiceError(f"bench robot (of kind hand, not {robot.kind})", robot_name, hands)
-    one_core()
-    data = np.load(keypoints_file)
-    rows = {}
-    variants = {"lm": ("lm", "auto"), "lm-numpy": ("lm", "numpy"), "placo": ("placo", "auto")}
-    aliases = {"gn": "lm", "gn-numpy": "lm-numpy"}  # deprecated names
-    for solver in solvers.split(","):
-        if aliases.get(solver, solver) not in variants:
+    hands = [r for r in list_robots() if r != "human_hand" and load_robot(r).kind == "hand"]
+    names = hands if robot_name == "hands" else robot_name.split(",")
+    for name in names:
+        robot = load_robot(name)
+        if robot.kind != "hand":  # the round trip maps hand keypoint frames back to human keypoints
             from dexshare.errors import UnknownChoiceError
 
-            raise UnknownChoiceError("bench solver", solver, variants)
-        name, backend = variants[aliases.get(solver, solver)]
-        options = {"solver": name, "solver_config": SolverConfig(backend=backend)}
-        rt = load_retargeter(robot_name, method, **options)
-        kps = [HandKeypoints(k, side="right") for k in data]  # the recording is of a right hand
-        if rt.side == "left":
-            kps = [k.mirrored() for k in kps]
-        t0 = time.perf_counter()
-        load_retargeter(robot_name, method, **options).retarget(kps[0])  # compiles (or loads) the numba kernel
-        warmup_s = time.perf_counter() - t0
-        rows[solver] = _measure(rt, np.stack([k.positions for k in kps]), roundtrip_samples, hold)
-        rows[solver]["backend"] = getattr(getattr(rt, "solver", None), "backend", name)
-        rows[solver]["warmup_s"] = round(warmup_s, 3)
-    main = rows[solvers.split(",")[0]]
-    out = {"robot": robot_name, "method": method, "frames": len(data), **main, "solvers": rows}
+            raise UnknownChoiceError(f"bench robot (of kind hand, not {robot.kind})", name, hands)
+    one_core()
+    data = np.load(keypoints_file)
+    first = solvers.split(",")[0]
+    if len(names) == 1:
+        rows = _bench_one(names[0], method, data, solvers, roundtrip_samples, hold)
+        out = {"robot": names[0], "method": method, "frames": len(data), **rows[first], "solvers": rows}
+        if as_json:
+            print_json(out)
+        else:
+            for name, r in rows.items():
+                click.echo(f"{name:6s} {r}")
+        return
+    if "allegro_right" not in names:
+        names = ["allegro_right", *names]
+    per_robot = {n: _bench_one(n, method, data, first, roundtrip_samples, hold)[first] for n in names}
+    ref = per_robot["allegro_right"]
+    for r in per_robot.values():
+        budget = ref["median_ms"] * r["actuated_joints"] / ref["actuated_joints"]
+        r["ms_per_joint"] = round(r["median_ms"] / r["actuated_joints"], 5)
+        r["budget_ms"] = round(budget, 4)  # allegro_right's time scaled by actuated joints / 16, same run
+        r["within_budget"] = bool(r["median_ms"] <= budget)
+    out = {"robots": list(per_robot), "method": method, "solver": first, "frames": len(data), "hands": per_robot}
     if as_json:
         print_json(out)
     else:
-        for name, r in rows.items():
-            click.echo(f"{name:6s} {r}")
+        for name, r in per_robot.items():
+            click.echo(
+                f"{name:14s} {r['median_ms']:7.4f} ms ({r['actuated_joints']:2d} joints, budget {r['budget_ms']:.4f})"
+                f"  round trip {r['roundtrip_mean_mm']:.4f} mm  violations {r['joint_limit_violations']}"
+                f"  tip error {r['tip_vector_error_mm']} mm"
+            )

@@ -103,6 +103,23 @@ def hand_correspondence(robot: RobotModel, scaling: float) -> HandCorrespondence
     return HandCorrespondence(robot.name, tuple(entries), frames, scaling, R, offset, human_side)
 
 
+def keypoints_in_robot(correspondence: HandCorrespondence, kp: np.ndarray) -> np.ndarray:
+    """Human keypoints (21, 3) (canonical wrist frame) placed where the retargeter aims them: robot root frame [m].
+
+    Each finger the robot has is drawn from the robot's finger base: ``p_base + s R (h_k - h_base)`` (what the
+    ``vector`` method matches); the wrist and the fingers the robot lacks go through the ``position`` mapping
+    ``s R h + offset``. The overlay of the keypoint skeleton on a hand (``dexshare.viz``) uses it.
+    """
+    c = correspondence
+    kp = np.asarray(kp, dtype=float)
+    sR = c.scaling * c.R_palm_human
+    out = kp @ sR.T + c.offset
+    for finger, entry in {e.finger: e for e in c.entries}.items():
+        idx = list(FINGER_KEYPOINTS[finger])
+        out[idx] = entry.p_base + (kp[idx] - kp[entry.base_keypoint]) @ sR.T
+    return out
+
+
 class HandRetargeter(Retargeter):
     """Retargeter for a dexterous hand: any method of :data:`~dexshare.retarget.objectives.HAND_OBJECTIVES`.
 

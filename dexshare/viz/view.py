@@ -15,8 +15,9 @@ Scene tree (meshcat paths under ``/meshcat/dexshare``)::
         objects/<name>      primitives from :class:`SceneObject` records
 
 Each link's mesh is sent once; an update only sends the transforms that changed and the skeleton mesh. The
-skeleton sits in the white hand's palm frame: keypoints rotated by ``R_palm_human`` and scaled by the robot's
-``scaling``, so that it overlays the hand it was retargeted to.
+skeleton overlays the white hand where the retargeter aims the keypoints: each finger from the robot's finger
+base, rotated by ``R_palm_human`` and scaled by the robot's ``scaling`` (``HandView.skeleton_points``); the palm
+is not scaled from the robot's palm origin, which put the tips about 1.5x past an Allegro hand's.
 """
 
 from __future__ import annotations
@@ -111,7 +112,33 @@ class HandView:
         self._objects: dict[str, SceneObject] = {}
         self._camera_set = False
         self._skeleton_template = _skeleton_template(self.config)
+        self._correspondence = None
+        if robot.kind == "hand":  # the skeleton is drawn where the retargeter aims the keypoints
+            from dexshare.retarget.hand import hand_correspondence
+
+            self._correspondence = hand_correspondence(robot, robot.config.scaling)
         self._setup()
+
+    def skeleton_points(self, keypoints: Any, T_world_root: Any = None) -> np.ndarray:
+        """The skeleton's 21 points (21, 3) [m] for canonical keypoints: in the robot's root frame, or the world's.
+
+        A hand's skeleton follows :func:`dexshare.retarget.hand.keypoints_in_robot` (each finger from the robot's
+        finger base, scaled by ``robot.yaml`` ``scaling``); another robot's is ``scaling * R_palm_human @ kp`` in
+        its palm frame.
+        """
+        kp = np.asarray(keypoints, dtype=float)
+        if self._correspondence is not None:
+            from dexshare.retarget.hand import keypoints_in_robot
+
+            pts = keypoints_in_robot(self._correspondence, kp)
+        else:
+            T_root_palm = self.robot.fk(self.robot.neutral(), [self._palm])[self._palm]
+            pts_palm = self.robot.config.scaling * (self.robot.R_palm_human @ kp.T).T
+            pts = pts_palm @ T_root_palm[:3, :3].T + T_root_palm[:3, 3]
+        if T_world_root is None:
+            return pts
+        T = np.asarray(T_world_root, dtype=float)
+        return pts @ T[:3, :3].T + T[:3, 3]
 
     # ------------------------------------------------------------------------------------------ scene set-up
     @staticmethod
@@ -234,7 +261,7 @@ class HandView:
         out: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray | None]] = {}
         visible = {"human": qs["human"] is not None, "shared": qs["shared"] is not None, "skeleton": kp is not None}
         out_of_limits = []
-        T_world_palm_human = None
+        T_world_root_human = None
         for column in COLUMNS:
             q = qs[column]
             if q is None:
@@ -247,12 +274,12 @@ class HandView:
             for link in self._links:
                 out[(column, "robot", link)] = (poses[link], None)
             if column == "human":
-                T_world_palm_human = T_world_root @ poses[self._palm]
+                T_world_root_human = T_world_root
         if kp is not None:
-            if T_world_palm_human is None:  # no white hand: the skeleton sits at the human wrist pose itself
-                T_world_palm_human = T_wrist
-            pts_palm = self.robot.config.scaling * (self.robot.R_palm_human @ kp.T).T
-            pts = (T_world_palm_human[:3, :3] @ pts_palm.T).T + T_world_palm_human[:3, 3]
+            if T_world_root_human is None:  # no white hand: the skeleton sits at the human wrist pose itself
+                T_root_wrist = self.robot.fk(self.robot.neutral(), [self._wrist])[self._wrist]
+                T_world_root_human = T_wrist @ np.linalg.inv(T_root_wrist)
+            pts = self.skeleton_points(kp, T_world_root_human)
             for i, p in enumerate(pts):
                 T = np.eye(4)
                 T[:3, 3] = p
