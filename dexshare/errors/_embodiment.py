@@ -117,6 +117,14 @@ class PassiveJointError(RobotError, ValueError):
         )
 
 
+class RobotYamlExistsError(RobotError, FileExistsError):
+    """``dexshare robots init`` would overwrite an existing ``robot.yaml`` (pass ``--force`` to replace it)."""
+
+    def __init__(self, path: str) -> None:
+        self.path = str(path)
+        super().__init__(f"{self.path} exists; valid choices: another --out, or --force to overwrite it")
+
+
 class HandPackageNotFoundError(RobotError, ModuleNotFoundError):
     """The Python package that ships a robot's model (``urdf.source: package``) is not installed."""
 

@@ -19,7 +19,7 @@ from dexshare.errors import (
 )
 from dexshare.extras import require
 from dexshare.robot.config import RobotConfig
-from dexshare.robot.urdf import Mimic, add_frames, load_urdf_xml, read_mimics, resolve_urdf_path
+from dexshare.robot.urdf import Mimic, add_frames, apply_mimics, load_urdf_xml, read_mimics, resolve_urdf_path
 
 if TYPE_CHECKING:
     import pinocchio
@@ -67,6 +67,8 @@ class RobotModel:
             raise RobotError(f"pinocchio cannot load {self.urdf_path}: {exc}") from None
         self.data: pinocchio.Data = self.model.createData()
         self.mimics: list[Mimic] = read_mimics(self.urdf_xml, config.mimic, str(self.urdf_path))
+        if self.mimics:  # the resolved couplings, so that every reader of urdf_xml (yourdfpy, coal) agrees
+            self.urdf_xml = apply_mimics(self.urdf_xml, self.mimics)
         mimic_names = {m.joint for m in self.mimics}
         mimic_of = {m.joint: m.leader for m in self.mimics}
 

@@ -284,3 +284,16 @@ def add_frames(urdf_xml: str, frames: Mapping[str, FrameSpec], source: str = "")
         ET.SubElement(joint, "child", link=name)
         ET.SubElement(joint, "origin", xyz=" ".join(repr(float(v)) for v in spec.xyz), rpy="0 0 0")
     return ET.tostring(robot, encoding="unicode")
+
+
+def apply_mimics(urdf_xml: str, mimics: list[Mimic]) -> str:
+    """``urdf_xml`` with every ``<mimic>`` tag set to the resolved couplings (leader actuated), others removed."""
+    robot = ET.fromstring(urdf_xml)
+    by_joint = {m.joint: m for m in mimics}
+    for joint in robot.findall("joint"):
+        for tag in joint.findall("mimic"):
+            joint.remove(tag)
+        m = by_joint.get(joint.attrib.get("name", ""))
+        if m is not None:
+            ET.SubElement(joint, "mimic", joint=m.leader, multiplier=repr(m.multiplier), offset=repr(m.offset))
+    return ET.tostring(robot, encoding="unicode")
