@@ -12,7 +12,9 @@ from dexshare.paths import robots_dir
 pytest.importorskip("meshcat", reason="the overlay is drawn by dexshare.viz: pip install 'dexshare[viz]'")
 
 SHARED = robots_dir().parent.parent / "shared" / "data" / "human_joint_right.npy"
-HANDS = [n for n in dexshare.robot.list_robots() if n != "human_hand" and dexshare.robot.load_robot_config(n).kind == "hand"]
+HANDS = [
+    n for n in dexshare.robot.list_robots() if n != "human_hand" and dexshare.robot.load_robot_config(n).kind == "hand"
+]
 
 
 def _loadable(name):
