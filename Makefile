@@ -10,12 +10,12 @@ $(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	# requirements.lock pins the whole resolved set; torch==2.13.0 takes the local CPU wheel. Every extra
-	# (pyproject.toml: vision, sim, datasets, viz) is installed: the suite tests every layer.
+	# (pyproject.toml: vision, sim, datasets, viz, hands) is installed: the suite tests every layer and hand.
 	$(BIN)/pip install --quiet -c requirements.lock -e '.[all,dev]'
 	# mediapipe pulls opencv-contrib-python, which shares the cv2/ folder with opencv-python-headless:
 	# reinstall the headless build last so that cv2 is deterministically the headless one.
 	$(BIN)/pip install --quiet --no-deps --force-reinstall -c requirements.lock opencv-python-headless
-	$(BIN)/python -c "import dexshare, pinocchio, placo, torch, mujoco, mediapipe, cv2, meshcat, yourdfpy"
+	$(BIN)/python -c "import dexshare, pinocchio, placo, torch, mujoco, mediapipe, cv2, meshcat, yourdfpy, ghand, gymnasium_robotics, orca_arm"
 	touch $(STAMP)
 
 install: $(STAMP)

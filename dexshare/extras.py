@@ -14,6 +14,8 @@ extra                   distributions (import names)                        need
 ``datasets``            pyarrow                                             ``DatasetWriter``, ``DexshareDataset``
 ``viz``                 meshcat, yourdfpy, trimesh, matplotlib              ``HandView``, ``MeshcatServer``, meshes,
                                                                             ``RobotModel.urdf``, report figures
+``hands``               ghand, gymnasium-robotics, orca-arm                 the LEAP, Shadow and OrcaHand models
+                                                                            (``robots/*/robot.yaml``, used in place)
 ``all``                 every extra above
 ======================  ==================================================  =========================================
 
@@ -33,6 +35,7 @@ EXTRAS: dict[str, dict[str, str]] = {
     "sim": {"mujoco": "mujoco"},
     "datasets": {"pyarrow": "pyarrow"},
     "viz": {"meshcat": "meshcat", "yourdfpy": "yourdfpy", "trimesh": "trimesh", "matplotlib": "matplotlib"},
+    "hands": {"ghand": "ghand", "gymnasium_robotics": "gymnasium-robotics", "orca_arm": "orca-arm"},
 }
 
 

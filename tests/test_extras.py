@@ -59,7 +59,7 @@ def test_require_names_the_extra():
 
 
 def test_unknown_extra_lists_the_extras():
-    with pytest.raises(UnknownChoiceError, match="valid choices: datasets, sim, vision, viz"):
+    with pytest.raises(UnknownChoiceError, match="valid choices: datasets, hands, sim, vision, viz"):
         install_hint("physics")
 
 

@@ -14,7 +14,8 @@ def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> di
     robot = rt.robot
     times, tip_err, violations, iters = [], [], 0, []
     tip_frames = set(robot.config.fingertips.values())
-    tips = [i for i, n in enumerate(rt.target_names) if n in tip_frames or n.removesuffix("-base") in tip_frames]
+    # A term of a fingertip frame: the frame itself, or "<frame>-<origin>" (frame names may hold "-" themselves).
+    tips = [i for i, n in enumerate(rt.target_names) if any(n == f or n.startswith(f + "-") for f in tip_frames)]
     for k in keypoints:
         t0 = time.perf_counter()
         res = rt.retarget(k)

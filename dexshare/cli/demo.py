@@ -51,7 +51,11 @@ def retarget_motion(robot_name: str, frames: int, method: str | None = None) -> 
         res = rt.retarget(hand.clean_keypoints(q_human, T, timestamp=i / 30.0))
         violations += int(not robot.within_limits(res.q, tol=0.0))
         if robot.kind == "hand":
-            tips = [k for k, name in enumerate(res.targets) if name.split("-")[0] in tip_frames]
+            tips = [
+                k
+                for k, name in enumerate(res.targets)
+                if any(name == f or name.startswith(f + "-") for f in tip_frames)
+            ]
             tip_errors += [float(res.error[k]) for k in tips]
             p = rt.fingertip_positions(res.q)  # type: ignore[attr-defined]
             value = float(np.linalg.norm(p[0] - p[1]))  # thumb - index

@@ -45,6 +45,9 @@ class RetargetConfig:
         R_world_ref: (3, 3) rotation from the keypoints' reference frame (the camera, for an estimator) to the
             robot's world frame, applied to the wrist delta ``[dp, dr]``; ``None`` is the identity.
         translation_scale: robot metres per human metre of wrist motion.
+        fresh_starts: on a frame with no previous answer (the first, or after ``reset()``), a hand retargeter also
+            solves from this many more starts (the joint ranges at even fractions) and keeps, finger by finger,
+            the best fit; 0 starts from the neutral pose alone.
 
     """
 
@@ -60,6 +63,7 @@ class RetargetConfig:
     pinch_weight: float = 5.0
     R_world_ref: tuple[tuple[float, float, float], ...] | None = None
     translation_scale: float = 1.0
+    fresh_starts: int = 3
 
     def __post_init__(self) -> None:
         methods = (*hand_methods(), *OTHER_METHODS)
@@ -87,6 +91,8 @@ class RetargetConfig:
                 raise InvalidFieldError("R_world_ref", self.R_world_ref, "a proper rotation (det +1), not a reflection")
         if not (np.isfinite(self.translation_scale) and self.translation_scale > 0):
             raise InvalidFieldError("translation_scale", self.translation_scale, "a positive scale")
+        if not 0 <= self.fresh_starts <= 16:
+            raise InvalidFieldError("fresh_starts", self.fresh_starts, "an integer in 0..16")
 
 
 @dataclass(frozen=True)

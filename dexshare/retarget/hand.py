@@ -160,10 +160,14 @@ class HandRetargeter(Retargeter):
         self.target_names = tuple(t.name for t in terms)
         self._plus = np.array([t.plus for t in terms])
         self._minus = np.array([t.minus for t in terms])
+        self._minus_index = np.maximum(self._minus, 0)  # targets(): precomputed, the per-frame cost is fixed overhead
+        self._minus_mask = (self._minus >= 0).astype(float)[:, None]
+        self._sRT = np.ascontiguousarray(self.scaling * self.R.T)
         sc = config.solver_config
         if config.self_collision and sc.collision_weight == 0:
             sc = replace(sc, collision_weight=1.0)
         self.solver = make_solver(config.solver, robot, self.terms, sc)
+        self._fresh = True
 
     @property
     def pinching(self) -> np.ndarray:
@@ -175,8 +179,7 @@ class HandRetargeter(Retargeter):
     def targets(self, kp: HandKeypoints) -> np.ndarray:
         """The robot target vectors (T, 3) [m] (palm frame) of canonical keypoints, before any adjustment."""
         h = kp.positions
-        minus = np.where((self._minus >= 0)[:, None], h[np.maximum(self._minus, 0)], 0.0)
-        return self.scaling * (h[self._plus] - minus) @ self.R.T
+        return (h[self._plus] - h[self._minus_index] * self._minus_mask) @ self._sRT
 
     def human_keypoints_for(self, q: np.ndarray) -> np.ndarray:
         """Human keypoints (21, 3) whose targets the robot reaches exactly at ``q`` (round-trip tests).
@@ -198,7 +201,14 @@ class HandRetargeter(Retargeter):
         info: dict[str, Any] = {"method": self.method, "solver": self.config.solver}
         targets, weights = self.objective.adjust(kp, self.targets(kp), self.terms.weights, info)
         q_prev = self.q
-        q, stats = self.solver.solve(targets, q_prev, q_prev, weights)
+        if self._fresh and self.config.fresh_starts > 0:  # no previous answer: several starts, the best per finger
+            n = self.config.fresh_starts
+            lo, hi = self.robot.lower, self.robot.upper
+            seeds = [q_prev, *(lo + (k / (n + 1)) * (hi - lo) for k in range(1, n + 1))]
+            q, stats = self.solver.solve_multistart(targets, seeds, weights)
+        else:
+            q, stats = self.solver.solve(targets, q_prev, q_prev, weights)
+        self._fresh = False
         self.q = q
         error = np.linalg.norm(self.solver.vectors(q) - targets, axis=1)
         info.update(iterations=stats.iterations, converged=stats.converged, cost=stats.cost)
@@ -213,3 +223,4 @@ class HandRetargeter(Retargeter):
         super().reset(q)
         self.objective.reset()
         self.solver.reset()
+        self._fresh = q is None  # a given q is a warm start: solve from it alone
