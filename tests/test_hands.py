@@ -38,7 +38,9 @@ from dexshare.paths import robots_dir
 
 NEW_HANDS = {
     "leap_right": "ghand",
+    "leap_left": "ghand",
     "shadow_right": "gymnasium_robotics",
+    "shadow_left": "gymnasium_robotics",
     "ability_right": None,
     "ability_left": None,
     "dex3_right": None,
@@ -47,8 +49,7 @@ NEW_HANDS = {
     "orca_left": "orca_arm",
 }
 SHARED = robots_dir().parent.parent / "shared" / "data" / "human_joint_right.npy"
-#: LEAP's round trip: the solver stops in a local minimum on a few random poses (see docs/robot.md).
-ROUNDTRIP_KNOWN = {"leap_right": "0.9 mm mean: a few random poses end in a local minimum at a joint limit"}
+ROUNDTRIP_KNOWN: dict[str, str] = {}  # hand -> why its round trip is not yet within 0.5 mm (none today)
 
 
 def _load(name):
@@ -68,7 +69,7 @@ def video():
 def test_every_new_hand_is_registered():
     assert set(NEW_HANDS) <= set(dexshare.robot.list_robots())
     sides = {n: dexshare.robot.load_robot_config(n).side for n in NEW_HANDS}
-    assert sides["ability_left"] == sides["dex3_left"] == sides["orca_left"] == "left"
+    assert all(sides[n] == n.rsplit("_", 1)[1] for n in NEW_HANDS)
 
 
 def test_no_model_file_is_copied_into_the_repository():
@@ -114,6 +115,28 @@ def test_hand_fk_round_trip_within_half_a_millimetre(name):
         assert robot.within_limits(res.q, tol=0.0)
         errors.append(np.linalg.norm(rt.fingertip_positions(res.q) - rt.fingertip_positions(q), axis=1).mean())
     assert float(np.mean(errors)) <= 0.5e-3, float(np.mean(errors))
+
+
+@pytest.mark.parametrize("hand", ["leap", "shadow"])
+def test_mirrored_left_hand_is_the_right_one_reflected(hand, video):
+    """A left hand from a package that ships only the right one: FK mirrors, and so does retargeting."""
+    from dexshare.hand.keypoints import HandKeypoints
+    from dexshare.retarget import load_retargeter
+
+    right, left = _load(f"{hand}_right"), _load(f"{hand}_left")
+    assert left.config.urdf.mirror and left.side == "left" and left.geometric_side() == "left"
+    S = np.diag([1.0, -1.0, 1.0])
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q = right.random_q(rng)
+        a, b = right.fk(q), left.fk(q)
+        for f in a:
+            np.testing.assert_allclose(S @ a[f][:3, 3], b[f][:3, 3], atol=1e-9)
+            np.testing.assert_allclose(S @ a[f][:3, :3] @ S, b[f][:3, :3], atol=1e-9)
+    rt_r, rt_l = load_retargeter(right, "vector"), load_retargeter(left, "vector")
+    for k in video[::40]:
+        kp = HandKeypoints(k, side="right")
+        np.testing.assert_allclose(rt_l.retarget(kp.mirrored()).q, rt_r.retarget(kp).q, atol=1e-6)
 
 
 def test_mjcf_hand_is_extracted_at_load_time():

@@ -37,6 +37,9 @@ class UrdfSource:
         root_link: if set, only the subtree below this link (MJCF: body) is used (e.g. one hand of a humanoid).
         package: the Python package of ``source: package``.
         format: ``urdf`` or ``mjcf`` (an MJCF is turned into a URDF at load time; needs the ``[sim]`` extra).
+        mirror: reflect the model through the x-z plane of its root (a left hand from a right one's model, or the
+            other way): positions and meshes are mirrored, revolute axes turned so that the same ``q`` gives the
+            mirrored pose.
 
     """
 
@@ -45,6 +48,7 @@ class UrdfSource:
     root_link: str | None = None
     package: str | None = None
     format: Literal["urdf", "mjcf"] = "urdf"
+    mirror: bool = False
 
     def __post_init__(self) -> None:
         if self.source not in URDF_SOURCES:

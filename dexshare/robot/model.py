@@ -19,7 +19,15 @@ from dexshare.errors import (
 )
 from dexshare.extras import require
 from dexshare.robot.config import RobotConfig
-from dexshare.robot.urdf import Mimic, add_frames, apply_mimics, load_urdf_xml, read_mimics, resolve_urdf_path
+from dexshare.robot.urdf import (
+    Mimic,
+    add_frames,
+    apply_mimics,
+    load_urdf_xml,
+    mirror_urdf,
+    read_mimics,
+    resolve_urdf_path,
+)
 
 if TYPE_CHECKING:
     import pinocchio
@@ -58,9 +66,10 @@ class RobotModel:
         self.config = config
         self.config_dir = config_dir
         self.urdf_path = resolve_urdf_path(config.urdf, config_dir, config.name)
-        self.urdf_xml = add_frames(
-            load_urdf_xml(self.urdf_path, config.urdf.root_link, config.urdf.format), config.frames, str(self.urdf_path)
-        )
+        xml = load_urdf_xml(self.urdf_path, config.urdf.root_link, config.urdf.format)
+        if config.urdf.mirror:
+            xml = mirror_urdf(xml)
+        self.urdf_xml = add_frames(xml, config.frames, str(self.urdf_path))
         try:
             self.model: pinocchio.Model = pin.buildModelFromXML(self.urdf_xml)
         except (RuntimeError, ValueError) as exc:

@@ -16,6 +16,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from dexshare.errors import (
     FrameNotFoundError,
     HandPackageNotFoundError,
@@ -296,4 +298,69 @@ def apply_mimics(urdf_xml: str, mimics: list[Mimic]) -> str:
         m = by_joint.get(joint.attrib.get("name", ""))
         if m is not None:
             ET.SubElement(joint, "mimic", joint=m.leader, multiplier=repr(m.multiplier), offset=repr(m.offset))
+    return ET.tostring(robot, encoding="unicode")
+
+
+_S = np.diag([1.0, -1.0, 1.0])
+
+
+def _rpy_matrix(rpy: list[float]) -> np.ndarray:
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]]) @ np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]]) @ \
+        np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])  # fmt: skip
+
+
+def _matrix_rpy(R: np.ndarray) -> list[float]:
+    return [
+        float(np.arctan2(R[2, 1], R[2, 2])),
+        float(np.arctan2(-R[2, 0], np.hypot(R[2, 1], R[2, 2]))),
+        float(np.arctan2(R[1, 0], R[0, 0])),
+    ]
+
+
+def _floats(text: str | None, n: int = 3) -> list[float]:
+    return [float(v) for v in text.split()] if text else [0.0] * n
+
+
+def _mirror_origin(elem: ET.Element) -> None:
+    origin = elem.find("origin")
+    if origin is None:
+        return
+    xyz = _S @ np.array(_floats(origin.attrib.get("xyz")))
+    R = _S @ _rpy_matrix(_floats(origin.attrib.get("rpy"))) @ _S
+    origin.set("xyz", " ".join(repr(float(v)) for v in xyz))
+    origin.set("rpy", " ".join(repr(v) for v in _matrix_rpy(R)))
+
+
+def mirror_urdf(urdf_xml: str) -> str:
+    """The model reflected through the x-z plane of its root, so that FK of the mirror at ``q`` is ``S FK(q) S``.
+
+    ``T -> S T S`` (S = diag(1, -1, 1)) for every joint, visual, collision and inertial origin; meshes scaled by
+    -1 in y; a revolute axis ``a -> -S a`` (an axial vector) and a prismatic one ``a -> S a``.
+    """
+    robot = ET.fromstring(urdf_xml)
+    for joint in robot.findall("joint"):
+        _mirror_origin(joint)
+        axis = joint.find("axis")
+        if axis is not None:
+            a = _S @ np.array(_floats(axis.attrib.get("xyz"), 3))
+            if joint.attrib.get("type") in ("revolute", "continuous"):
+                a = -a
+            axis.set("xyz", " ".join(repr(float(v)) for v in a))
+    for link in robot.findall("link"):
+        for part in ("visual", "collision"):
+            for elem in link.findall(part):
+                _mirror_origin(elem)
+                for mesh in elem.iter("mesh"):
+                    scale = _floats(mesh.attrib.get("scale"), 3) if mesh.attrib.get("scale") else [1.0, 1.0, 1.0]
+                    mesh.set("scale", " ".join(repr(v) for v in (scale[0], -scale[1], scale[2])))
+        inertial = link.find("inertial")
+        if inertial is not None:
+            _mirror_origin(inertial)
+            inertia = inertial.find("inertia")
+            if inertia is not None:
+                for key in ("ixy", "iyz"):
+                    if key in inertia.attrib:
+                        inertia.set(key, repr(-float(inertia.attrib[key])))
     return ET.tostring(robot, encoding="unicode")
