@@ -126,7 +126,9 @@ def test_cost_never_increases_and_early_stop_is_near_optimal(human_keypoints_fil
             costs[name].append(res.info["cost"])
             iterations[name].append(res.info["iterations"])
         assert costs["fast"][-1] <= start + 1e-15
-    assert np.mean(iterations["fast"]) < 6 < np.mean(iterations["tight"]), iterations
+    # The first frame has no previous answer: it is solved from several starts (RetargetConfig.fresh_starts), and
+    # its iterations add up over them; the warm-started stream is what the early stop is about.
+    assert np.mean(iterations["fast"][1:]) < 6 < np.mean(iterations["tight"][1:]), iterations
     assert np.mean(costs["fast"]) < 1.03 * np.mean(costs["tight"]), (np.mean(costs["fast"]), np.mean(costs["tight"]))
 
 
