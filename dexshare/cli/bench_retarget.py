@@ -55,6 +55,21 @@ def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> di
     }
 
 
+def _solver_only(rt, kps) -> dict[str, float]:
+    """The solver's share of a frame: the same stream, targets made first, only ``solver.solve`` timed."""
+    if not hasattr(rt, "targets"):
+        return {}
+    rt.reset()
+    targets = [rt.objective.adjust(k, rt.targets(rt._prepare(k)), rt.terms.weights, {}) for k in kps]
+    q, times = rt.q, []
+    for t, w in targets:
+        t0 = time.perf_counter()
+        q, _ = rt.solver.solve(t, q, q, w)
+        times.append(time.perf_counter() - t0)
+    ms = float(np.median(times)) * 1e3
+    return {"solver_median_ms": round(ms, 4), "solver_ms_per_joint": round(ms / rt.robot.nq, 5)}
+
+
 def _bench_one(robot_name: str, method: str, data: np.ndarray, solvers: str, roundtrip_samples: int, hold: int):
     from dexshare.hand.keypoints import HandKeypoints
     from dexshare.retarget import SolverConfig, load_retargeter
@@ -79,6 +94,7 @@ def _bench_one(robot_name: str, method: str, data: np.ndarray, solvers: str, rou
         rows[solver] = _measure(rt, np.stack([k.positions for k in kps]), roundtrip_samples, hold)
         rows[solver]["backend"] = getattr(getattr(rt, "solver", None), "backend", name)
         rows[solver]["warmup_s"] = round(warmup_s, 3)
+        rows[solver].update(_solver_only(rt, kps))
         rows[solver]["actuated_joints"] = rt.robot.nq
         rows[solver]["passive_joints"] = len(rt.robot.passive_joint_names)
     return rows

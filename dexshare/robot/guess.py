@@ -13,7 +13,8 @@
   the palmar side is where the fingers bend to (the tips' motion at half their range): palmar along ``y x z`` is a
   right hand, along ``-(y x z)`` a left one (``side``), and ``human_frame_rpy`` is that frame.
 - **Keypoints**: each fingertip, and the joint frame closest to half-way along each finger (the PIP; 40 % for the
-  thumb: its MCP). **Scaling**: the median ratio of the robot's finger lengths to the ``human_hand`` model's.
+  thumb: its MCP): a tip and a PIP per finger fix a finger of up to four joints (more terms cost time).
+  **Scaling**: the median ratio of the robot's finger lengths to the ``human_hand`` model's.
 """
 
 from __future__ import annotations
@@ -236,11 +237,8 @@ def guess_hand(
         f = finger_of[n]
         js = chain(tips[n])
         length = float(np.linalg.norm(positions(q0, [tips[n]])[0] - bases[n]))
-        # The PIP (thumb: MCP) half-way; with four joints or more also the DIP (thumb: IP) at three quarters.
-        wanted = [(0.4 if f == "thumb" else 0.5, _MID[f])]
-        if len(js) >= 4:
-            wanted.append((0.7 if f == "thumb" else 0.75, _MID[f] + 1))
-        for frac, index in wanted:
+        # The PIP (thumb: MCP) half-way along the finger.
+        for frac, index in [(0.4 if f == "thumb" else 0.5, _MID[f])]:
             best, best_d = None, np.inf
             for j in js[1:]:
                 joint = next(e for e in robot.findall("joint") if e.attrib["name"] == j)
