@@ -22,13 +22,9 @@ keypoints:
   tip_soft: 12
   tip_soft_1: 16
   xc330_t288_t_7: 2
-  xc330_t288_t_3: 3
   hnx330_n102_11: 6
-  hnx330_n102_15: 7
   hnx330_n102_9: 10
-  hnx330_n102_2: 11
   hnx330_n102_14: 14
-  hnx330_n102_5: 15
 human_frame_rpy:
 - -0.107725
 - 1.523794
