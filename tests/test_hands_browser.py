@@ -43,11 +43,16 @@ def _orange(png):
     return orange, white
 
 
-@pytest.mark.parametrize("name", HANDS)
+#: One page per hand takes a headless-Chromium run (about a minute on two busy cores): two hands in the default
+#: run (an MJCF one and a mirrored one), every hand in `make test-slow`.
+FAST = {"shadow_right", "leap_left"}
+
+
+@pytest.mark.parametrize("name", [n if n in FAST else pytest.param(n, marks=pytest.mark.slow) for n in HANDS])
 def test_hand_page_shows_white_hand_with_skeleton_and_cyan_hand(name, chromium, tmp_path):
     from dexshare.hand.keypoints import HandKeypoints
     from dexshare.retarget import load_retargeter
-    from dexshare.viz import HandView
+    from dexshare.viz import HandView, palm_facing_wrist_pose
     from dexshare.viz.browser import count_hand_pixels, screenshot
 
     if not SHARED.is_file():
@@ -61,7 +66,7 @@ def test_hand_page_shows_white_hand_with_skeleton_and_cyan_hand(name, chromium, 
         kp = kp.mirrored()
     q = load_retargeter(robot, "vector").retarget(kp).q
     view = HandView(robot)
-    view.update(q_human=q, q_shared=q, keypoints=kp.positions)
+    view.update(q_human=q, q_shared=q, keypoints=kp.positions, T_world_wrist=palm_facing_wrist_pose(robot))
     page = view.to_html(tmp_path / f"{name}.html")
     shot = screenshot(page, tmp_path / f"{name}.png", chromium=chromium, size=(1280, 720), virtual_time_ms=1500)
     px = count_hand_pixels(shot)

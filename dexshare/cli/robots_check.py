@@ -105,15 +105,17 @@ def check_robot(
         measured["joint_limit_violations"] == 0 and measured["roundtrip_mean_mm"] <= max_roundtrip_mm
     )
     try:
-        from dexshare.viz import render_episode
+        from dexshare.viz import palm_facing_wrist_pose, render_episode
 
         out = Path(html_path) if html_path else Path(robot_yaml).resolve().parent / f"{robot.name}_check.html"
         step = max(1, len(qs) // 150)
+        n = len(qs[::step])
         render = render_episode(
             robot,
             qs[::step],
             q_round[::step],
             positions[::step],
+            T_world_wrist=np.repeat(palm_facing_wrist_pose(robot)[None], n, axis=0),
             html=out,
             title=f"dexshare robots check: {robot.name}",
             caption=f"white: {robot.name} retargeted ({method}) from {path.name}, orange: its keypoints; cyan: "

@@ -20,6 +20,7 @@ _LAZY: dict[str, str] = {
     "ViewConfig": "dexshare.viz.config",
     "ViewFrame": "dexshare.viz.frames",
     "ViewUpdate": "dexshare.viz.frames",
+    "palm_facing_wrist_pose": "dexshare.viz.frames",
     "render_episode": "dexshare.viz.episode",
     "synthetic_grasp_episode": "dexshare.viz.demo",
     "task_objects": "dexshare.viz.objects",

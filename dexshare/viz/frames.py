@@ -12,7 +12,7 @@ from dexshare.errors import InvalidViewInputError
 from dexshare.viz.config import HAND_BONES, SceneObject, ViewConfig
 
 if TYPE_CHECKING:
-    pass
+    from dexshare.robot.model import RobotModel
 
 COLUMNS = ("human", "shared")
 _EYE_DIRECTION = np.array([1.0, 0.0, 0.35]) / np.linalg.norm([1.0, 0.0, 0.35])
@@ -178,3 +178,19 @@ def _skeleton_mesh(tpl: dict[str, np.ndarray], pts: np.ndarray) -> tuple[np.ndar
         [np.broadcast_to(tpl["kp_rgb"], spheres_v.shape), np.broadcast_to(tpl["bone_rgb"], tubes_v.shape)]
     )
     return np.concatenate([spheres_v, tubes_v]), np.concatenate([spheres_f, tubes_f]), colors
+
+
+def palm_facing_wrist_pose(robot: RobotModel) -> np.ndarray:
+    """``T_world_wrist`` (4, 4) that turns a hand palm-on to the default camera, its fingers up.
+
+    The hand's human canonical frame (``R_palm_human`` in its palm frame) is laid along the world axes: +x (the
+    palm normal) towards the default eye, +z along the fingers. Robots that are not hands: the identity.
+    """
+    if robot.kind != "hand":
+        return np.eye(4)
+    q0 = robot.neutral()
+    poses = robot.fk(q0, [robot.config.palm_frame, robot.config.wrist_frame])
+    R_root_human = poses[robot.config.palm_frame][:3, :3] @ robot.R_palm_human
+    T_world_root = np.eye(4)
+    T_world_root[:3, :3] = R_root_human.T
+    return T_world_root @ poses[robot.config.wrist_frame]

@@ -64,11 +64,42 @@ def _visual_mesh(visual: object, source: str) -> trimesh.Trimesh | None:
     return mesh
 
 
+#: The most triangles a robot's meshes are drawn with: CAD exports (LEAP: 1.2 M, OrcaHand: 0.5 M) are clustered
+#: down to it so that a page stays a few MB and renders in a headless browser; Allegro (27 k) is left as it is.
+MAX_FACES = 120_000
+
+
+def decimate(vertices: np.ndarray, faces: np.ndarray, max_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """Vertex clustering: merge the vertices of a grid cell, drop collapsed and repeated triangles.
+
+    The cell starts at 1/200 of the mesh's extent and doubles until at most ``max_faces`` triangles remain.
+    """
+    if len(faces) <= max_faces:
+        return vertices, faces
+    lo = vertices.min(axis=0)
+    cell = max(float(np.ptp(vertices, axis=0).max()) / 200.0, 1e-6)
+    while True:
+        keys = np.floor((vertices - lo) / cell).astype(np.int64)
+        _, inverse = np.unique(keys, axis=0, return_inverse=True)
+        inverse = inverse.ravel()
+        f = inverse[faces]
+        f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
+        f = np.unique(f, axis=0)
+        if len(f) <= max_faces or cell > 1.0:
+            break
+        cell *= 2.0
+    sums = np.zeros((inverse.max() + 1, 3))
+    np.add.at(sums, inverse, vertices)
+    counts = np.bincount(inverse)[:, None]
+    return (sums / counts).astype(np.float32), f.astype(np.uint32)
+
+
 def link_meshes(robot: RobotModel) -> list[LinkMesh]:
     """One :class:`LinkMesh` per link of ``robot`` that has visuals (boxes, cylinders, spheres, mesh files).
 
-    Links without visuals are left out. Raises :class:`RobotError` if a mesh file cannot be read or the robot
-    has no visual at all.
+    Links without visuals are left out; a robot of more than :data:`MAX_FACES` triangles has each link's mesh
+    clustered down in proportion (:func:`decimate`). Raises :class:`RobotError` if a mesh file cannot be read or
+    the robot has no visual at all.
     """
     import trimesh
 
@@ -91,6 +122,12 @@ def link_meshes(robot: RobotModel) -> list[LinkMesh]:
         )
     if not out:
         raise RobotError(f"robot {robot.name!r} has no visual geometry in its URDF to draw")
+    total = sum(len(m.faces) for m in out)
+    if total > MAX_FACES:
+        out = [
+            LinkMesh(m.link, *decimate(m.vertices, m.faces, max(12, int(MAX_FACES * len(m.faces) / total))))
+            for m in out
+        ]
     return out
 
 
