@@ -31,6 +31,7 @@ import numpy as np
 from dexshare.errors import RetargetError
 from dexshare.hand.keypoints import FINGER_KEYPOINTS, KEYPOINT_FINGER, HandKeypoints
 from dexshare.retarget.base import RetargetConfig, Retargeter, RetargetResult
+from dexshare.retarget.multistart import fresh_seeds, solve_multistart
 from dexshare.retarget.objectives import HAND_OBJECTIVES, HandCorrespondence, KeypointFrame
 from dexshare.retarget.solver import Terms, make_solver
 
@@ -202,10 +203,8 @@ class HandRetargeter(Retargeter):
         targets, weights = self.objective.adjust(kp, self.targets(kp), self.terms.weights, info)
         q_prev = self.q
         if self._fresh and self.config.fresh_starts > 0:  # no previous answer: several starts, the best per finger
-            n = self.config.fresh_starts
-            lo, hi = self.robot.lower, self.robot.upper
-            seeds = [q_prev, *(lo + (k / (n + 1)) * (hi - lo) for k in range(1, n + 1))]
-            q, stats = self.solver.solve_multistart(targets, seeds, weights)
+            seeds = fresh_seeds(self.robot.lower, self.robot.upper, q_prev, self.config.fresh_starts)
+            q, stats = solve_multistart(self.solver, targets, seeds, weights)
         else:
             q, stats = self.solver.solve(targets, q_prev, q_prev, weights)
         self._fresh = False

@@ -167,32 +167,6 @@ class Solver(abc.ABC):
     def reset(self) -> None:  # noqa: B027 - a no-op unless the solver carries state between frames
         """Forget what the solver carries from frame to frame (the damping of :class:`LevenbergMarquardtSolver`)."""
 
-    def _term_cost(self, q: np.ndarray, targets: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """Weighted squared residual (T,) of each term at ``q``."""
-        return (weights * np.linalg.norm(self.vectors(q) - targets, axis=1)) ** 2
-
-    def solve_multistart(
-        self, targets: np.ndarray, seeds: list[np.ndarray], weights: np.ndarray | None = None
-    ) -> tuple[np.ndarray, SolveStats]:
-        """Solve from each of ``seeds`` (a frame with no previous answer) and keep the best.
-
-        The default keeps the whole ``q`` of the lowest cost; :class:`LevenbergMarquardtSolver` keeps, group by
-        group (finger by finger), the start that fits that group best. The stats' iterations add up over starts.
-        """
-        w = self.terms.weights if weights is None else np.asarray(weights, dtype=float)
-        best_q, best_cost, iterations, evals = None, np.inf, 0, 0
-        stats = None
-        for seed in seeds:
-            self.reset()
-            q, stats = self.solve(targets, seed, seed, w)
-            iterations, evals = iterations + stats.iterations, evals + stats.evaluations
-            cost = float(self._term_cost(q, targets, w).sum())
-            if cost < best_cost:
-                best_q, best_cost = q, cost
-        if stats is None or best_q is None:
-            raise RetargetError("solve_multistart: no seeds given; valid: one start at least")
-        return best_q, SolveStats(iterations, best_cost, stats.converged, evals)
-
     @abc.abstractmethod
     def points(self, q: np.ndarray) -> np.ndarray:
         """Positions (len(frames), 3) [m] of the terms' frames at ``q``."""
@@ -484,32 +458,6 @@ class LevenbergMarquardtSolver(Solver):
                 break
         self._mu = mu
         return q, SolveStats(it, float(cost.sum()), bool(done.all()), evals)
-
-    def solve_multistart(
-        self, targets: np.ndarray, seeds: list[np.ndarray], weights: np.ndarray | None = None
-    ) -> tuple[np.ndarray, SolveStats]:
-        """Solve from each of ``seeds`` and keep, for each independent group (finger), the start that fits it best."""
-        w = self.terms.weights if weights is None else np.asarray(weights, dtype=float)
-        G, term_group = self._n_groups, self._row_group[: self.terms.n]
-        best_q: np.ndarray | None = None
-        best = np.full(G, np.inf)
-        iterations, evals, converged = 0, 0, True
-        for seed in seeds:
-            self.reset()
-            q, stats = self.solve(targets, seed, seed, w)
-            iterations, evals, converged = iterations + stats.iterations, evals + stats.evaluations, stats.converged
-            cost = np.bincount(term_group, self._term_cost(q, targets, w), minlength=G + 1)[:G]
-            better = cost < best - 1e-18
-            if best_q is None:
-                best_q = q.copy()
-            else:
-                take = better[self._joint_group]
-                best_q[take] = q[take]
-            best = np.where(better, cost, best)
-        self.reset()
-        if best_q is None:
-            raise RetargetError("solve_multistart: no seeds given; valid: one start at least")
-        return best_q, SolveStats(iterations, float(best.sum()), converged, evals)
 
     def _group_cost(self, r: np.ndarray, dprev: np.ndarray) -> np.ndarray:
         """Cost (G,) of each group: its residual rows squared plus its joints' smoothness term."""
