@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import shared_file
 
 import dexshare
 import dexshare.robot
@@ -48,7 +49,6 @@ NEW_HANDS = {
     "orca_right": "orca_arm",
     "orca_left": "orca_arm",
 }
-SHARED = robots_dir().parent.parent / "shared" / "data" / "human_joint_right.npy"
 ROUNDTRIP_KNOWN: dict[str, str] = {}  # hand -> why its round trip is not yet within 0.5 mm (none today)
 
 
@@ -61,9 +61,7 @@ def _load(name):
 
 @pytest.fixture(scope="module")
 def video():
-    if not SHARED.is_file():
-        pytest.skip(f"the shared recording {SHARED} is not here")
-    return np.load(SHARED)
+    return np.load(shared_file("data/human_joint_right.npy"))
 
 
 def test_every_new_hand_is_registered():
@@ -338,7 +336,16 @@ def test_robots_init_and_check_a_hand_no_yaml_describes(tmp_path, video):
     path = tmp_path / "robot.yaml"
     text = path.read_text()
     path.write_text(text.replace(f"scaling: {guessed['scaling']}", "scaling: 0.75"))
-    out = _cli("robots", "check", str(path), "--keypoints", str(SHARED), "--roundtrip-samples", "10", "--json")
+    out = _cli(
+        "robots",
+        "check",
+        str(path),
+        "--keypoints",
+        str(shared_file("data/human_joint_right.npy")),
+        "--roundtrip-samples",
+        "10",
+        "--json",
+    )
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout.strip().splitlines()[-1])
     assert report["passed"] and report["joint_limit_violations"] == 0 and report["roundtrip_mean_mm"] <= 0.5
@@ -362,3 +369,29 @@ def test_robots_init_never_overwrites_without_force(tmp_path):
     res = CliRunner().invoke(main, ["robots", "init", str(tmp_path / "h.urdf"), "--force"])
     assert res.exit_code == 0, res.output
     assert yaml.safe_load((tmp_path / "robot.yaml").read_text())["side"] == "right"
+
+
+@pytest.mark.parametrize("name", ["shadow_right", "orca_left"])
+def test_video_to_joints_to_page(name, tmp_path):
+    """The shared video through MediaPipe, the filters and the guard onto a new hand, then its page."""
+    import itertools
+
+    pytest.importorskip("mediapipe", reason="the video needs the [vision] extra")
+    from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
+    from dexshare.retarget import load_retargeter
+    from dexshare.retarget.pipeline import RetargetPipeline
+    from dexshare.viz import palm_facing_wrist_pose, render_episode
+
+    robot = _load(name)
+    video, model = shared_file("data/human_hand_video.mp4"), shared_file("models/hand_landmarker.task")
+    pipe = RetargetPipeline(load_retargeter(robot, mirror=robot.side == "left"))  # the video shows a right hand
+    with MediaPipeHandEstimator(video, model_path=str(model)) as est:
+        steps = list(pipe.run(itertools.islice(est.frames(), 90), overlap=True))
+    detected = [s for s in steps if s.detected]
+    assert len(detected) > 60
+    assert all(robot.within_limits(s.q, tol=0.0) for s in steps)
+    q = np.stack([s.q for s in steps])
+    kp = np.stack([s.keypoints if s.keypoints is not None else np.full((21, 3), np.nan) for s in steps])
+    T = np.repeat(palm_facing_wrist_pose(robot)[None], len(steps), axis=0)
+    page = render_episode(robot, q, q, kp, T_world_wrist=T, html=tmp_path / f"{name}.html")
+    assert page.path.is_file() and page.html_bytes > 10_000

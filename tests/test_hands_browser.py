@@ -5,16 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import shared_file
 
 import dexshare
 import dexshare.robot
 from dexshare.errors import HandPackageNotFoundError
-from dexshare.paths import robots_dir
 
 pytest.importorskip("meshcat", reason="pages are drawn by dexshare.viz: pip install 'dexshare[viz]'")
 pytest.importorskip("PIL", reason="the screenshot's pixels are counted with Pillow")
 
-SHARED = robots_dir().parent.parent / "shared" / "data" / "human_joint_right.npy"
 HANDS = [
     n for n in dexshare.robot.list_robots() if n != "human_hand" and dexshare.robot.load_robot_config(n).kind == "hand"
 ]
@@ -55,13 +54,11 @@ def test_hand_page_shows_white_hand_with_skeleton_and_cyan_hand(name, chromium, 
     from dexshare.viz import HandView, palm_facing_wrist_pose
     from dexshare.viz.browser import count_hand_pixels, screenshot
 
-    if not SHARED.is_file():
-        pytest.skip(f"the shared recording {SHARED} is not here")
     try:
         robot = dexshare.load_robot(name)
     except HandPackageNotFoundError as exc:
         pytest.skip(str(exc))
-    kp = HandKeypoints(np.load(SHARED)[300], side="right")
+    kp = HandKeypoints(np.load(shared_file("data/human_joint_right.npy"))[300], side="right")
     if robot.side == "left":
         kp = kp.mirrored()
     q = load_retargeter(robot, "vector").retarget(kp).q

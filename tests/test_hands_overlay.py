@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import shared_file
 
 import dexshare
 import dexshare.robot
-from dexshare.paths import robots_dir
 
 pytest.importorskip("meshcat", reason="the overlay is drawn by dexshare.viz: pip install 'dexshare[viz]'")
 
-SHARED = robots_dir().parent.parent / "shared" / "data" / "human_joint_right.npy"
 HANDS = [
     n for n in dexshare.robot.list_robots() if n != "human_hand" and dexshare.robot.load_robot_config(n).kind == "hand"
 ]
@@ -26,9 +25,7 @@ def _loadable(name):
 
 @pytest.fixture(scope="module")
 def video():
-    if not SHARED.is_file():
-        pytest.skip(f"the shared recording {SHARED} is not here")
-    return np.load(SHARED)[::20]
+    return np.load(shared_file("data/human_joint_right.npy"))[::20]
 
 
 @pytest.mark.parametrize("name", HANDS)
