@@ -83,9 +83,11 @@ def robots_init(model, mjcf, root_link, name, out, force, as_json) -> None:
     if out_path.exists() and not force:
         raise RobotYamlExistsError(str(out_path))
     guess = guess_hand(model_path, fmt="mjcf" if mjcf else "urdf", root_link=root_link)
-    try:
+    try:  # relative where the model lies at or below the robot.yaml's folder, else absolute
         rel = os.path.relpath(model_path, out_path.resolve().parent)
     except ValueError:  # another drive
+        rel = str(model_path)
+    if rel.startswith(".."):
         rel = str(model_path)
     urdf = {"source": "file", "path": rel}
     if guess.root_link != _root_of(model_path, mjcf) or root_link:
