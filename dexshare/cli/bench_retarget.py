@@ -70,6 +70,31 @@ def _solver_only(rt, kps) -> dict[str, float]:
     return {"solver_median_ms": round(ms, 4), "solver_ms_per_joint": round(ms / rt.robot.nq, 5)}
 
 
+def _interleaved_medians(names: list[str], method: str, data: np.ndarray, solver: str, repeats: int) -> dict:
+    """The lowest, over ``repeats`` rounds that visit every robot in turn, median time per frame [ms] of each."""
+    from dexshare.hand.keypoints import HandKeypoints
+    from dexshare.retarget import SolverConfig, load_retargeter
+
+    variants = {"lm": ("lm", "auto"), "lm-numpy": ("lm", "numpy"), "placo": ("placo", "auto"), "gn": ("lm", "auto")}
+    name, backend = variants.get(solver, ("lm", "auto"))
+    rts, streams = {}, {}
+    for n in names:
+        rts[n] = load_retargeter(n, method, solver=name, solver_config=SolverConfig(backend=backend))
+        kps = [HandKeypoints(k, side="right") for k in data]
+        streams[n] = np.stack([(k.mirrored() if rts[n].side == "left" else k).positions for k in kps])
+    best = {n: np.inf for n in names}
+    for _ in range(repeats):
+        for n in names:
+            rt, times = rts[n], []
+            rt.reset()
+            for k in streams[n]:
+                t0 = time.perf_counter()
+                rt.retarget(k)
+                times.append(time.perf_counter() - t0)
+            best[n] = min(best[n], float(np.median(times)) * 1e3)
+    return {n: round(v, 4) for n, v in best.items()}
+
+
 def _bench_one(robot_name: str, method: str, data: np.ndarray, solvers: str, roundtrip_samples: int, hold: int):
     from dexshare.hand.keypoints import HandKeypoints
     from dexshare.retarget import SolverConfig, load_retargeter
@@ -126,9 +151,15 @@ def _bench_one(robot_name: str, method: str, data: np.ndarray, solvers: str, rou
 )
 @click.option("--roundtrip-samples", default=100, show_default=True, help="Random in-limit q for the round trip.")
 @click.option("--hold", default=8, show_default=True, help="Frames each round-trip pose is held.")
+@click.option(
+    "--repeats",
+    default=5,
+    show_default=True,
+    help="With several robots: timing rounds that visit every robot in turn; each robot's median_ms is its lowest.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
 @dexshare_errors
-def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_samples, hold, as_json) -> None:
+def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_samples, hold, repeats, as_json) -> None:
     """Retarget recorded keypoints (warm start) and random FK round trips; time per frame on one core.
 
     The round trip: random in-limit q -> the robot's keypoint frames mapped back to human keypoints ->
@@ -160,6 +191,11 @@ def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_sample
     if "allegro_right" not in names:
         names = ["allegro_right", *names]
     per_robot = {n: _bench_one(n, method, data, first, roundtrip_samples, hold)[first] for n in names}
+    if repeats > 1:  # interleaved timing rounds: a load spike on a shared machine hits every hand alike
+        best = _interleaved_medians(names, method, data, first, repeats)
+        for n, ms in best.items():
+            per_robot[n]["median_ms_first_pass"] = per_robot[n]["median_ms"]
+            per_robot[n]["median_ms"] = ms
     ref = per_robot["allegro_right"]
     for r in per_robot.values():
         budget = ref["median_ms"] * r["actuated_joints"] / ref["actuated_joints"]
