@@ -81,7 +81,7 @@ def check_robot(
     load_retargeter(robot, method).retarget(kps[0])  # loads the compiled solver before timing
     rt = load_retargeter(robot, method)
     t0 = time.perf_counter()
-    measured = _measure(rt, positions, roundtrip_samples, 8)
+    measured: dict[str, Any] = _measure(rt, positions, roundtrip_samples, 8)
     elapsed = time.perf_counter() - t0
     rt.reset()
     qs = np.stack([rt.retarget(k).q for k in positions])

@@ -109,11 +109,11 @@ def guess_hand(
     mimics = {m.joint: m for m in read_mimics(xml, specs, source)}
     parent_joint: dict[str, ET.Element] = {}
     children: dict[str, list[str]] = {}
-    for j in robot.findall("joint"):
-        p, c = j.find("parent"), j.find("child")
+    for joint_elem in robot.findall("joint"):
+        p, c = joint_elem.find("parent"), joint_elem.find("child")
         if p is None or c is None:
             continue
-        parent_joint[c.attrib["link"]] = j
+        parent_joint[c.attrib["link"]] = joint_elem
         children.setdefault(p.attrib["link"], []).append(c.attrib["link"])
     links = [link.attrib["name"] for link in robot.findall("link")]
     movable = {j.attrib["name"] for j in robot.findall("joint") if j.attrib.get("type") in ("revolute", "prismatic")}
@@ -144,10 +144,10 @@ def guess_hand(
     common = chain(by_last[fingers[0]][0])
     for last in fingers[1:]:
         other = chain(by_last[last][0])
-        n = 0
-        while n < min(len(common), len(other)) and common[n] == other[n]:
-            n += 1
-        common = common[:n]
+        shared = 0
+        while shared < min(len(common), len(other)) and common[shared] == other[shared]:
+            shared += 1
+        common = common[:shared]
     if common:
         after = next(j for j in robot.findall("joint") if j.attrib["name"] == common[-1])
         palm = after.find("child").attrib["link"]  # type: ignore[union-attr]
