@@ -21,7 +21,8 @@ def self_collision_frames(robot: Any, qs: np.ndarray) -> dict[str, Any]:
     """How many of ``qs`` (n, nq) bring links of two different fingers into collision (pinocchio + coal).
 
     Pairs are the collision geometries below two different fingers' base joints (the palm and one finger's own
-    links are left out). Returns ``{"frames": n, "colliding": k, "pairs": P}``, or ``{"skipped": reason}``.
+    links are left out), less those already touching at the neutral pose. Returns ``{"frames": n, "colliding": k,
+    "pairs": P, "pairs_overlapping_at_neutral": E}``, or ``{"skipped": reason}``.
     """
     import pinocchio as pin
 
@@ -44,11 +45,31 @@ def self_collision_frames(robot: Any, qs: np.ndarray) -> dict[str, Any]:
                 geom.addCollisionPair(pin.CollisionPair(i, j))
     if not geom.collisionPairs:
         return {"skipped": "no collision geometry on two different fingers"}
+    # Pairs that touch at the neutral pose already overlap in the model itself (adjacent knuckles): left out, as
+    # a simulator's contact exclusions do.
     gdata = pin.GeometryData(geom)
-    colliding = 0
+    pin.computeCollisions(model, robot.data, geom, gdata, robot.full_q(robot.neutral()), False)
+    overlapping = [k for k, res in enumerate(gdata.collisionResults) if res.isCollision()]
+    for k in reversed(overlapping):
+        geom.removeCollisionPair(geom.collisionPairs[k])
+    if not geom.collisionPairs:
+        return {"skipped": "every pair of fingers' collision geometry overlaps at the neutral pose"}
+    gdata = pin.GeometryData(geom)
+    colliding, counts = 0, np.zeros(len(geom.collisionPairs), dtype=int)
     for q in qs:
-        colliding += int(pin.computeCollisions(model, robot.data, geom, gdata, robot.full_q(q), True))
-    return {"frames": len(qs), "colliding": colliding, "pairs": len(geom.collisionPairs)}
+        colliding += int(pin.computeCollisions(model, robot.data, geom, gdata, robot.full_q(q), False))
+        counts += [res.isCollision() for res in gdata.collisionResults]
+    names = [
+        f"{geom.geometryObjects[p.first].name} / {geom.geometryObjects[p.second].name}" for p in geom.collisionPairs
+    ]
+    top = {names[k]: int(counts[k]) for k in np.argsort(-counts)[:3] if counts[k] > 0}
+    return {
+        "frames": len(qs),
+        "colliding": colliding,
+        "most_colliding_pairs": top,
+        "pairs": len(geom.collisionPairs),
+        "pairs_overlapping_at_neutral": len(overlapping),
+    }
 
 
 def check_robot(
