@@ -14,6 +14,7 @@ import dexshare.robot
 from dexshare.errors import (
     DexshareError,
     FrameNotFoundError,
+    HandPackageNotFoundError,
     InvalidFieldError,
     InvalidJointsError,
     MissingFieldError,
@@ -27,13 +28,21 @@ REQUIRED = {"allegro_right", "allegro_left", "panda_gripper", "panda_arm", "huma
 ROBOTS = dexshare.robot.list_robots()
 
 
+def _load(name):
+    """The robot, or a skip naming the [hands] extra where its model's package is not installed."""
+    try:
+        return dexshare.load_robot(name)
+    except HandPackageNotFoundError as exc:
+        pytest.skip(str(exc))
+
+
 def test_required_robots_registered():
     assert REQUIRED <= set(ROBOTS)
 
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_robot_loads(name):
-    robot = dexshare.load_robot(name)
+    robot = _load(name)
     assert robot.nq == len(robot.joint_names) > 0
     assert np.all(robot.lower < robot.upper)
     assert robot.within_limits(robot.neutral())
@@ -46,7 +55,7 @@ def test_robot_loads(name):
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_pinocchio_fk_matches_yourdfpy(name):
-    robot = dexshare.load_robot(name)
+    robot = _load(name)
     rng = np.random.default_rng(42)
     frames = list(dict.fromkeys([*robot.named_frames, *robot.frame_names]))
     frames = [f for f in frames if f in robot.urdf.link_map]

@@ -55,6 +55,16 @@ def _measure(rt, keypoints: np.ndarray, roundtrip_samples: int, hold: int) -> di
     }
 
 
+def _loadable(name: str, missing: type[Exception]) -> bool:
+    from dexshare.robot import load_robot
+
+    try:
+        load_robot(name)
+    except missing:
+        return False
+    return True
+
+
 def _solver_only(rt, kps) -> dict[str, float]:
     """The solver's share of a frame: the same stream, targets made first, only ``solver.solve`` timed."""
     if not hasattr(rt, "targets"):
@@ -166,10 +176,13 @@ def bench_retarget(robot_name, method, keypoints_file, solvers, roundtrip_sample
     retarget from a reset, the pose held for --hold frames -> mean fingertip distance to FK(q).
     Before timing, one frame on a throwaway retargeter loads the compiled solver (``warmup_s``).
     """
-    from dexshare.robot import list_robots, load_robot
+    from dexshare.errors import HandPackageNotFoundError
+    from dexshare.robot import list_robots, load_robot, load_robot_config
 
-    hands = [r for r in list_robots() if r != "human_hand" and load_robot(r).kind == "hand"]
+    hands = [r for r in list_robots() if r != "human_hand" and load_robot_config(r).kind == "hand"]
     names = hands if robot_name == "hands" else robot_name.split(",")
+    if robot_name == "hands":  # the hands whose package ([hands] extra) is installed
+        names = [n for n in names if _loadable(n, HandPackageNotFoundError)]
     for name in names:
         robot = load_robot(name)
         if robot.kind != "hand":  # the round trip maps hand keypoint frames back to human keypoints

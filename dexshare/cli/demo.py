@@ -89,8 +89,14 @@ def retarget_demo(frames: int, as_json: bool) -> None:
 
     robots = []
     results: list[dict[str, Any]] = []
+    from dexshare.errors import HandPackageNotFoundError
+
     for name in list_robots():
-        robot = load_robot(name)
+        try:
+            robot = load_robot(name)
+        except HandPackageNotFoundError as exc:  # a hand of the [hands] extra that is not installed
+            robots.append({"name": name, "kind": "hand", "side": "", "dof": 0, "missing": str(exc)})
+            continue
         robots.append({"name": name, "kind": robot.kind, "side": robot.side, "dof": robot.nq})
         if robot.kind == "hand":
             results += [retarget_motion(name, frames, m) for m in ("vector", "dexpilot")]
