@@ -2,7 +2,7 @@
 name: shadow_left
 kind: hand
 side: left
-description: Shadow hand (ADROIT model, gymnasium-robotics 1.4.2, Apache-2.0), mirrored from the right model; the 22 finger
+description: Shadow hand (ADROIT model, gymnasium-robotics 1.4.2 (MIT), the ADROIT files Apache-2.0), mirrored from the right model; the 22 finger
   joints below the palm.
 urdf:
   source: package

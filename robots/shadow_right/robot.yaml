@@ -2,7 +2,7 @@
 name: shadow_right
 kind: hand
 side: right
-description: 'Shadow hand (ADROIT model, gymnasium-robotics 1.4.2, Apache-2.0): 24 joints, of which the 22 finger joints
+description: 'Shadow hand (ADROIT model, gymnasium-robotics 1.4.2 (MIT), the ADROIT files Apache-2.0): 24 joints, of which the 22 finger joints
   below the palm are retargeted (the 2 wrist joints are left to the wrist retargeter).'
 urdf:
   source: package
