@@ -51,7 +51,11 @@ def retarget_motion(robot_name: str, frames: int, method: str | None = None) -> 
         res = rt.retarget(hand.clean_keypoints(q_human, T, timestamp=i / 30.0))
         violations += int(not robot.within_limits(res.q, tol=0.0))
         if robot.kind == "hand":
-            tips = [k for k, name in enumerate(res.targets) if name.split("-")[0] in tip_frames]
+            tips = [
+                k
+                for k, name in enumerate(res.targets)
+                if any(name == f or name.startswith(f + "-") for f in tip_frames)
+            ]
             tip_errors += [float(res.error[k]) for k in tips]
             p = rt.fingertip_positions(res.q)  # type: ignore[attr-defined]
             value = float(np.linalg.norm(p[0] - p[1]))  # thumb - index
@@ -85,8 +89,14 @@ def retarget_demo(frames: int, as_json: bool) -> None:
 
     robots = []
     results: list[dict[str, Any]] = []
+    from dexshare.errors import HandPackageNotFoundError
+
     for name in list_robots():
-        robot = load_robot(name)
+        try:
+            robot = load_robot(name)
+        except HandPackageNotFoundError as exc:  # a hand of the [hands] extra that is not installed
+            robots.append({"name": name, "kind": "hand", "side": "", "dof": 0, "missing": str(exc)})
+            continue
         robots.append({"name": name, "kind": robot.kind, "side": robot.side, "dof": robot.nq})
         if robot.kind == "hand":
             results += [retarget_motion(name, frames, m) for m in ("vector", "dexpilot")]

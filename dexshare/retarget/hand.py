@@ -31,6 +31,7 @@ import numpy as np
 from dexshare.errors import RetargetError
 from dexshare.hand.keypoints import FINGER_KEYPOINTS, KEYPOINT_FINGER, HandKeypoints
 from dexshare.retarget.base import RetargetConfig, Retargeter, RetargetResult
+from dexshare.retarget.multistart import fresh_seeds, solve_multistart
 from dexshare.retarget.objectives import HAND_OBJECTIVES, HandCorrespondence, KeypointFrame
 from dexshare.retarget.solver import Terms, make_solver
 
@@ -103,6 +104,23 @@ def hand_correspondence(robot: RobotModel, scaling: float) -> HandCorrespondence
     return HandCorrespondence(robot.name, tuple(entries), frames, scaling, R, offset, human_side)
 
 
+def keypoints_in_robot(correspondence: HandCorrespondence, kp: np.ndarray) -> np.ndarray:
+    """Human keypoints (21, 3) (canonical wrist frame) placed where the retargeter aims them: robot root frame [m].
+
+    Each finger the robot has is drawn from the robot's finger base: ``p_base + s R (h_k - h_base)`` (what the
+    ``vector`` method matches); the wrist and the fingers the robot lacks go through the ``position`` mapping
+    ``s R h + offset``. The overlay of the keypoint skeleton on a hand (``dexshare.viz``) uses it.
+    """
+    c = correspondence
+    kp = np.asarray(kp, dtype=float)
+    sR = c.scaling * c.R_palm_human
+    out = kp @ sR.T + c.offset
+    for finger, entry in {e.finger: e for e in c.entries}.items():
+        idx = list(FINGER_KEYPOINTS[finger])
+        out[idx] = entry.p_base + (kp[idx] - kp[entry.base_keypoint]) @ sR.T
+    return out
+
+
 class HandRetargeter(Retargeter):
     """Retargeter for a dexterous hand: any method of :data:`~dexshare.retarget.objectives.HAND_OBJECTIVES`.
 
@@ -143,10 +161,14 @@ class HandRetargeter(Retargeter):
         self.target_names = tuple(t.name for t in terms)
         self._plus = np.array([t.plus for t in terms])
         self._minus = np.array([t.minus for t in terms])
+        self._minus_index = np.maximum(self._minus, 0)  # targets(): precomputed, the per-frame cost is fixed overhead
+        self._minus_mask = (self._minus >= 0).astype(float)[:, None]
+        self._sRT = np.ascontiguousarray(self.scaling * self.R.T)
         sc = config.solver_config
         if config.self_collision and sc.collision_weight == 0:
             sc = replace(sc, collision_weight=1.0)
         self.solver = make_solver(config.solver, robot, self.terms, sc)
+        self._fresh = True
 
     @property
     def pinching(self) -> np.ndarray:
@@ -158,8 +180,7 @@ class HandRetargeter(Retargeter):
     def targets(self, kp: HandKeypoints) -> np.ndarray:
         """The robot target vectors (T, 3) [m] (palm frame) of canonical keypoints, before any adjustment."""
         h = kp.positions
-        minus = np.where((self._minus >= 0)[:, None], h[np.maximum(self._minus, 0)], 0.0)
-        return self.scaling * (h[self._plus] - minus) @ self.R.T
+        return (h[self._plus] - h[self._minus_index] * self._minus_mask) @ self._sRT
 
     def human_keypoints_for(self, q: np.ndarray) -> np.ndarray:
         """Human keypoints (21, 3) whose targets the robot reaches exactly at ``q`` (round-trip tests).
@@ -181,7 +202,12 @@ class HandRetargeter(Retargeter):
         info: dict[str, Any] = {"method": self.method, "solver": self.config.solver}
         targets, weights = self.objective.adjust(kp, self.targets(kp), self.terms.weights, info)
         q_prev = self.q
-        q, stats = self.solver.solve(targets, q_prev, q_prev, weights)
+        if self._fresh and self.config.fresh_starts > 0:  # no previous answer: several starts, the best per finger
+            seeds = fresh_seeds(self.robot.lower, self.robot.upper, q_prev, self.config.fresh_starts)
+            q, stats = solve_multistart(self.solver, targets, seeds, weights)
+        else:
+            q, stats = self.solver.solve(targets, q_prev, q_prev, weights)
+        self._fresh = False
         self.q = q
         error = np.linalg.norm(self.solver.vectors(q) - targets, axis=1)
         info.update(iterations=stats.iterations, converged=stats.converged, cost=stats.cost)
@@ -196,3 +222,4 @@ class HandRetargeter(Retargeter):
         super().reset(q)
         self.objective.reset()
         self.solver.reset()
+        self._fresh = q is None  # a given q is a warm start: solve from it alone
