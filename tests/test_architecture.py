@@ -92,12 +92,7 @@ def test_the_check_can_fail(tmp_path):
 
 # ------------------------------------------------------------------------------------------ import circles
 # Circles known and kept, each with its reason (the test fails when one is gone, so that the entry goes too).
-KNOWN_CYCLES: dict[frozenset[str], str] = {
-    frozenset({"dexshare.agents", "dexshare.agents.base", "dexshare.agents.bc", "dexshare.agents.diffusion"}): (
-        "agents/base.py load_agent imports the package to register every agent kind before it reads a "
-        "checkpoint's kind; the package imports base, bc and diffusion (a registry filled on import)"
-    ),
-}
+KNOWN_CYCLES: dict[frozenset[str], str] = {}
 
 
 def _module(path: Path, package: Path) -> str:

@@ -479,8 +479,7 @@ class Agent(ABC):
             raise CheckpointError(f"no {WEIGHTS_FILE}", path=str(path))
         if version != 1:
             check_weights_hash(meta.get("weights_sha256"), weights_bytes, path, CONFIG_FILE, WEIGHTS_FILE)
-        import dexshare.agents  # noqa: F401  (registers every agent kind)
-
+        # every agent kind is registered: importing this module ran dexshare/agents/__init__.py first
         kind = meta.get("kind")
         target = AGENTS.get(str(kind)) if cls is Agent else cls
         if kind != target.kind:
