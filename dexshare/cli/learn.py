@@ -234,10 +234,23 @@ def collect(
     default=None,
     help="The dataset's task: a fit keeps its action box (dexshare.sim.bounds). Default: no box.",
 )
+@click.option(
+    "--all-episodes",
+    is_flag=True,
+    help="Fit on every episode, successful or not (a dataset recorded by lerobot-record labels none).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @dexshare_errors
 def train(
-    dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, task_name: str | None, as_json: bool
+    dataset: str,
+    out: str,
+    kind: str,
+    base: str | None,
+    steps: int,
+    seed: int,
+    task_name: str | None,
+    all_episodes: bool,
+    as_json: bool,
 ) -> None:
     """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint.
 
@@ -257,7 +270,7 @@ def train(
     box = None if task_name is None else action_box(make(task_name))
     single_core()
     ds = DexshareDataset(dataset)
-    s, a, ends, valid = valid_training_data(ds)
+    s, a, ends, valid = valid_training_data(ds, successful_only=not all_episodes)
     if base is not None:
         agent = load_agent(base)
         res = agent.finetune(s, a, ends, steps=steps or None)

@@ -11,6 +11,8 @@ sim), ``_data`` (datasets) or ``_apps`` (operators, learn, experiments, viz, tel
 from __future__ import annotations
 
 from dexshare.errors._apps import (
+    ActionFeaturesMismatchError,
+    AgentTaskMismatchError,
     AgentRequiredError,
     BrowserError,
     CalibrationTargetError,
@@ -109,8 +111,10 @@ from dexshare.errors._embodiment import (
 )
 
 __all__ = [
+    "ActionFeaturesMismatchError",
     "AgentError",
     "AgentRequiredError",
+    "AgentTaskMismatchError",
     "BlendError",
     "BrowserError",
     "CalibrationError",

@@ -76,7 +76,8 @@ class NoValidEpisodesError(LoopError, ValueError):
         self.episodes = episodes
         super().__init__(
             f"dataset {root} has no successful episode among its {episodes}; valid training data: episodes with "
-            "success = true (collect more episodes, or with a more skilled operator)"
+            "success = true (collect more episodes, or with a more skilled operator; `dexshare train --all-episodes` "
+            "fits on unlabelled ones, e.g. a dataset recorded by lerobot-record)"
         )
 
 
@@ -172,3 +173,35 @@ class AgentRequiredError(TeleopError, ValueError):
 
 class ReplayError(OperatorError, ValueError):
     """A recorded keypoint stream cannot be replayed (wrong shape, too short, asked past its end)."""
+
+
+class ActionFeaturesMismatchError(TeleopError, ValueError):
+    """A robot's action features are not the ones the teleoperator's retargeter produces; lists both, and fits."""
+
+    def __init__(self, robot: str, expected: Iterable[str], produced: Iterable[str], fitting: Iterable[str]) -> None:
+        self.robot = robot
+        self.expected = tuple(expected)
+        self.produced = tuple(produced)
+        self.fitting = tuple(fitting)
+        missing = [n for n in self.expected if n not in self.produced]
+        extra = [n for n in self.produced if n not in self.expected]
+        super().__init__(
+            f"robot {robot!r} expects {len(self.expected)} action features, the retargeter produces "
+            f"{len(self.produced)} (missing: {missing[:8] or 'none'}, unexpected: {extra[:8] or 'none'}); valid "
+            f"retargeting robots for it: {', '.join(self.fitting) or '(none registered)'}"
+        )
+
+
+class AgentTaskMismatchError(TeleopError, ValueError):
+    """An agent was trained for another task than the robot's (its state or action size differ); lists its tasks."""
+
+    def __init__(self, agent: str, task: str, agent_dims: tuple[int, int], task_dims: tuple[int, int],
+                 fitting: Iterable[str]) -> None:  # fmt: skip
+        self.agent, self.task = agent, task
+        self.agent_dims, self.task_dims = agent_dims, task_dims
+        self.fitting = tuple(fitting)
+        super().__init__(
+            f"agent {agent} maps states ({agent_dims[0]},) to actions ({agent_dims[1]},), task {task!r} has states "
+            f"({task_dims[0]},) and actions ({task_dims[1]},); valid: an agent trained on {task!r} (this agent fits: "
+            f"{', '.join(self.fitting) or 'no registered task'})"
+        )

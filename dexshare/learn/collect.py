@@ -343,15 +343,17 @@ def evaluate(
 
 
 def valid_training_data(
-    dataset: DexshareDataset, episodes: Sequence[int] | None = None
+    dataset: DexshareDataset, episodes: Sequence[int] | None = None, *, successful_only: bool = True
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
     """(states (N, S), executed actions (N, D), episode_ends (E,), episode indices) of the successful episodes.
 
-    ``episodes`` restricts the choice to those indices (default: every episode). Raises
+    ``episodes`` restricts the choice to those indices (default: every episode); ``successful_only=False`` takes
+    every chosen episode, labelled or not (``lerobot-record`` labels none). Raises
     :class:`~dexshare.errors.NoValidEpisodesError` if none is successful.
     """
     chosen = set(range(dataset.num_episodes) if episodes is None else episodes)
-    valid = [i for i in dataset.select(success=True) if i in chosen]
+    pool = dataset.select(success=True) if successful_only else range(dataset.num_episodes)
+    valid = [i for i in pool if i in chosen]
     if not valid:
         raise NoValidEpisodesError(str(dataset.root), dataset.num_episodes)
     data = dataset.frames(valid, ["observation.state", "action"])
