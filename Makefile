@@ -29,17 +29,29 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	MUJOCO_GL=egl $(BIN)/python -m pytest -q -m slow
 
-# The real lerobot package loading (and appending to) a dexshare dataset, in its own venv: lerobot 0.4.4 pins
-# torch<2.11 (installed --no-deps over the local torch 2.13 CPU wheel); see README "Datasets".
+# The real lerobot package in its own venv: lerobot 0.4.4 pins torch<2.11 (installed --no-deps over the local
+# torch 2.13 CPU wheel; see docs/datasets.md), with dexshare and its LeRobot plugins (integrations/lerobot/,
+# docs/lerobot.md). dexshare's pins come from requirements.lock except the three lerobot's own set (packaging,
+# torch, fsspec). The .pth lets torchvision import without its CUDA ops (integrations/lerobot/_dexshare_torchvision_cpu.py).
+LEROBOT_VENV := .venv-lerobot
+LEROBOT_BIN  := $(LEROBOT_VENV)/bin
 test-lerobot: $(STAMP)
-	test -x .venv-lerobot/bin/python || $(PYTHON) -m venv .venv-lerobot
-	.venv-lerobot/bin/pip install --quiet -r tests/lerobot_check.requirements.txt
-	.venv-lerobot/bin/pip install --quiet --no-deps lerobot==0.4.4
-	$(BIN)/python -m pytest -q -m slow tests/test_dataset_lerobot.py
+	test -x $(LEROBOT_BIN)/python || $(PYTHON) -m venv $(LEROBOT_VENV)
+	$(LEROBOT_BIN)/pip install --quiet -r tests/lerobot_check.requirements.txt -r integrations/lerobot/requirements.txt
+	$(LEROBOT_BIN)/pip install --quiet --no-deps lerobot==0.4.4
+	grep -v -E '^(packaging|torch|fsspec)==' requirements.lock > $(LEROBOT_VENV)/constraints.txt
+	$(LEROBOT_BIN)/pip install --quiet -c $(LEROBOT_VENV)/constraints.txt -e '.[vision,sim,datasets]'
+	$(LEROBOT_BIN)/pip install --quiet --no-deps -e integrations/lerobot/lerobot_robot_dexshare \
+		-e integrations/lerobot/lerobot_teleoperator_dexshare
+	site=$$($(LEROBOT_BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])') && \
+		cp integrations/lerobot/_dexshare_torchvision_cpu.py "$$site/" && \
+		echo "import _dexshare_torchvision_cpu" > "$$site/_dexshare_torchvision_cpu.pth"
+	$(LEROBOT_BIN)/python -c "import lerobot.scripts.lerobot_record, lerobot_robot_dexshare, lerobot_teleoperator_dexshare"
+	MUJOCO_GL=egl $(BIN)/python -m pytest -q -m slow tests/test_dataset_lerobot.py tests/test_lerobot_plugins.py
 
 lint: $(STAMP)
-	$(BIN)/ruff check dexshare tests examples robots
-	$(BIN)/ruff format --check dexshare tests examples robots
+	$(BIN)/ruff check dexshare tests examples robots integrations
+	$(BIN)/ruff format --check dexshare tests examples robots integrations
 
 typecheck: $(STAMP)
 	$(BIN)/mypy

@@ -234,24 +234,11 @@ def collect(
     default=None,
     help="The dataset's task: a fit keeps its action box (dexshare.sim.bounds). Default: no box.",
 )
-@click.option(
-    "--all-episodes",
-    is_flag=True,
-    help="Fit on every episode, successful or not (a dataset recorded by lerobot-record labels none).",
-)
+@click.option("--all-episodes", is_flag=True, help="Fit on every episode, labelled or not (as lerobot-record writes).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line of results.")
 @dexshare_errors
-def train(
-    dataset: str,
-    out: str,
-    kind: str,
-    base: str | None,
-    steps: int,
-    seed: int,
-    task_name: str | None,
-    all_episodes: bool,
-    as_json: bool,
-) -> None:
+def train(dataset: str, out: str, kind: str, base: str | None, steps: int, seed: int, task_name: str | None,
+          all_episodes: bool, as_json: bool) -> None:  # fmt: skip
     """Fit (or fine-tune) an agent on a dataset's valid (successful) episodes and save a checkpoint.
 
     --steps, --out (writable, not a file, no foreign files) and --task are checked before any data is read.

@@ -235,6 +235,13 @@ def _check_info(root: Path, info: Mapping[str, Any], *, writer: bool) -> None:
         where = f"features[{name!r}]"
         if not isinstance(entry, dict):
             raise DatasetInfoError(r, where, entry, "an object {dtype, shape, names}")
+        if entry.get("dtype") == "video":  # lerobot's camera streams (videos/), not per-frame parquet columns
+            if writer:
+                raise DatasetInfoError(r, where + ".dtype", "video", "no video features: dexshare writes no videos")
+            shape = entry.get("shape")
+            if not isinstance(shape, list) or len(shape) != 3 or not all(_is_int(n) and n >= 1 for n in shape):
+                raise DatasetInfoError(r, where + ".shape", shape, "[height, width, channels] positive integers")
+            continue
         if entry.get("dtype") not in fmt.DTYPES:
             raise DatasetInfoError(r, where + ".dtype", entry.get("dtype"), "one of " + ", ".join(fmt.DTYPES))
         shape = entry.get("shape")
@@ -306,7 +313,16 @@ def _nullable_from_info(info: Mapping[str, Any]) -> list[str]:
 
 def _features_from_info(info: Mapping[str, Any]) -> dict[str, Feature]:
     nullable = set(_nullable_from_info(info))
-    return {n: fmt.feature_from_info(n, e, nullable=n in nullable) for n, e in info["features"].items()}
+    return {
+        n: fmt.feature_from_info(n, e, nullable=n in nullable)
+        for n, e in info["features"].items()
+        if e.get("dtype") != "video"
+    }
+
+
+def _videos_from_info(info: Mapping[str, Any]) -> dict[str, tuple[int, ...]]:
+    """Lerobot's video features: name -> (height, width, channels)."""
+    return {n: tuple(e["shape"]) for n, e in info["features"].items() if e.get("dtype") == "video"}
 
 
 def _read_episode_rows(root: Path, columns: Sequence[str] | Callable[[str], bool] | None = None) -> Any:

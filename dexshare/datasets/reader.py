@@ -22,6 +22,7 @@ from dexshare.datasets._files import (
     _read_info,
     _read_stats,
     _read_tasks,
+    _videos_from_info,
     check_data_schema,
     read_parquet,
     read_parquet_metadata,
@@ -39,7 +40,7 @@ __all__ = ["DexshareDataset"]
 
 
 class DexshareDataset:
-    """Read a LeRobot v3.0 dataset folder (written by :class:`DatasetWriter`, or by lerobot without videos).
+    """Read a LeRobot v3.0 dataset folder (written by :class:`DatasetWriter`, or by lerobot).
 
     A reader sees committed episodes only, the files of one commit at a time, also while a writer (in this or
     another process) commits: it holds the folder's commit lock shared while it reads files, and never takes
@@ -54,7 +55,8 @@ class DexshareDataset:
     :class:`~dexshare.errors.DatasetCorruptError` naming the file and what is expected.
 
     Attributes:
-        fps, robot_type, features (per-frame, index columns included), tasks, episodes (:class:`EpisodeInfo`).
+        fps, robot_type, features (per-frame, index columns included), tasks, episodes (:class:`EpisodeInfo`),
+        videos (lerobot's camera streams under ``videos/``: name -> (height, width, channels); not decoded here).
 
     """
 
@@ -85,6 +87,7 @@ class DexshareDataset:
         self.fps = int(info["fps"])
         self.robot_type: str | None = info.get("robot_type")
         self.features = _features_from_info(info)
+        self.videos = _videos_from_info(info)
         n_ep, n_fr = int(info["total_episodes"]), int(info["total_frames"])
         self.tasks: tuple[str, ...] = _read_tasks(self.root, info)
         self.stats = _read_stats(self.root)

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from dexshare.errors._apps import (
     ActionFeaturesMismatchError,
-    AgentTaskMismatchError,
     AgentRequiredError,
+    AgentTaskMismatchError,
     BrowserError,
     CalibrationTargetError,
     ExperimentError,

@@ -15,7 +15,7 @@ import sys
 
 
 class _DeclareTorchvisionSchemas(importlib.abc.MetaPathFinder):
-    def find_spec(self, name, path=None, target=None):  # noqa: D102
+    def find_spec(self, name, path=None, target=None):
         if name != "torchvision":
             return None
         sys.meta_path.remove(self)

@@ -39,3 +39,12 @@ class DexshareSimConfig(RobotConfig):
     reset_time_s: float | None = None
     hold_on_success: bool = True
     link: str = "dexshare"
+
+    def __post_init__(self) -> None:
+        """An unknown task raises ``UnknownTaskError`` (listing the tasks) here, before any robot is built."""
+        super().__post_init__()
+        from dexshare.errors import UnknownTaskError
+        from dexshare.sim import list_tasks
+
+        if self.task not in list_tasks():
+            raise UnknownTaskError(self.task, list_tasks())

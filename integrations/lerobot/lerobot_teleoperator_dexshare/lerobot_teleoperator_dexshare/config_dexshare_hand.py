@@ -1,4 +1,4 @@
-"""``DexshareHandConfig``: the options of the hand teleoperator, registered as LeRobot teleoperator ``dexshare_hand``."""
+"""``DexshareHandConfig``: the hand teleoperator's options, registered as LeRobot teleoperator ``dexshare_hand``."""
 
 from __future__ import annotations
 

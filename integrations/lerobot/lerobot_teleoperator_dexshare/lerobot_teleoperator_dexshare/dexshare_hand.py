@@ -72,6 +72,7 @@ class DexshareHand(Teleoperator):
         self.ratio: Any = None
         self.agent: Any = None
         self.last_info: dict[str, Any] = {}
+        self.counts = {"actions": 0, "held": 0, "shared": 0, "gamma_max": 0.0}
 
     # ------------------------------------------------------------------------------------------ features
     def _robot_model(self) -> Any:
@@ -205,6 +206,11 @@ class DexshareHand(Teleoperator):
         info = {"frame": st.frame, "detected": st.detected, "held": st.held, "gamma": st.gamma,
                 "gamma_requested": st.gamma_requested, **st.info}  # fmt: skip
         self.last_info = info
+        c = self.counts
+        c["actions"] += 1
+        c["held"] += int(st.held)
+        c["shared"] += int(st.gamma > 0)
+        c["gamma_max"] = max(c["gamma_max"], st.gamma)
         return DexshareAction(zip(self.action_names, (float(x) for x in st.action), strict=True), info)
 
     def send_feedback(self, feedback: dict[str, Any]) -> None:
@@ -212,6 +218,9 @@ class DexshareHand(Teleoperator):
 
     def disconnect(self) -> None:
         """Stop the estimation thread and release the source."""
+        c = self.counts
+        log.info("dexshare_hand: %d actions, %d held, %d shared (effective gamma up to %.3f)",
+                 c["actions"], c["held"], c["shared"], c["gamma_max"])  # fmt: skip
         if self._stream is not None:
             self._stream.close()
             self._stream = None
