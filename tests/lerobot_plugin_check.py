@@ -149,6 +149,35 @@ def devices(video: str, model: str, workdir: str) -> dict[str, Any]:
         "ok" if all(untouched[k] == fresh[k] for k in state0.state_names) else "the robot moved"
     )
 
+    # Episodes: the scripted expert, through the robot's own interface, solves the task; then actions are
+    # ignored (hold_on_success); the recorder's clock ends the episode, the reset time ignores actions, and the
+    # next episode starts from the next seed's reset.
+    r = make_robot_from_config(robot_cls(task="gripper_drawer", camera_names=[], episode_time_s=30.0,
+                                         reset_time_s=0.3))  # fmt: skip
+    r.connect()
+    expert = r.task.make_expert()
+    steps = 0
+    while not r.success and steps < 400:
+        obs = r.get_observation()
+        vec = np.array([obs[k] for k in r.state_names])
+        r.send_action(dict(zip(r.action_names, expert.act(vec, r._info), strict=True)))
+        steps += 1
+    solved = r.success
+    before = r.get_observation()
+    r.send_action(dict(zip(r.action_names, [0.03, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True)))
+    held_still = r.get_observation() == before
+    import time as _time
+
+    r.episode_time_s, r._t0 = 0.05, _time.monotonic()  # the recorder's clock: the episode ends in 50 ms
+    _time.sleep(0.06)
+    in_reset = r.get_observation()
+    r.send_action(dict(zip(r.action_names, [0.03, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], strict=True)))
+    reset_ignores = r.get_observation() == in_reset
+    _time.sleep(0.35)
+    r.get_observation()
+    episodes_ok = [e["success"] for e in r.episodes] == [True] and r._episode == 1 and not r.success
+    r.disconnect()
+
     # γ = 0 with an agent: the same actions as without one, bit for bit, the robot stepping each.
     n = 45
 
@@ -195,8 +224,14 @@ def devices(video: str, model: str, workdir: str) -> dict[str, Any]:
         [a[k] for k in t.action_names[:6]] == [0.0] * 6 and a["width"] == held[11]["width"] for a in lost
     )
     ended = held[30].info.get("source_ended") and held[31].info.get("source_ended")
+    checks = (same, hold_ok, bool(ended), ramp <= 0.2 + 1e-9, solved, held_still, reset_ignores, episodes_ok)
     return {
-        "ok": all(v == "ok" for v in errors.values()) and same and hold_ok and bool(ended) and ramp <= 0.2 + 1e-9,
+        "ok": all(v == "ok" for v in errors.values()) and all(checks),
+        "expert_solves_through_robot": bool(solved),
+        "expert_steps": steps,
+        "holds_on_success": bool(held_still),
+        "reset_time_ignores_actions": bool(reset_ignores),
+        "episode_clock": bool(episodes_ok),
         "errors": errors,
         "gamma0_bit_for_bit": bool(same),
         "frames_compared": n,

@@ -117,6 +117,8 @@ def test_devices_checks_with_real_lerobot(tmp_path):
     assert out["shared_differs"] and out["shared_gamma_max"] == 1.0
     assert out["shared_gamma_largest_step"] <= 0.2 + 1e-9  # gamma_rate 6 /s at 30 Hz: entering never jumps
     assert out["lost_hand_holds"] and out["source_end_holds"]
+    assert out["expert_solves_through_robot"] and out["holds_on_success"]
+    assert out["reset_time_ignores_actions"] and out["episode_clock"]
 
 
 def test_a_source_that_stops_mid_episode_keeps_what_was_recorded(tmp_path):

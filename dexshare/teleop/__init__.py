@@ -2,6 +2,7 @@
 
 ``TeleopSession(source, robot, task, blender, ratio, agent=None, view=None, recorder=None).run()`` is the loop;
 ``LiveRatio`` + ``StdinCommands`` change γ while it runs. ``dexshare teleop`` is the command line around it.
+``HandActionStream`` is the loop's front half for a device driver (the LeRobot teleoperator, docs/lerobot.md).
 """
 
 from __future__ import annotations
@@ -10,6 +11,10 @@ from dexshare._lazy import lazy_exports
 
 _LAZY: dict[str, str] = {
     "FRONT_CAMERA": "dexshare.teleop.session",
+    "HandActionStream": "dexshare.teleop.stream",
+    "SimLink": "dexshare.teleop.link",
+    "StreamConfig": "dexshare.teleop.stream",
+    "StreamStep": "dexshare.teleop.stream",
     "CommandResult": "dexshare.teleop.control",
     "LiveRatio": "dexshare.teleop.control",
     "StdinCommands": "dexshare.teleop.control",
