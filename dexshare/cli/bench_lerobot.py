@@ -5,7 +5,9 @@
 - ``get_action_hz``: ``get_action()`` calls / wall time of the ``dexshare_hand`` teleoperator
   (``lerobot_teleoperator_dexshare``) on the same video and robot, from the first call to the last; ``connect()``
   (model loading and the first frame, which it reads to check the source) is not timed.
-- ``ratio`` = best ``get_action_hz`` / best ``fps_pipeline``; ``--repeats`` alternates the two passes.
+- ``ratio`` = best ``get_action_hz`` / best ``fps_pipeline``; ``--repeats`` alternates the two passes (pipeline
+  first in even repeats, teleoperator first in odd ones); ``ratio_per_repeat`` pairs the two passes of each repeat,
+  ``ratio_median`` is their median (the upper one of an even count).
 
 Needs lerobot 0.4.4 and the plugin (``.venv-lerobot``, built by ``make test-lerobot``): run it as
 ``.venv-lerobot/bin/dexshare bench lerobot --json``.
@@ -77,9 +79,13 @@ def bench_lerobot(video: Path, robot: str, model: str | None, max_frames: int | 
     best_pipe: dict[str, Any] = {}
     best_teleop: dict[str, Any] = {}
     per_repeat = []
-    for _ in range(max(1, repeats)):
-        pipe = pipeline_pass(str(video), robot, None, model, max_frames)
-        tele = teleop_pass(str(video), robot, model, max_frames)
+    for i in range(max(1, repeats)):
+        if i % 2 == 0:  # alternate the order: a machine whose load changes favours neither pass
+            pipe = pipeline_pass(str(video), robot, None, model, max_frames)
+            tele = teleop_pass(str(video), robot, model, max_frames)
+        else:
+            tele = teleop_pass(str(video), robot, model, max_frames)
+            pipe = pipeline_pass(str(video), robot, None, model, max_frames)
         per_repeat.append(round(tele["hz"] / float(pipe["fps"]), 3) if pipe["fps"] else 0.0)
         best_pipe = pipe if not best_pipe or pipe["fps"] > best_pipe["fps"] else best_pipe
         best_teleop = tele if not best_teleop or tele["hz"] > best_teleop["hz"] else best_teleop
@@ -93,6 +99,7 @@ def bench_lerobot(video: Path, robot: str, model: str | None, max_frames: int | 
         "get_action_hz": round(float(best_teleop["hz"]), 2),
         "ratio": round(float(best_teleop["hz"]) / fps, 3) if fps else 0.0,
         "ratio_per_repeat": per_repeat,
+        "ratio_median": round(float(sorted(per_repeat)[len(per_repeat) // 2]), 3),
         "detected_pipeline": int(best_pipe["detected"]),
         "detected_get_action": int(best_teleop["detected"]),
         "repeats": max(1, repeats),
