@@ -41,6 +41,7 @@ test-lerobot: $(STAMP)
 	$(LEROBOT_BIN)/pip install --quiet --no-deps lerobot==0.4.4
 	grep -v -E '^(packaging|torch|fsspec)==' requirements.lock > $(LEROBOT_VENV)/constraints.txt
 	$(LEROBOT_BIN)/pip install --quiet -c $(LEROBOT_VENV)/constraints.txt -e '.[vision,sim,datasets]'
+	$(LEROBOT_BIN)/pip install --quiet --no-deps --force-reinstall -c requirements.lock opencv-python-headless
 	$(LEROBOT_BIN)/pip install --quiet --no-deps -e integrations/lerobot/lerobot_robot_dexshare \
 		-e integrations/lerobot/lerobot_teleoperator_dexshare
 	site=$$($(LEROBOT_BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])') && \
