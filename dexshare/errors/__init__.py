@@ -11,7 +11,9 @@ sim), ``_data`` (datasets) or ``_apps`` (operators, learn, experiments, viz, tel
 from __future__ import annotations
 
 from dexshare.errors._apps import (
+    ActionFeaturesMismatchError,
     AgentRequiredError,
+    AgentTaskMismatchError,
     BrowserError,
     CalibrationTargetError,
     ExperimentError,
@@ -121,8 +123,10 @@ from dexshare.errors._embodiment import (
 )
 
 __all__ = [
+    "ActionFeaturesMismatchError",
     "AgentError",
     "AgentRequiredError",
+    "AgentTaskMismatchError",
     "BlendError",
     "BrowserError",
     "CalibrationError",
