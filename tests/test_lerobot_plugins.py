@@ -145,6 +145,8 @@ def test_a_source_that_stops_mid_episode_keeps_what_was_recorded(tmp_path):
     assert proc.returncode != 0
     assert "VideoSourceError" in proc.stderr and "0045.png" in proc.stderr, proc.stderr[-3000:]
     ds = DexshareDataset(root)
-    assert 1 <= ds.num_episodes < 50 and ds.num_frames < 45
+    # what was recorded before the camera stopped stays, and nothing after it (the episode in progress, if any,
+    # is lost: lerobot 0.4.4 gives a device no way to end one)
+    assert 1 <= ds.num_episodes < 50 and ds.num_frames <= 45
     lr = _json(_run([str(PYTHON), str(CHECK), "load", str(root), "local/stops"], tmp_path))
     assert lr["episodes"] == ds.num_episodes and lr["frames"] == ds.num_frames

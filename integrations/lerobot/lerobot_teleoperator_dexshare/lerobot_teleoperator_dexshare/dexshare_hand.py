@@ -118,7 +118,7 @@ class DexshareHand(Teleoperator):
     # ------------------------------------------------------------------------------------------ connect
     def connect(self, calibrate: bool = True) -> None:
         """Check everything (see the module docstring), open the source and read its first frame."""
-        from dexshare.errors import ActionFeaturesMismatchError, TeleopError
+        from dexshare.errors import ActionFeaturesMismatchError, HandPackageNotFoundError, TeleopError
         from dexshare.retarget import load_retargeter
         from dexshare.retarget.pipeline import RetargetPipeline
         from dexshare.robot import list_robots, load_robot
@@ -131,7 +131,13 @@ class DexshareHand(Teleoperator):
         names = self.action_names
         link = links.lookup(cfg.link)
         if link is not None and tuple(link.action_names) != names:
-            fitting = [r for r in list_robots() if feature_names(action_layout(load_robot(r))) == link.action_names]
+            fitting = []
+            for name in list_robots():
+                try:
+                    if feature_names(action_layout(load_robot(name))) == link.action_names:
+                        fitting.append(name)
+                except HandPackageNotFoundError:
+                    continue  # a hand whose model package is not installed here cannot be driven here
             raise ActionFeaturesMismatchError(link.robot, link.action_names, names, fitting)
         if cfg.agent is not None and link is None:
             raise TeleopError(
