@@ -269,7 +269,7 @@ def agent_alone_rows(results: Sequence[Result]) -> list[Row]:
 DIAGNOSIS_HEADER = (
     "task",
     "demonstrations",
-    "pause filter",
+    "pause filter (sampling)",
     "frames",
     "steps / episode",
     "pause frames",
@@ -301,7 +301,8 @@ def diagnosis_rows(results: Sequence[Result]) -> list[Row]:
             cells = (
                 str(rec.get("task")),
                 f"{rec.get('valid_episodes', '—')} of {rec.get('operator', '—')}",
-                f"window {rec.get('idle_window', 0)}: {num(rec.get('idle_frames_dropped', 0.0))} dropped",
+                f"window {rec.get('idle_window', 0)}: {num(rec.get('idle_frames_dropped', 0.0))} dropped"
+                + ("" if rec.get("consensus", 1) == 1 else f"; medoid of {rec.get('consensus')}"),
                 str(demos.get("frames", "—")),
                 num(demos.get("mean_steps"), 1),
                 num(demos.get("pause_frames")),
