@@ -233,7 +233,13 @@ def bench_autonomy(
     else:
         runs = [_source_operator(name, t, skill, seed) for name in names]
     for op, name in runs:
-        grid = dict(horizons=horizons, noises=noises, windows=windows, pauses=pauses, samples=samples)
+        grid: dict[str, list[Any]] = {
+            "horizons": list(horizons),
+            "noises": list(noises),
+            "windows": list(windows),
+            "pauses": list(pauses),
+            "samples": list(samples),
+        }
         _bench_source(t, op, name, episodes, max_attempts, holdout_episodes, eval_episodes, train_steps, hidden,
                       grid, seed, out, as_json)  # fmt: skip
 
