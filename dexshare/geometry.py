@@ -20,7 +20,7 @@ import numpy as np
 
 from dexshare.errors import InvalidFieldError
 
-__all__ = ["apply_pose_delta", "apply_pose_delta_pr", "pose_delta", "skew", "so3_exp", "so3_log"]
+__all__ = ["apply_pose_delta", "apply_pose_delta_pr", "pose_delta", "quat_to_mat", "skew", "so3_exp", "so3_log"]
 
 _SMALL_ANGLE = 1e-8  # [rad]: below, the series of sin(t)/t and (1 - cos t)/t^2 to second order are exact in floats
 _NEAR_PI = 1e-2  # sin(theta) [-]: below (with theta > pi/2), the axis comes from the symmetric part of R
@@ -77,6 +77,18 @@ def _log(
         norm = -norm
     k = theta / norm
     return (k * u[0], k * u[1], k * u[2])
+
+
+def quat_to_mat(q: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation matrix of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def skew(v: np.ndarray) -> np.ndarray:

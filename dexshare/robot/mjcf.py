@@ -24,22 +24,12 @@ import numpy as np
 
 from dexshare.errors import FrameNotFoundError, MjcfFeatureError
 from dexshare.extras import require
+from dexshare.geometry import quat_to_mat
 from dexshare.paths import user_cache_dir
 
 
 def _fmt(v: Any) -> str:
     return " ".join(f"{float(x):.9g}" for x in np.ravel(v))
-
-
-def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def _rpy(R: np.ndarray) -> np.ndarray:
@@ -113,11 +103,11 @@ def mjcf_to_urdf(path: Path, root_body: str | None = None) -> str:
                 joint = ET.SubElement(robot, "joint", name=f"{sname}_site", type="fixed")
                 ET.SubElement(joint, "parent", link=bodies[b])
                 ET.SubElement(joint, "child", link=sname)
-                _origin(joint, m.site_pos[s], _quat_to_matrix(m.site_quat[s]))
+                _origin(joint, m.site_pos[s], quat_to_mat(m.site_quat[s]))
         if b == root:
             continue
         parent = bodies[int(m.body_parentid[b])]
-        T_pos, T_R = np.asarray(m.body_pos[b], dtype=float), _quat_to_matrix(m.body_quat[b])
+        T_pos, T_R = np.asarray(m.body_pos[b], dtype=float), quat_to_mat(m.body_quat[b])
         jadr, jnum = int(m.body_jntadr[b]), int(m.body_jntnum[b])
         if jnum == 0:
             joint = ET.SubElement(robot, "joint", name=f"{bodies[b]}_fixed", type="fixed")
@@ -196,7 +186,7 @@ def _geoms(m: Any, mujoco: Any, b: int, link: ET.Element, cache: Path, name: Any
             parts = []  # planes, ellipsoids, height fields: not part of a hand's URDF
         for part in parts:
             elem = ET.SubElement(link, part)
-            _origin(elem, m.geom_pos[g], _quat_to_matrix(m.geom_quat[g]))
+            _origin(elem, m.geom_pos[g], quat_to_mat(m.geom_quat[g]))
             elem.append(shape)
 
 

@@ -1,27 +1,16 @@
 """Rotation helpers of the tasks: quaternions (MuJoCo order w, x, y, z) and axis rotations.
 
-Axis-angle ``so3_exp`` / ``so3_log`` and ``skew`` are :mod:`dexshare.geometry`'s (re-exported here for the tasks).
+``quat_to_mat``, axis-angle ``so3_exp`` / ``so3_log`` and ``skew`` are :mod:`dexshare.geometry`'s (re-exported
+here for the tasks).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from dexshare.geometry import skew, so3_exp, so3_log
+from dexshare.geometry import quat_to_mat, skew, so3_exp, so3_log
 
 __all__ = ["mat_to_quat", "quat_to_mat", "rot_x", "rot_y", "rot_z", "skew", "so3_exp", "so3_log"]
-
-
-def quat_to_mat(q: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation matrix of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def mat_to_quat(R: np.ndarray) -> np.ndarray:
