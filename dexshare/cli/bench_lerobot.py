@@ -23,7 +23,7 @@ from typing import Any
 import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json
-from dexshare.cli.teleop import DEFAULT_VIDEO
+from dexshare.cli.teleop import video_option
 
 
 def teleop_pass(video: str, robot: str, model: str | None, frames: int | None) -> dict[str, Any]:
@@ -56,14 +56,7 @@ def teleop_pass(video: str, robot: str, model: str | None, frames: int | None) -
 
 
 @click.command("lerobot")
-@click.option(
-    "--video",
-    type=click.Path(exists=True, dir_okay=False, path_type=Path),
-    default=DEFAULT_VIDEO if DEFAULT_VIDEO.is_file() else None,
-    required=not DEFAULT_VIDEO.is_file(),
-    show_default=True,
-    help="The video (the shared recording by default).",
-)
+@video_option("The video (the shared recording by default).")
 @click.option("--robot", default="allegro_right", show_default=True, help="Robot to retarget to.")
 @click.option("--model", default=None, help="hand_landmarker.task (else $DEXSHARE_HAND_MODEL, then the cache).")
 @click.option("--max-frames", default=None, type=int, help="Only the first N frames.")

@@ -286,15 +286,20 @@ def _timed_run(video: Path, model: str | None, frames: int, viewer: bool) -> dic
     return row
 
 
+def video_option(help_text: str) -> Any:
+    """The ``--video`` option of the video benchmarks: the shared recording by default, where it is beside us."""
+    return click.option(
+        "--video",
+        type=click.Path(exists=True, dir_okay=False, path_type=Path),
+        default=DEFAULT_VIDEO if DEFAULT_VIDEO.is_file() else None,
+        required=not DEFAULT_VIDEO.is_file(),
+        show_default=True,
+        help=help_text,
+    )
+
+
 @click.command("teleop")
-@click.option(
-    "--video",
-    type=click.Path(exists=True, dir_okay=False, path_type=Path),
-    default=DEFAULT_VIDEO if DEFAULT_VIDEO.is_file() else None,
-    required=not DEFAULT_VIDEO.is_file(),
-    show_default=True,
-    help="The video to run the loop on (a camera stand-in).",
-)
+@video_option("The video to run the loop on (a camera stand-in).")
 @click.option("--model", "model_path", default=None, help="hand_landmarker.task (default: the usual lookup).")
 @click.option("--frames", default=300, show_default=True, help="Frames per run.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
