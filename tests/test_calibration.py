@@ -78,14 +78,19 @@ def test_load_calibration_errors(tmp_path):
 
 
 def test_real_video_reproduces_the_committed_calibration(hand_video_file, hand_model_file):
-    """Re-running the calibration on the real video gives the committed figures (all but the machine's lag)."""
+    """Re-running the calibration on the real video gives the committed figures (all but the machine's lag).
+
+    MediaPipe's landmarks differ slightly from one CPU to another (its XNNPACK kernels): between the machine the
+    committed file was made on and an AMD EPYC one the measured jitters moved by up to 4 % and the fitted noise
+    by up to 7 %. The tolerances are those, rounded up; a wrong window, unit or axis moves them by far more.
+    """
     cal = calibrate_video(hand_video_file, model_path=str(hand_model_file))
     committed = load_calibration()
     for key in ("jitter_m", "dropout_prob", "depth_bias_m", "finger_jitter_m", "rigid_rot_rad", "rigid_pos_m"):
-        assert getattr(cal.noise, key) == pytest.approx(committed["vision_noise"][key], abs=2e-6)
+        assert getattr(cal.noise, key) == pytest.approx(committed["vision_noise"][key], rel=0.1, abs=2e-6)
     assert cal.measured["frames"] == committed["measured"]["frames"] == 621
     for key in ("wrist_rot_jitter_rad", "wrist_rot_jitter_camera_rad", "wrist_pos_jitter_m"):
-        assert cal.measured[key] == pytest.approx(committed["measured"][key], abs=2e-6)
+        assert cal.measured[key] == pytest.approx(committed["measured"][key], rel=0.06, abs=2e-6)
     assert cal.source["sha256"] == committed["source"]["sha256"]
     # plausibility of what MediaPipe does on this video
     assert 2e-4 < cal.noise.jitter_m < 5e-3

@@ -42,8 +42,8 @@
 
 The committed result is ``dexshare/hand/calibration.json`` (:data:`CALIBRATION_PATH`, written by ``dexshare
 calibrate ... --write``); :func:`calibrated_noise` reads it (``SimulatedHuman(noise="calibrated")``). The lag
-depends on the machine that ran the command; the other figures only on the video, the model and mediapipe's
-version.
+depends on the machine that ran the command; the other figures on the video, the model and mediapipe's version,
+and slightly on the CPU (MediaPipe's XNNPACK kernels).
 """
 
 from __future__ import annotations
