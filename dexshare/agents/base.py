@@ -405,6 +405,19 @@ class Agent(ABC):
         out |= {k: torch.from_numpy(v) for k, v in box_tensors(self.action_bounds).items()}
         return out
 
+    def _weights_bytes(self) -> bytes:
+        from safetensors.torch import save as save_bytes
+
+        return save_bytes(self._tensors(), metadata={"format": FORMAT, "kind": self.kind})
+
+    def weights_sha256(self) -> str:
+        """The SHA-256 of the weights as :meth:`save` writes them (``config.json``'s ``weights_sha256``).
+
+        The identity of this fitted agent, e.g. for what was learned about it (a loop's outcome schedule).
+        """
+        self._require_fitted("hash")
+        return hashlib.sha256(self._weights_bytes()).hexdigest()
+
     def save(self, directory: str | Path) -> Path:
         """Write ``config.json`` (kind, config, dims, the weights' SHA-256) and ``model.safetensors`` atomically.
 
@@ -425,11 +438,9 @@ class Agent(ABC):
             CheckpointError, OutputNotWritableError: see :func:`~dexshare.agents._checkpoint.check_checkpoint_target`.
 
         """
-        from safetensors.torch import save as save_bytes
-
         self._require_fitted("save")
         path = check_checkpoint_target(directory)
-        data = save_bytes(self._tensors(), metadata={"format": FORMAT, "kind": self.kind})
+        data = self._weights_bytes()
         meta = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,

@@ -16,6 +16,7 @@ from dexshare.blend.blenders import (
 )
 from dexshare.blend.influence import human_influence
 from dexshare.blend.ratio import AdaptiveRatio, ControlRatio, FixedRatio, ManualRatio, RatioUpdate
+from dexshare.blend.schedule import OutcomeSchedule
 
 __all__ = [
     "BLENDERS",
@@ -29,6 +30,7 @@ __all__ = [
     "IdentityBlender",
     "LinearBlender",
     "ManualRatio",
+    "OutcomeSchedule",
     "RatioUpdate",
     "check_gamma",
     "human_influence",

@@ -6,7 +6,9 @@
   shared (executed) action, with exponential smoothing and bounds.
 
 Every policy has ``gamma`` (the ratio to use for the next blend), ``update(a_h, a_s)`` (after a step, with
-the human and shared actions of that step) returning a :class:`RatioUpdate`, and ``reset()``.
+the human and shared actions of that step) returning a :class:`RatioUpdate`, ``reset()`` (the start of an
+episode) and ``end_episode(success)``. :class:`~dexshare.blend.schedule.OutcomeSchedule` chooses γ per episode
+from the outcomes of the episodes before.
 """
 
 from __future__ import annotations
@@ -53,6 +55,10 @@ class ControlRatio(ABC):
 
     def reset(self) -> None:
         """Start of an episode."""
+        return None
+
+    def end_episode(self, success: bool) -> None:
+        """End of an episode, with its outcome (a policy that learns from outcomes records it)."""
         return None
 
 

@@ -178,6 +178,7 @@ def demo(
     episodes: int,
     gamma: str,
     eval_episodes: int,
+    seed_set: str,
     train_steps: int,
     finetune_steps: int,
     retrain: str,
@@ -250,6 +251,7 @@ def demo(
         eval_gammas=sweep,
         eval_episodes=eval_episodes,
         eval_every_round=False,
+        eval_seed_set=seed_set,
         seed=seed,
     )
     folder = Path(out) if out else Path("runs") / f"demo-{time.strftime('%Y%m%d-%H%M%S')}"

@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 from dexshare.cli._util import dexshare_errors, one_core, print_json, unit_numbers
-from dexshare.learn.collect import ASSIST_CONSENSUS, DEFAULT_ASSIST
+from dexshare.learn.collect import ASSIST_CONSENSUS, DEFAULT_ASSIST, SEED_SETS
 from dexshare.learn.loop import AGENT_IDLE_WINDOW, AGENT_OBS_HORIZON, GAMMA_MAPS, RETRAIN_MODES
 from dexshare.operators.registry import TASK_OPERATORS
 
@@ -18,18 +18,20 @@ OPERATOR_CHOICES = TASK_OPERATORS
 
 
 def parse_gamma(value: str, *, allow_zero: bool = True) -> float | str:
-    """A γ option: a number in [0, 1] (or (0, 1] without ``allow_zero``), ``auto`` or ``confidence``."""
+    """A γ option: a number in [0, 1] (or (0, 1] without ``allow_zero``), or an arbitration (``ARBITRATIONS``)."""
     from dexshare.errors import InvalidGammaError
+    from dexshare.learn.collect import ARBITRATIONS
 
-    if value in ("auto", "confidence"):
+    names = ", ".join(repr(a) for a in ARBITRATIONS)
+    if value in ARBITRATIONS:
         return value
     try:
         g = float(value)
     except ValueError:
-        raise InvalidGammaError(value, expected="a number in [0, 1], 'auto' or 'confidence'") from None
+        raise InvalidGammaError(value, expected=f"a number in [0, 1], {names}") from None
     lo_ok = g >= 0.0 if allow_zero else g > 0.0
     if not (lo_ok and g <= 1.0):
-        raise InvalidGammaError(value, expected=("[0, 1]" if allow_zero else "(0, 1]") + ", 'auto' or 'confidence'")
+        raise InvalidGammaError(value, expected=("[0, 1]" if allow_zero else "(0, 1]") + f", {names}")
     return g
 
 
@@ -73,13 +75,20 @@ def loop_options(command: Any = None, **defaults: Any) -> Any:
             "--gamma",
             default=d["gamma"],
             show_default=True,
-            help="Assisted gamma in (0, 1], 'auto' or 'confidence'.",
+            help="Assisted gamma in (0, 1], 'auto', 'confidence' or 'outcome' (learned from the loop's attempts).",
         ),
         click.option(
             "--eval-episodes",
             default=d["eval_episodes"],
             show_default=True,
             help="Held-out attempts per evaluated gamma.",
+        ),
+        click.option(
+            "--seed-set",
+            type=click.Choice(SEED_SETS),
+            default="heldout",
+            show_default=True,
+            help="Evaluation seeds: heldout (reported figures) or calibration (to choose a setting on).",
         ),
         click.option("--train-steps", default=0, show_default=True, help="First fit steps (0: the agent's 10000)."),
         click.option("--finetune-steps", default=0, show_default=True, help="Fine-tune steps (0: the agent's 2000)."),
@@ -143,9 +152,19 @@ def _default_out(kind: str) -> Path:
 @click.option("--operator", type=click.Choice(OPERATOR_CHOICES), default="noisy_expert", show_default=True)
 @click.option("--skill", default=None, help="Operator skill level (expert, novice).")
 @click.option(
-    "--gamma", default="0", show_default=True, help="Agent's share: a number in [0, 1], 'auto' or 'confidence'."
+    "--gamma",
+    default="0",
+    show_default=True,
+    help="Agent's share: a number in [0, 1], 'auto', 'confidence' or 'outcome' (with --arbitration).",
 )
 @click.option("--agent", "agent_dir", type=click.Path(file_okay=False), default=None, help="Agent checkpoint.")
+@click.option(
+    "--arbitration",
+    "arbitration",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="The outcome schedule a loop saved for this task and agent (RUN/arbitration.json), for --gamma outcome.",
+)
 @click.option("--episodes", default=10, show_default=True, help="Attempts.")
 @click.option("--round", "rnd", default=0, show_default=True, help="Round number stored with the episodes.")
 @click.option("--seed", default=0, show_default=True, help="Attempt i uses seed SEED + i.")
@@ -158,6 +177,7 @@ def collect(
     skill: str | None,
     gamma: str,
     agent_dir: str | None,
+    arbitration: str | None,
     episodes: int,
     rnd: int,
     seed: int,
@@ -168,6 +188,8 @@ def collect(
 
     gamma 0 without --agent: the operator alone (identity blender). Otherwise the agent checkpoint
     (a DiffusionAgent: diffusion blending; another agent: linear blending) shares control at gamma.
+    gamma outcome: the schedule a loop learned for this task and agent (--arbitration) picks every attempt's
+    gamma and goes on learning from the attempts; one made for another task or agent is refused.
     The options, and that OUT can be written (and, if it holds a dataset, opened), are checked before the
     first episode.
     """
@@ -193,16 +215,26 @@ def collect(
         agent = load_agent(agent_dir)
     if g != 0.0 and agent is None:
         raise InvalidFieldError("--agent", None, f"an agent checkpoint folder when --gamma is {gamma} (not 0)")
+    schedule = None
+    if (g == "outcome") != (arbitration is not None):
+        raise InvalidFieldError("--arbitration", arbitration, "a schedule file with --gamma outcome, and only then")
+    if g == "outcome":
+        from dexshare.blend import OutcomeSchedule
+
+        if not isinstance(agent, DiffusionAgent):
+            raise InvalidFieldError("--agent", agent_dir, "a DiffusionAgent checkpoint for --gamma outcome")
+        assert arbitration is not None
+        schedule = OutcomeSchedule.load(arbitration, task=task, agent_sha256=agent.weights_sha256())
     blender: Any
     if agent is None or g == 0.0:
         blender = IdentityBlender(t.action_size)
     elif isinstance(agent, DiffusionAgent):
-        blender = make_assist(g, agent)[0]
+        blender = make_assist(g, agent, schedule=schedule)[0]
     elif g == "confidence":
         raise InvalidFieldError("--agent", agent_dir, "a DiffusionAgent checkpoint for --gamma confidence")
     else:
         blender = LinearBlender(agent)
-    ratio = make_ratio(g, agent if isinstance(agent, DiffusionAgent) else None)
+    ratio = schedule if schedule is not None else make_ratio(g, agent if isinstance(agent, DiffusionAgent) else None)
     spec = t.spec
     name = operator + (f":{skill}" if skill else "")
     with task_writer(t, out) as writer:
@@ -338,6 +370,7 @@ def study(
     episodes: int,
     gamma: str,
     eval_episodes: int,
+    seed_set: str,
     train_steps: int,
     finetune_steps: int,
     retrain: str,
@@ -378,6 +411,7 @@ def study(
         episodes=episodes,
         gamma=parse_gamma(gamma, allow_zero=False),
         eval_episodes=eval_episodes,
+        seed_set=seed_set,
         train_steps=train_steps,
         finetune_steps=finetune_steps,
         retrain=retrain,

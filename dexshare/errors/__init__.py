@@ -38,6 +38,7 @@ from dexshare.errors._apps import (
 )
 from dexshare.errors._control import (
     AgentError,
+    ArbitrationModelError,
     BlendError,
     CheckpointCorruptError,
     CheckpointError,
@@ -53,6 +54,7 @@ from dexshare.errors._control import (
     ShapeMismatchError,
     SharedControlError,
     SimError,
+    StaleArbitrationError,
     StateDimensionError,
     TaskNotResetError,
     UnknownAgentError,
@@ -127,6 +129,7 @@ __all__ = [
     "AgentError",
     "AgentRequiredError",
     "AgentTaskMismatchError",
+    "ArbitrationModelError",
     "BlendError",
     "BrowserError",
     "CalibrationError",
@@ -206,6 +209,7 @@ __all__ = [
     "ShapeMismatchError",
     "SharedControlError",
     "SimError",
+    "StaleArbitrationError",
     "StateDimensionError",
     "TaskNotResetError",
     "TeleopError",

@@ -54,6 +54,23 @@ class InvalidGammaError(BlendError, ValueError):
         super().__init__(f"control ratio gamma = {value!r} is invalid: expected {expected}")
 
 
+class ArbitrationModelError(BlendError, ValueError):
+    """A learned arbitration (e.g. the loop's outcome schedule) is missing, unreadable or holds impossible evidence.
+
+    The loop never falls back to another setting.
+    """
+
+    def __init__(self, path: str, problem: str, *, expected: str) -> None:
+        self.path = path
+        self.problem = problem
+        self.expected = expected
+        super().__init__(f"arbitration {path}: {problem}; expected {expected}")
+
+
+class StaleArbitrationError(ArbitrationModelError):
+    """A learned arbitration was made for another task or another agent than the one it is asked to serve."""
+
+
 class NotFittedError(AgentError, RuntimeError):
     """An agent was asked to act, sample or save before ``fit`` (or ``load``)."""
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from dexshare.errors import InvalidFieldError, UnknownChoiceError
 from dexshare.experiments.arms import arm_blender, parse_arms
+from dexshare.learn.collect import SEED_SETS
 
 if TYPE_CHECKING:
     from dexshare.agents import DiffusionAgent
@@ -40,8 +41,6 @@ __all__ = [
     "run_assist",
 ]
 
-SEED_SETS = ("heldout", "calibration")
-"""The seed sets of :class:`AssistConfig`: the held-out evaluation seeds, or the calibration seeds."""
 
 ASSIST_OPERATORS = ("expert", "noisy_expert", "simulated_human", "noisy_pilot")
 """Operators of :func:`run_assist`: the task operators, and ``noisy_pilot`` (the scripted expert behind a
@@ -214,7 +213,7 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
     ``agent``: use this fitted agent instead of fitting one (the ``agent`` facts are then ``{"given": True}``).
     """
     from dexshare.blend import DiffusionBlender
-    from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes
+    from dexshare.learn.collect import collect_episodes, seed_offset
     from dexshare.sim import make
     from dexshare.stats import paired_difference, wilson_interval
 
@@ -226,9 +225,7 @@ def run_assist(cfg: AssistConfig, *, agent: DiffusionAgent | None = None, progre
         agent, facts = fit_expert_agent(
             task, cfg.demos, source=cfg.demo_source, train_steps=cfg.train_steps, seed=cfg.seed
         )
-    from dexshare.operators.calibration import CALIBRATION_SEED_OFFSET
-
-    offset = EVAL_SEED_OFFSET if cfg.seed_set == "heldout" else CALIBRATION_SEED_OFFSET
+    offset = seed_offset(cfg.seed_set)
     seeds = [offset + i for i in range(cfg.episodes)]
     outcomes: dict[str, np.ndarray] = {}
     rows: list[dict[str, Any]] = []

@@ -95,6 +95,7 @@ class StudyConfig:
             ``"confidence"`` (default :data:`~dexshare.learn.collect.DEFAULT_ASSIST`).
         gammas: the γ sweep evaluated after every round (must include 0 and 1).
         eval_episodes: held-out attempts per γ.
+        seed_set: the evaluation seeds, ``heldout`` (reported figures) or ``calibration`` (to choose a setting on).
         train_steps, finetune_steps: agent optimisation steps (0: the agent's defaults, 10000 / 2000).
         retrain: ``finetune`` or ``refit``, how every round after the first trains the agent
             (:data:`~dexshare.learn.loop.RETRAIN_MODES`).
@@ -125,6 +126,7 @@ class StudyConfig:
     gamma: float | str = DEFAULT_ASSIST
     gammas: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0)
     eval_episodes: int = 20
+    seed_set: str = "heldout"
     train_steps: int = 0
     finetune_steps: int = 0
     retrain: str = "finetune"
@@ -184,6 +186,7 @@ class StudyConfig:
             retrain=self.retrain,
             eval_gammas=tuple(float(g) for g in evals),
             eval_episodes=self.eval_episodes,
+            eval_seed_set=self.seed_set,
             seed=self.seed,
             obs_horizon=self.obs_horizon,
             agent_hidden=self.agent_hidden,

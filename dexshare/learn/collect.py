@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dexshare.errors import (
+    ArbitrationModelError,
     ExpertInputError,
     InvalidFieldError,
     NoValidEpisodesError,
@@ -37,7 +38,7 @@ from dexshare.operators.base import Operator
 
 if TYPE_CHECKING:
     from dexshare.agents import DiffusionAgent
-    from dexshare.blend import Blender, ControlRatio
+    from dexshare.blend import Blender, ControlRatio, OutcomeSchedule
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
     from dexshare.sim import Task
@@ -48,6 +49,7 @@ __all__ = [
     "DEFAULT_ASSIST",
     "EVAL_SEED_OFFSET",
     "PRIOR_SEED_OFFSET",
+    "SEED_SETS",
     "collect_demonstrations",
     "collect_episodes",
     "collect_prior",
@@ -55,11 +57,13 @@ __all__ = [
     "make_assist",
     "make_ratio",
     "prior_training_data",
+    "seed_offset",
     "valid_training_data",
 ]
 
-ARBITRATIONS = ("auto", "confidence")
-"""The γ settings that are not a number: the adaptive ratio, and the confidence-reading blender."""
+ARBITRATIONS = ("auto", "confidence", "outcome")
+"""The γ settings that are not a number: the adaptive ratio, the confidence-reading blender, and the loop's
+outcome schedule (:class:`~dexshare.blend.OutcomeSchedule`, γ per attempt from the loop's labelled attempts)."""
 
 DEFAULT_ASSIST = "confidence"
 """The default γ setting of the assisted rounds (loop, study, downstream; ``dexshare demo`` sets its own, see
@@ -79,6 +83,19 @@ consensus arms (``confidence*8``); their figures are in ``docs/results.md``."""
 
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""
+
+SEED_SETS = ("heldout", "calibration")
+"""The evaluation seed sets: the held-out seeds (``EVAL_SEED_OFFSET + i``, where every reported figure comes
+from), or the calibration seeds (``CALIBRATION_SEED_OFFSET + i``, disjoint from them: to choose a setting on)."""
+
+
+def seed_offset(seed_set: str) -> int:
+    """The first task seed of an evaluation seed set (:data:`SEED_SETS`)."""
+    from dexshare.operators.calibration import CALIBRATION_SEED_OFFSET
+
+    if seed_set not in SEED_SETS:
+        raise UnknownChoiceError("seed set", seed_set, SEED_SETS)
+    return EVAL_SEED_OFFSET if seed_set == "heldout" else CALIBRATION_SEED_OFFSET
 
 
 def _progress(total: int, desc: str, enabled: bool) -> Any:
@@ -202,6 +219,7 @@ def _one_episode(
     ratio.reset()
     rng = np.random.default_rng([seed, 7])
     gammas: list[float] = []
+    requested: list[float] = []
     clipped = 0
     steps = 0
     left = False
@@ -213,7 +231,8 @@ def _one_episode(
                 raise
             left = True  # the scene left the task (e.g. an object fell off the table): the attempt failed
             break
-        res = blender.blend(out.action, obs, ratio.gamma, rng=rng)
+        requested.append(float(ratio.gamma))
+        res = blender.blend(out.action, obs, requested[-1], rng=rng)
         a_s = np.asarray(res.action, dtype=np.float64)
         g = float(res.gamma)
         if writer is not None:
@@ -234,6 +253,7 @@ def _one_episode(
         if terminated or truncated:
             break
     success = bool(info["success"]) and not left
+    ratio.end_episode(success)
     ep_mode = mode or ("human" if max(gammas) == 0.0 else "shared")
     g_mean = float(np.mean(gammas))
     index = None
@@ -247,6 +267,7 @@ def _one_episode(
             extra={
                 "seed": seed,
                 "gamma_mean": g_mean,
+                "gamma_requested_mean": float(np.mean(requested)),
                 "clipped_steps": clipped,
                 "blender": blender.name,
                 "left_the_task": left,
@@ -280,6 +301,13 @@ def make_ratio(gamma: float | str, agent: DiffusionAgent | None = None, action_d
 
     if gamma == "confidence":
         return FixedRatio(1.0)
+    if gamma == "outcome":
+        raise ArbitrationModelError(
+            "outcome",
+            "the outcome schedule is learned from a loop's own attempts, and none was given",
+            expected="the schedule of a JointLearning run (make_assist(..., schedule=...)) or a number, 'auto', "
+            "'confidence'",
+        )
     if isinstance(gamma, str):
         if gamma != "auto":
             try:
@@ -299,15 +327,23 @@ def make_assist(
     *,
     share_table: np.ndarray | None = None,
     consensus: int = ASSIST_CONSENSUS,
+    schedule: OutcomeSchedule | None = None,
 ) -> tuple[Blender, ControlRatio]:
     """The blender and control-ratio policy of an assisted γ with a diffusion agent.
 
-    ``"confidence"``: a :class:`~dexshare.blend.ConfidenceBlender` under ``FixedRatio(1.0)``; a number or
-    ``"auto"``: a :class:`~dexshare.blend.DiffusionBlender` under :func:`make_ratio`. ``share_table``: the
-    ``share`` map of k (:class:`~dexshare.blend.DiffusionBlender`); ``consensus``: the blender's samples per step.
+    ``"confidence"``: a :class:`~dexshare.blend.ConfidenceBlender` under ``FixedRatio(1.0)``; ``"outcome"``: a
+    :class:`~dexshare.blend.DiffusionBlender` under ``schedule`` (required: the loop's
+    :class:`~dexshare.blend.OutcomeSchedule`); a number or ``"auto"``: a :class:`~dexshare.blend.DiffusionBlender`
+    under :func:`make_ratio`. ``share_table``: the ``share`` map of k (:class:`~dexshare.blend.DiffusionBlender`);
+    ``consensus``: the blender's samples per step.
     """
     from dexshare.blend import ConfidenceBlender, DiffusionBlender
 
+    if gamma == "outcome":
+        if schedule is None:
+            make_ratio(gamma)  # raises ArbitrationModelError: no schedule
+        assert schedule is not None
+        return DiffusionBlender(agent, share_table=share_table, consensus=consensus), schedule
     if gamma == "confidence":
         return ConfidenceBlender(agent, share_table=share_table, consensus=consensus), make_ratio(gamma, agent)
     return DiffusionBlender(agent, share_table=share_table, consensus=consensus), make_ratio(gamma, agent)
@@ -324,9 +360,14 @@ def evaluate(
     reset_time_s: float = RESET_TIME_S,
     progress: bool = True,
     desc: str = "eval",
+    seed_offset: int = EVAL_SEED_OFFSET,
 ) -> CollectionStats:
-    """Success, horizon and collection speed of ``n`` unrecorded attempts on the held-out evaluation seeds."""
-    seeds = [EVAL_SEED_OFFSET + i for i in range(n)]
+    """Success, horizon and collection speed of ``n`` unrecorded attempts on seeds ``seed_offset + i``.
+
+    The default offset is the held-out evaluation seeds' (:data:`EVAL_SEED_OFFSET`); the calibration seeds'
+    (:data:`~dexshare.operators.calibration.CALIBRATION_SEED_OFFSET`) serve to choose a setting on.
+    """
+    seeds = [seed_offset + i for i in range(n)]
     records = collect_episodes(
         task,
         operator,

@@ -24,10 +24,12 @@ from dexshare.learn.collect import (
     ARBITRATIONS,
     ASSIST_CONSENSUS,
     DEFAULT_ASSIST,
+    SEED_SETS,
     collect_episodes,
     evaluate,
     make_assist,
     prior_training_data,
+    seed_offset,
     task_writer,
     valid_training_data,
 )
@@ -36,7 +38,7 @@ from dexshare.operators.registry import TASK_OPERATORS, build_operator
 
 if TYPE_CHECKING:
     from dexshare.agents import DiffusionAgent
-    from dexshare.blend import Blender, ControlRatio
+    from dexshare.blend import Blender, ControlRatio, OutcomeSchedule
     from dexshare.datasets.writer import DatasetWriter
 
 __all__ = [
@@ -91,8 +93,11 @@ class JointLearningConfig:
         skill: the operator's skill level (None: the operator's default).
         rounds: rounds in all, round 0 (γ = 0) included (>= 1).
         episodes: attempts per round (N).
-        gamma: γ of the assisted rounds: a number in (0, 1], ``"auto"`` (:class:`AdaptiveRatio`), or
-            ``"confidence"`` (:class:`~dexshare.blend.ConfidenceBlender`, the share chosen each step).
+        gamma: γ of the assisted rounds: a number in (0, 1], ``"auto"`` (:class:`AdaptiveRatio`),
+            ``"confidence"`` (:class:`~dexshare.blend.ConfidenceBlender`, the share chosen each step), or
+            ``"outcome"`` (:class:`~dexshare.blend.OutcomeSchedule`: γ per attempt from the loop's own labelled
+            attempts, round 0's included; its evaluation uses the share it chose, and it is saved as
+            ``out/arbitration.json`` beside the agent).
         reset_time_s: operator time per attempt for the reset [s].
         train_steps: optimisation steps of the first fit (0: the agent config's default, 10000).
         finetune_steps: optimisation steps of every fine-tune (0: the agent config's default, 2000).
@@ -103,6 +108,8 @@ class JointLearningConfig:
         eval_gammas: γ values at which the operator is evaluated after every round's training (may be empty).
         eval_episodes: attempts per evaluated γ (held-out seeds, the same for every γ and round).
         eval_every_round: evaluate after every round (True) or after the final round only (False).
+        eval_seed_set: the evaluation seeds, ``heldout`` (reported figures) or ``calibration`` (to choose a
+            setting on; :data:`~dexshare.learn.collect.SEED_SETS`).
         seed: base seed of tasks, operators and the agent.
         horizon: the task's episode limit (0: the task's default).
         agent_seed: seed of the agent's weights and batches.
@@ -142,6 +149,7 @@ class JointLearningConfig:
     eval_gammas: tuple[float, ...] = ()
     eval_episodes: int = 0
     eval_every_round: bool = True
+    eval_seed_set: str = "heldout"
     seed: int = 0
     horizon: int = 0
     agent_seed: int = 0
@@ -166,6 +174,8 @@ class JointLearningConfig:
             raise UnknownChoiceError("gamma_map", self.gamma_map, GAMMA_MAPS)
         if self.retrain not in RETRAIN_MODES:
             raise UnknownChoiceError("retrain", self.retrain, RETRAIN_MODES)
+        if self.eval_seed_set not in SEED_SETS:
+            raise UnknownChoiceError("eval seed set", self.eval_seed_set, SEED_SETS)
         for name, lo in (
             ("rounds", 1),
             ("episodes", 1),
@@ -185,7 +195,7 @@ class JointLearningConfig:
             if self.gamma not in ARBITRATIONS:
                 raise UnknownChoiceError("gamma", self.gamma, ("a number in (0, 1]", *ARBITRATIONS))
         elif isinstance(self.gamma, bool) or not (isinstance(self.gamma, (int, float)) and 0.0 < self.gamma <= 1.0):
-            raise InvalidFieldError("gamma", self.gamma, "a number in (0, 1], 'auto' or 'confidence'")
+            raise InvalidFieldError("gamma", self.gamma, "a number in (0, 1], " + ", ".join(map(repr, ARBITRATIONS)))
         if not (isinstance(self.reset_time_s, (int, float)) and self.reset_time_s >= 0):
             raise InvalidFieldError("reset_time_s", self.reset_time_s, "a time >= 0 [s]")
         gammas = tuple(self.eval_gammas)
@@ -215,6 +225,8 @@ class RoundResult:
         train: the fit / fine-tune of the round (steps, samples, episodes, losses, wall time), or None.
         eval: ``{γ: stats}`` of the evaluation after the round's training (empty if not asked).
         notes: what did not go to plan (e.g. no valid episode yet: no training).
+        arbitration: the learned arbitration's state after the round (``gamma="outcome"``: the schedule's arms,
+            their attempts and successes, and its choice), or None.
 
     """
 
@@ -226,6 +238,7 @@ class RoundResult:
     train: Mapping[str, Any] | None
     eval: Mapping[float | str, CollectionStats] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    arbitration: Mapping[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (eval keys as strings)."""
@@ -238,6 +251,7 @@ class RoundResult:
             "train": None if self.train is None else dict(self.train),
             "eval": {_key(g): s.to_dict() for g, s in self.eval.items()},
             "notes": list(self.notes),
+            "arbitration": None if self.arbitration is None else dict(self.arbitration),
         }
 
 
@@ -325,6 +339,11 @@ class JointLearning:
         self.agent: DiffusionAgent | None = None
         self._share: np.ndarray | None = None  # the human's share at every k (gamma_map="share")
         self._prior: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.schedule: OutcomeSchedule | None = None
+        if config.gamma == "outcome":
+            from dexshare.blend import OutcomeSchedule
+
+            self.schedule = OutcomeSchedule()
         if config.prior is not None:
             if Path(config.prior).resolve() == self.dataset_dir.resolve():
                 raise PriorDatasetError(config.prior, config.task, "it is the loop's own dataset", "another folder")
@@ -339,6 +358,13 @@ class JointLearning:
     def checkpoint_dir(self) -> Path:
         """``out/agent``."""
         return self.out / "agent"
+
+    @property
+    def schedule_path(self) -> Path:
+        """``out/arbitration.json``: the outcome schedule (``gamma="outcome"``), saved after every training."""
+        from dexshare.blend.schedule import SCHEDULE_FILE
+
+        return self.out / SCHEDULE_FILE
 
     def _writer(self) -> DatasetWriter:
         return task_writer(self.task, self.dataset_dir)
@@ -402,21 +428,29 @@ class JointLearning:
 
         if self.agent is None:
             return IdentityBlender(self.task.action_size), FixedRatio(0.0)
-        return make_assist(gamma, self.agent, share_table=self._share, consensus=self.config.consensus)
+        return make_assist(
+            gamma, self.agent, share_table=self._share, consensus=self.config.consensus, schedule=self.schedule
+        )
 
     def evaluate(self, gamma: float | str, n: int, *, desc: str = "eval") -> CollectionStats:
-        """The operator on ``n`` held-out seeds at γ (a number or ``"auto"``).
+        """The operator on ``n`` evaluation seeds (``eval_seed_set``) at γ (a number or an arbitration name).
 
         γ = 0 is the operator alone through :class:`~dexshare.blend.IdentityBlender` (so a_s = a_h exactly);
+        ``"outcome"`` is the fixed share the schedule has chosen so far (the operator alone when it chose 0);
         raises :class:`~dexshare.errors.NoValidEpisodesError` for γ > 0 before any agent was trained.
         """
         from dexshare.blend import IdentityBlender
 
         g: float | str = gamma
-        if gamma == 0.0:
+        if gamma == "outcome":
+            assert self.schedule is not None
+            g = self.schedule.chosen
+        if g == 0.0:
             blender: Blender = IdentityBlender(self.task.action_size)
         elif self.agent is None:
             raise NoValidEpisodesError(str(self.dataset_dir), 0)
+        elif gamma == "outcome":
+            blender = self._blender(float(g))[0]
         else:
             blender = self._blender(gamma)[0]
         return evaluate(
@@ -429,6 +463,7 @@ class JointLearning:
             reset_time_s=self.config.reset_time_s,
             progress=self.progress,
             desc=desc,
+            seed_offset=seed_offset(self.config.eval_seed_set),
         )
 
     def run(self) -> JointLearningResult:
@@ -462,12 +497,17 @@ class JointLearning:
                     desc=f"round {rnd} collect (gamma={gamma})",
                 )
                 stats = summarize(records, hz, cfg.reset_time_s)
+                if self.schedule is not None and not assisted:
+                    for r in records:  # the operator alone: evidence for the schedule's γ = 0
+                        self.schedule.observe(0.0, r.success)
                 self.log(
                     f"round {rnd}: gamma={gamma} success {stats.successes}/{stats.episodes}, "
                     f"horizon {stats.horizon}, speed {stats.collection_speed:.1f} ep/h"
                 )
                 train, n_valid, train_notes = self._train(rnd)
                 notes += train_notes
+                if self.schedule is not None and self.agent is not None:
+                    self.schedule.save(self.schedule_path, task=cfg.task, agent_sha256=self.agent.weights_sha256())
                 evals: dict[float | str, CollectionStats] = {}
                 evaluated = cfg.eval_every_round or rnd == cfg.rounds - 1
                 sweep: list[float | str] = [*cfg.eval_gammas, *([cfg.gamma] if isinstance(cfg.gamma, str) else [])]
@@ -486,6 +526,7 @@ class JointLearning:
                         train=train,
                         eval=evals,
                         notes=tuple(notes),
+                        arbitration=None if self.schedule is None else self.schedule.to_dict(),
                     )
                 )
         finally:
