@@ -64,24 +64,24 @@ def test_save_load_round_trip_and_refusals(tmp_path):
     _human_alone(sched, 7)
     for k in range(3):
         sched.observe(0.25, k > 0)
-    path = sched.save(tmp_path / "arbitration.json", task="gripper_drawer", agent_sha256="a" * 64)
-    back = OutcomeSchedule.load(path, task="gripper_drawer", agent_sha256="a" * 64)
+    path = sched.save(tmp_path / "arbitration.json", task="gripper_drawer", agent_digest="a" * 64)
+    back = OutcomeSchedule.load(path, task="gripper_drawer", agent_digest="a" * 64)
     assert back.to_dict() == sched.to_dict()
     with pytest.raises(StaleArbitrationError, match="task 'hand_door'"):
-        OutcomeSchedule.load(path, task="hand_door", agent_sha256="a" * 64)
+        OutcomeSchedule.load(path, task="hand_door", agent_digest="a" * 64)
     with pytest.raises(StaleArbitrationError, match="agent"):
-        OutcomeSchedule.load(path, task="gripper_drawer", agent_sha256="b" * 64)
+        OutcomeSchedule.load(path, task="gripper_drawer", agent_digest="b" * 64)
     with pytest.raises(ArbitrationModelError, match="no such file"):
-        OutcomeSchedule.load(tmp_path / "missing.json", task="gripper_drawer", agent_sha256="a" * 64)
+        OutcomeSchedule.load(tmp_path / "missing.json", task="gripper_drawer", agent_digest="a" * 64)
     doc = json.loads(path.read_text())
     doc["successes"][1] = 5  # more successes than attempts
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(doc))
     with pytest.raises(ArbitrationModelError, match="evidence"):
-        OutcomeSchedule.load(bad, task="gripper_drawer", agent_sha256="a" * 64)
+        OutcomeSchedule.load(bad, task="gripper_drawer", agent_digest="a" * 64)
     bad.write_text("{not json")
     with pytest.raises(ArbitrationModelError, match="unreadable"):
-        OutcomeSchedule.load(bad, task="gripper_drawer", agent_sha256="a" * 64)
+        OutcomeSchedule.load(bad, task="gripper_drawer", agent_digest="a" * 64)
     assert not list(tmp_path.glob("*.tmp"))
 
 
@@ -117,6 +117,7 @@ def test_make_assist_refuses_the_outcome_arbitration_without_a_schedule():
 
 def test_the_loop_feeds_its_own_attempts_to_the_schedule_and_evaluates_its_choice(tmp_path):
     """The real loop path: every attempt's outcome reaches the schedule at the share it was collected at."""
+    from dexshare.agents import load_agent
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.learn.loop import JointLearning, JointLearningConfig
 
@@ -127,6 +128,7 @@ def test_the_loop_feeds_its_own_attempts_to_the_schedule_and_evaluates_its_choic
         episodes=4,
         gamma="outcome",
         train_steps=100,
+        finetune_steps=50,
         horizon=40,
         eval_gammas=(0.0,),
         eval_episodes=2,
@@ -146,8 +148,7 @@ def test_the_loop_feeds_its_own_attempts_to_the_schedule_and_evaluates_its_choic
     assert sum(arbitration["trials"]) == 8
     saved = json.loads(jl.schedule_path.read_text())
     assert saved["trials"] == arbitration["trials"]
-    checkpoint = json.loads((tmp_path / "agent" / "config.json").read_text())
-    assert saved["agent_weights_sha256"] == checkpoint["weights_sha256"]
+    assert saved["agent_weights_digest"] == load_agent(tmp_path / "agent").weights_digest()
     stats = res.rounds[-1].eval["outcome"]
     k_step = 1.0 / jl.agent.config.diffusion_steps  # the blend's effective share is k / K, k = round(γ K)
     assert abs(stats.gamma_mean - arbitration["chosen"]) <= k_step / 2 + 1e-9

@@ -410,13 +410,20 @@ class Agent(ABC):
 
         return save_bytes(self._tensors(), metadata={"format": FORMAT, "kind": self.kind})
 
-    def weights_sha256(self) -> str:
-        """The SHA-256 of the weights as :meth:`save` writes them (``config.json``'s ``weights_sha256``).
+    def weights_digest(self) -> str:
+        """A SHA-256 of the fitted tensors (names, dtypes, shapes and values, in name order).
 
-        The identity of this fitted agent, e.g. for what was learned about it (a loop's outcome schedule).
+        The identity of this fitted agent, the same after :meth:`save` and :meth:`load`, e.g. for what was
+        learned about it (a loop's outcome schedule). Not the checkpoint file's hash: that file's header order
+        is not fixed.
         """
-        self._require_fitted("hash")
-        return hashlib.sha256(self._weights_bytes()).hexdigest()
+        self._require_fitted("digest")
+        h = hashlib.sha256(self.kind.encode())
+        for name, t in sorted(self._tensors().items()):
+            arr = t.detach().cpu().contiguous().numpy()
+            h.update(f"{name}|{arr.dtype.str}|{arr.shape}".encode())
+            h.update(arr.tobytes())
+        return h.hexdigest()
 
     def save(self, directory: str | Path) -> Path:
         """Write ``config.json`` (kind, config, dims, the weights' SHA-256) and ``model.safetensors`` atomically.

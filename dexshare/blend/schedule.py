@@ -18,9 +18,10 @@ fixes the attempt's γ, :meth:`~OutcomeSchedule.end_episode` records its outcome
 elsewhere (the loop's round 0, the operator alone) enters with :meth:`~OutcomeSchedule.observe`.
 
 A schedule belongs to one task and one agent: :meth:`~OutcomeSchedule.save` writes the task's name and the
-agent checkpoint's weights hash beside the evidence, and :meth:`~OutcomeSchedule.load` refuses a file made
-for another task or agent (:class:`~dexshare.errors.StaleArbitrationError`), or one that is missing or holds
-impossible evidence (:class:`~dexshare.errors.ArbitrationModelError`).
+agent's weights digest (:meth:`~dexshare.agents.Agent.weights_digest`) beside the evidence, and
+:meth:`~OutcomeSchedule.load` refuses a file made for another task or agent
+(:class:`~dexshare.errors.StaleArbitrationError`), or one that is missing or holds impossible evidence
+(:class:`~dexshare.errors.ArbitrationModelError`).
 """
 
 from __future__ import annotations
@@ -176,10 +177,10 @@ class OutcomeSchedule(ControlRatio):
             "chosen": self.chosen,
         }
 
-    def save(self, path: str | Path, *, task: str, agent_sha256: str) -> Path:
-        """Write the schedule for ``task`` and the agent with weights hash ``agent_sha256`` (atomically)."""
+    def save(self, path: str | Path, *, task: str, agent_digest: str) -> Path:
+        """Write the schedule for ``task`` and the agent with weights digest ``agent_digest`` (atomically)."""
         p = Path(path)
-        doc = {"format": FORMAT, "task": task, "agent_weights_sha256": agent_sha256} | self.to_dict()
+        doc = {"format": FORMAT, "task": task, "agent_weights_digest": agent_digest} | self.to_dict()
         tmp = p.with_name(p.name + ".tmp")
         with open(tmp, "w", encoding="utf-8") as f:
             json.dump(doc, f, indent=1)
@@ -189,7 +190,7 @@ class OutcomeSchedule(ControlRatio):
         return p
 
     @classmethod
-    def load(cls, path: str | Path, *, task: str, agent_sha256: str) -> OutcomeSchedule:
+    def load(cls, path: str | Path, *, task: str, agent_digest: str) -> OutcomeSchedule:
         """The schedule saved at ``path``, refused unless it was made for ``task`` and that agent."""
         p = Path(path)
         try:
@@ -204,11 +205,11 @@ class OutcomeSchedule(ControlRatio):
             raise ArbitrationModelError(str(p), f"format {got!r}", expected=f"format {FORMAT!r}")
         if doc.get("task") != task:
             raise StaleArbitrationError(str(p), f"made for task {doc.get('task')!r}", expected=f"task {task!r}")
-        if doc.get("agent_weights_sha256") != agent_sha256:
+        if doc.get("agent_weights_digest") != agent_digest:
             raise StaleArbitrationError(
                 str(p),
-                f"made for the agent with weights {str(doc.get('agent_weights_sha256'))[:16]}...",
-                expected=f"the agent with weights {agent_sha256[:16]}...",
+                f"made for the agent with weights {str(doc.get('agent_weights_digest'))[:16]}...",
+                expected=f"the agent with weights {agent_digest[:16]}...",
             )
         try:
             sched = cls(doc["arms"], min_trials=doc["min_trials"], margin=doc["margin"])

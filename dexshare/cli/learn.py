@@ -224,7 +224,7 @@ def collect(
         if not isinstance(agent, DiffusionAgent):
             raise InvalidFieldError("--agent", agent_dir, "a DiffusionAgent checkpoint for --gamma outcome")
         assert arbitration is not None
-        schedule = OutcomeSchedule.load(arbitration, task=task, agent_sha256=agent.weights_sha256())
+        schedule = OutcomeSchedule.load(arbitration, task=task, agent_digest=agent.weights_digest())
     blender: Any
     if agent is None or g == 0.0:
         blender = IdentityBlender(t.action_size)

@@ -507,7 +507,7 @@ class JointLearning:
                 train, n_valid, train_notes = self._train(rnd)
                 notes += train_notes
                 if self.schedule is not None and self.agent is not None:
-                    self.schedule.save(self.schedule_path, task=cfg.task, agent_sha256=self.agent.weights_sha256())
+                    self.schedule.save(self.schedule_path, task=cfg.task, agent_digest=self.agent.weights_digest())
                 evals: dict[float | str, CollectionStats] = {}
                 evaluated = cfg.eval_every_round or rnd == cfg.rounds - 1
                 sweep: list[float | str] = [*cfg.eval_gammas, *([cfg.gamma] if isinstance(cfg.gamma, str) else [])]
