@@ -47,6 +47,34 @@ def test_a_share_that_hurts_stops_the_ladder_and_is_never_chosen():
     assert sched.chosen == 0.0
 
 
+def test_a_new_agent_weighs_the_assisted_evidence_down_and_retries_a_share_that_hurt_an_early_agent():
+    sched = OutcomeSchedule()
+    _human_alone(sched, 6)
+    for _ in range(3):  # the first agent: 0.25 cost the operator every attempt
+        sched.observe(0.25, False)
+    assert sched.open_arms == 2 and sched.next_index() == 0
+    sched.new_agent()
+    assert sched.trials.tolist() == [10.0, 1.5, 0.0, 0.0] and sched.successes[0] == 6.0  # the operator alone kept
+    sched.reset()
+    assert sched.gamma == 0.25  # tried again with the new agent
+    for _ in range(2):
+        sched.reset()
+        sched.end_episode(True)
+    assert sched.trials[1] == pytest.approx(3.5) and sched.rate(1) == pytest.approx(2 / 3.5)
+    assert sched.open_arms == 3  # 0.57 >= 0.6 - 0.1: with the new agent 0.25 no longer hurts, 0.5 opens
+    sched.reset()
+    assert sched.gamma == 0.5
+    # planted defect it catches: without the decay (a share closed for good by the first agent) 0.25 is never
+    # tried again and the schedule stays at the operator alone
+    frozen = OutcomeSchedule(decay=1.0)
+    _human_alone(frozen, 6)
+    for _ in range(3):
+        frozen.observe(0.25, False)
+    frozen.new_agent()
+    frozen.reset()
+    assert frozen.gamma == 0.0
+
+
 def test_the_choice_reads_the_evidence_not_the_order_of_arms():
     """Planted defect it catches: choosing the largest open share (or the last one tried) picks 0.75 here."""
     sched = OutcomeSchedule(min_trials=3, margin=0.5)
@@ -96,6 +124,7 @@ def test_save_load_round_trip_and_refusals(tmp_path):
         {"min_trials": True},
         {"margin": -0.1},
         {"margin": float("nan")},
+        {"decay": 1.5},
     ],
 )
 def test_bad_settings_are_refused_by_name(kwargs):

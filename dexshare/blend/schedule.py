@@ -17,6 +17,12 @@ It is a :class:`~dexshare.blend.ControlRatio`: :meth:`~OutcomeSchedule.reset` (t
 fixes the attempt's γ, :meth:`~OutcomeSchedule.end_episode` records its outcome at that γ. Evidence from
 elsewhere (the loop's round 0, the operator alone) enters with :meth:`~OutcomeSchedule.observe`.
 
+- **A new agent** (:meth:`~OutcomeSchedule.new_agent`, when the loop starts collecting with the agent of
+  its latest training): the evidence of the assisted
+  shares was gathered with the agent before, so it is weighed by ``decay`` (the operator alone's is kept).
+  A share whose weighed attempts fall below ``min_trials`` is tried again, so a share that hurt an early,
+  weak agent is not closed to the better ones that follow. Counts are therefore weights, not integers.
+
 A schedule belongs to one task and one agent: :meth:`~OutcomeSchedule.save` writes the task's name and the
 agent's weights digest (:meth:`~dexshare.agents.Agent.weights_digest`) beside the evidence, and
 :meth:`~OutcomeSchedule.load` refuses a file made for another task or agent
@@ -39,7 +45,14 @@ import numpy as np
 from dexshare.blend.ratio import ControlRatio
 from dexshare.errors import ArbitrationModelError, InvalidFieldError, InvalidGammaError, StaleArbitrationError
 
-__all__ = ["SCHEDULE_ARMS", "SCHEDULE_FILE", "SCHEDULE_MARGIN", "SCHEDULE_MIN_TRIALS", "OutcomeSchedule"]
+__all__ = [
+    "SCHEDULE_ARMS",
+    "SCHEDULE_DECAY",
+    "SCHEDULE_FILE",
+    "SCHEDULE_MARGIN",
+    "SCHEDULE_MIN_TRIALS",
+    "OutcomeSchedule",
+]
 
 SCHEDULE_ARMS = (0.0, 0.25, 0.5, 0.75)
 """The candidate shares of the default schedule, γ = 0 (the operator alone) first. The largest is below 1, so
@@ -50,6 +63,9 @@ SCHEDULE_MIN_TRIALS = 3
 
 SCHEDULE_MARGIN = 0.1
 """How far below the operator alone an arm's success rate may fall and still open the next arm."""
+
+SCHEDULE_DECAY = 0.5
+"""The weight the assisted shares' evidence keeps when a new agent takes over."""
 
 SCHEDULE_FILE = "arbitration.json"
 """The schedule's file name in a loop's run folder."""
@@ -64,6 +80,7 @@ class OutcomeSchedule(ControlRatio):
         arms: candidate shares, strictly ascending, in [0, 1], the first 0 (the operator alone), at least 2.
         min_trials: attempts an arm needs to be chosen and to open the next arm (>= 1).
         margin: the success-rate margin of the ladder, in [0, 1].
+        decay: the weight the assisted shares' evidence keeps at :meth:`new_agent`, in [0, 1].
 
     """
 
@@ -73,6 +90,7 @@ class OutcomeSchedule(ControlRatio):
         *,
         min_trials: int = SCHEDULE_MIN_TRIALS,
         margin: float = SCHEDULE_MARGIN,
+        decay: float = SCHEDULE_DECAY,
     ) -> None:
         values = [float(a) for a in arms]
         if (
@@ -86,11 +104,14 @@ class OutcomeSchedule(ControlRatio):
             raise InvalidFieldError("min_trials", min_trials, "an integer >= 1")
         if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0.0 <= margin <= 1.0:
             raise InvalidFieldError("margin", margin, "a number in [0, 1]")
+        if isinstance(decay, bool) or not isinstance(decay, (int, float)) or not 0.0 <= decay <= 1.0:
+            raise InvalidFieldError("decay", decay, "a number in [0, 1]")
         self.arms = tuple(values)
         self.min_trials = min_trials
         self.margin = float(margin)
-        self.trials = np.zeros(len(values), dtype=np.int64)
-        self.successes = np.zeros(len(values), dtype=np.int64)
+        self.decay = float(decay)
+        self.trials = np.zeros(len(values), dtype=np.float64)
+        self.successes = np.zeros(len(values), dtype=np.float64)
         self._current: int | None = None
 
     # ------------------------------------------------------------------------------------------ evidence
@@ -105,6 +126,11 @@ class OutcomeSchedule(ControlRatio):
         j = self._arm(gamma)
         self.trials[j] += 1
         self.successes[j] += bool(success)
+
+    def new_agent(self) -> None:
+        """A new agent takes over: the assisted shares' evidence is weighed by ``decay``."""
+        self.trials[1:] *= self.decay
+        self.successes[1:] *= self.decay
 
     def rate(self, j: int) -> float:
         """Arm ``j``'s success rate (NaN without attempts)."""
@@ -122,7 +148,7 @@ class OutcomeSchedule(ControlRatio):
         base = self.rate(0) if self.trials[0] else 1.0
         while n < len(self.arms):
             j = n - 1
-            if self.trials[j] < self.min_trials or self.rate(j) < base - self.margin:
+            if self.trials[j] < self.min_trials - 1e-9 or self.rate(j) < base - self.margin:
                 break
             n += 1
         return n
@@ -132,7 +158,7 @@ class OutcomeSchedule(ControlRatio):
         """The index of :attr:`chosen`."""
         best, value = 0, self.posterior_mean(0)
         for j in range(1, self.open_arms):
-            if self.trials[j] >= self.min_trials and self.posterior_mean(j) > value:
+            if self.trials[j] >= self.min_trials - 1e-9 and self.posterior_mean(j) > value:
                 best, value = j, self.posterior_mean(j)
         return best
 
@@ -144,7 +170,7 @@ class OutcomeSchedule(ControlRatio):
     def next_index(self) -> int:
         """The arm of the next attempt: the highest open arm while it is being tried, else :attr:`chosen`."""
         top = self.open_arms - 1
-        if top > 0 and self.trials[top] < self.min_trials:
+        if top > 0 and self.trials[top] < self.min_trials - 1e-9:
             return top
         return self.chosen_index
 
@@ -169,10 +195,11 @@ class OutcomeSchedule(ControlRatio):
         """The arms, their evidence and the choice, JSON-ready."""
         return {
             "arms": list(self.arms),
-            "trials": [int(t) for t in self.trials],
-            "successes": [int(s) for s in self.successes],
+            "trials": [float(t) for t in self.trials],
+            "successes": [float(s) for s in self.successes],
             "min_trials": self.min_trials,
             "margin": self.margin,
+            "decay": self.decay,
             "open_arms": self.open_arms,
             "chosen": self.chosen,
         }
@@ -212,16 +239,16 @@ class OutcomeSchedule(ControlRatio):
                 expected=f"the agent with weights {agent_digest[:16]}...",
             )
         try:
-            sched = cls(doc["arms"], min_trials=doc["min_trials"], margin=doc["margin"])
-            trials = [int(t) for t in doc["trials"]]
-            wins = [int(s) for s in doc["successes"]]
+            sched = cls(doc["arms"], min_trials=doc["min_trials"], margin=doc["margin"], decay=doc["decay"])
+            trials = [float(t) for t in doc["trials"]]
+            wins = [float(s) for s in doc["successes"]]
         except (KeyError, TypeError, ValueError, InvalidFieldError) as e:
             raise ArbitrationModelError(str(p), f"malformed ({e})", expected="arms, trials, successes") from None
         bad = (
             len(trials) != len(sched.arms)
             or len(wins) != len(sched.arms)
-            or any(not (0 <= s <= t) for s, t in zip(wins, trials, strict=True))
             or not all(math.isfinite(x) for x in (*trials, *wins))
+            or any(not (0 <= s <= t) for s, t in zip(wins, trials, strict=True))
         )
         if bad:
             raise ArbitrationModelError(

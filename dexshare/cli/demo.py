@@ -19,16 +19,17 @@ import numpy as np
 
 from dexshare.cli._util import dexshare_errors, print_json
 from dexshare.cli.learn import OPERATOR_CHOICES, loop_options
+from dexshare.learn.collect import ASSIST_CONSENSUS, DEFAULT_ASSIST
 
 # The default demo: chosen so that the whole run takes <= 5 minutes on 2 cores (README "Quick start").
 DEMO_TASK = "gripper_drawer"
 DEMO_OPERATOR = "simulated_human"
 DEMO_SKILL = "typical"
-# Its assistance: 20 expert demonstrations as the loop's prior, then a fixed gamma 0.5 with the medoid of 8 samples
-# (chosen on the calibration seeds of gripper_drawer: `assist-cal-prior-gripper_drawer-*` in docs/results.md).
+# Its assistance is the shipped default of the loop (DEFAULT_ASSIST, ASSIST_CONSENSUS), after 20 expert
+# demonstrations as the loop's prior.
 DEMO_PRIOR_EPISODES = 20
-DEMO_GAMMA = "0.5"
-DEMO_CONSENSUS = 8
+DEMO_GAMMA = DEFAULT_ASSIST
+DEMO_CONSENSUS = ASSIST_CONSENSUS
 
 
 def retarget_motion(robot_name: str, frames: int, method: str | None = None) -> dict[str, Any]:

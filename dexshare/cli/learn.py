@@ -225,6 +225,7 @@ def collect(
             raise InvalidFieldError("--agent", agent_dir, "a DiffusionAgent checkpoint for --gamma outcome")
         assert arbitration is not None
         schedule = OutcomeSchedule.load(arbitration, task=task, agent_digest=agent.weights_digest())
+        schedule.new_agent()  # its evidence was gathered before this agent's training, as the loop's next round
     blender: Any
     if agent is None or g == 0.0:
         blender = IdentityBlender(t.action_size)

@@ -76,10 +76,10 @@ PRIOR_SEED_OFFSET = 3_000_000
 """Prior demonstration ``i`` of :func:`collect_prior` uses task seed ``PRIOR_SEED_OFFSET + seed + i``, disjoint from
 the loop's rounds (``seed + r * ROUND_SEED_STRIDE + i``), the evaluations' and the operator calibration's seeds."""
 
-ASSIST_CONSENSUS = 1
+ASSIST_CONSENSUS = 8
 """Samples per blended step of the assisted setting (:func:`make_assist`; the blenders' ``consensus``: every step
-is blended this many times and the medoid executed): one sample per step. ``dexshare bench assist`` compares
-consensus arms (``confidence*8``); their figures are in ``docs/results.md``."""
+is blended this many times and the medoid executed). Chosen on the calibration seeds with ``dexshare bench assist
+--seed-set calibration`` (the ``*8`` consensus arms against single blends); the figures are in ``docs/results.md``."""
 
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation episodes use task seeds ``EVAL_SEED_OFFSET + i``, disjoint from every collection seed."""

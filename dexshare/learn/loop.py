@@ -482,6 +482,8 @@ class JointLearning:
                     gamma = 0.0
                 blender, ratio = self._blender(gamma) if rnd > 0 else self._blender_none()
                 assisted = rnd > 0 and self.agent is not None
+                if self.schedule is not None and assisted:
+                    self.schedule.new_agent()  # this round's agent was trained after the evidence so far
                 records = collect_episodes(
                     self.task,
                     self.operator,
