@@ -9,6 +9,7 @@ import pytest
 from click.testing import CliRunner
 
 from dexshare.cli import main
+from dexshare.learn.collect import DEFAULT_ASSIST
 from dexshare.stats import wilson_interval
 
 FIGURES = {"success_rate", "wilson95", "horizon", "collection_speed"}
@@ -45,9 +46,9 @@ def test_demo_quick_json(tmp_path):
         "0.55 is not k / 2",
         "interval [0.0, 1.0] is not the Wilson 95 % interval of 1 / 2",
     ]
-    assert data["gamma"] == 0.5  # the demo's own setting
+    assert data["gamma"] == DEFAULT_ASSIST  # the demo runs the loop's shipped default
     assert [r["round"] for r in data["rounds"]] == [0, 1] and data["rounds"][0]["gamma"] == 0.0
-    assert set(data["success_vs_gamma"]) == {"0.0", "0.25", "0.5", "0.75", "1.0"}
+    assert set(data["success_vs_gamma"]) == {"0.0", "0.25", "0.5", "0.75", "1.0", DEFAULT_ASSIST}
     assert data["prior"] == str(out / "prior") and len(DexshareDataset(out / "prior").select(success=True)) == 2
     gain = data["assisted"]["success_rate"] - data["unassisted"]["success_rate"]
     assert data["paired"]["vs_unassisted"]["diff"] == round(gain, 4) and "vs_agent_alone" in data["paired"]
