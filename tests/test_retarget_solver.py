@@ -162,6 +162,34 @@ def test_numba_kernel_matches_numpy_path(robot, method, human_keypoints_file):
         np.testing.assert_allclose(a.q, b.q, atol=1e-9, rtol=0)
         assert a.info["iterations"] == b.info["iterations"]
         assert a.info["cost"] == pytest.approx(b.info["cost"], rel=1e-9, abs=1e-15)
+        # The compiled solve's errors at its answer against numpy's recomputed ones (planted defect it catches:
+        # the kernel's errors weighted, or taken at the last iterate instead of the answer).
+        np.testing.assert_allclose(a.error, b.error, atol=1e-12, rtol=0)
+
+
+def test_errors_and_targets_of_a_frame(human_keypoints_file):
+    """``solver.errors`` at the last solve's answer and targets are the distances recomputed from FK; at other
+    targets or joints they are recomputed, not read from the last solve (planted defect it catches: the cache keyed
+    on q alone). ``targets`` is ``s R (h_plus - h_minus)`` exactly (planted: a sign or index slip in its matrix)."""
+    from dexshare.retarget.solver import Solver
+
+    rt = load_retargeter("allegro_right", "dexpilot")  # vector terms and fingertip-to-fingertip terms
+    solver = rt.solver
+    assert solver.backend == "numba"
+    kps = np.load(human_keypoints_file)[:20]
+    for k in kps:
+        kp = rt._prepare(k)
+        h = kp.positions
+        minus = np.where((rt._minus >= 0)[:, None], h[np.maximum(rt._minus, 0)], 0.0)
+        np.testing.assert_array_equal(rt.targets(kp), (h[rt._plus] - minus) @ (rt.scaling * rt.R.T))
+        res = rt.retarget(k)
+        targets, _ = rt.objective.adjust(kp, rt.targets(kp), rt.terms.weights, {})
+        recomputed = Solver.errors(solver, res.q, targets)
+        np.testing.assert_allclose(solver.errors(res.q, targets), recomputed, atol=1e-12, rtol=0)
+    other = targets + 0.01
+    np.testing.assert_allclose(solver.errors(res.q, other), Solver.errors(solver, res.q, other), atol=1e-12)
+    q2 = rt.robot.neutral()
+    np.testing.assert_allclose(solver.errors(q2, targets), Solver.errors(solver, q2, targets), atol=1e-12)
 
 
 def test_backend_choice():
@@ -218,6 +246,7 @@ def test_bench_retarget_command(tmp_path, human_keypoints_file, monkeypatch):
     lm, ref = row["solvers"]["lm"], row["solvers"]["lm-numpy"]
     assert lm["joint_limit_violations"] == ref["joint_limit_violations"] == 0
     assert lm["mean_iterations"] == ref["mean_iterations"] and lm["roundtrip_mean_mm"] < 0.5
+    assert all(lm[f"{stage}_median_ms"] > 0 for stage in ("prepare", "targets", "solver"))  # the per-stage split
     bad = CliRunner().invoke(bench_retarget, [*args, "--solvers", "lm,fast"])
     assert bad.exit_code != 0 and "lm-numpy" in bad.output and "placo" in bad.output
     old = CliRunner().invoke(bench_retarget, [*args, "--solvers", "gn"])  # the deprecated name still runs

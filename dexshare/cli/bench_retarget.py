@@ -66,18 +66,39 @@ def _loadable(name: str, missing: type[Exception]) -> bool:
 
 
 def _solver_only(rt, kps) -> dict[str, float]:
-    """The solver's share of a frame: the same stream, targets made first, only ``solver.solve`` timed."""
+    """The stages of a frame on the same stream, each timed alone [ms, median].
+
+    ``prepare``: the keypoint checks and the canonical frame (``Retargeter._prepare`` of the (21, 3) array the
+    timed stream passes); ``targets``: the targets with the method's adjustment; ``solver``: ``solver.solve``.
+    The rest of a frame (the errors, the wrist delta, the result) is ``median_ms`` minus these.
+    """
     if not hasattr(rt, "targets"):
         return {}
     rt.reset()
-    targets = [rt.objective.adjust(k, rt.targets(rt._prepare(k)), rt.terms.weights, {}) for k in kps]
+    positions = [k.positions for k in kps]
+    prep, made = [], []
+    for k in positions:
+        t0 = time.perf_counter()
+        p = rt._prepare(k)
+        prep.append(time.perf_counter() - t0)
+        made.append(p)
+    targets, tgt = [], []
+    for p in made:
+        t0 = time.perf_counter()
+        targets.append(rt.objective.adjust(p, rt.targets(p), rt.terms.weights, {}))
+        tgt.append(time.perf_counter() - t0)
     q, times = rt.q, []
     for t, w in targets:
         t0 = time.perf_counter()
         q, _ = rt.solver.solve(t, q, q, w)
         times.append(time.perf_counter() - t0)
     ms = float(np.median(times)) * 1e3
-    return {"solver_median_ms": round(ms, 4), "solver_ms_per_joint": round(ms / rt.robot.nq, 5)}
+    return {
+        "solver_median_ms": round(ms, 4),
+        "solver_ms_per_joint": round(ms / rt.robot.nq, 5),
+        "prepare_median_ms": round(float(np.median(prep)) * 1e3, 4),
+        "targets_median_ms": round(float(np.median(tgt)) * 1e3, 4),
+    }
 
 
 def _interleaved_medians(names: list[str], method: str, data: np.ndarray, solver: str, repeats: int) -> dict:

@@ -54,6 +54,11 @@ FINGER_KEYPOINTS: dict[str, tuple[int, ...]] = {
 #: Finger of every keypoint index (the wrist, 0, belongs to none).
 KEYPOINT_FINGER: dict[int, str] = {i: f for f, idx in FINGER_KEYPOINTS.items() for i in idx}
 _EPS = 1e-9
+#: The confidence of keypoints given without one: 1 everywhere, read-only and shared (valid by construction).
+_FULL_CONFIDENCE = np.ones(NUM_KEYPOINTS)
+_FULL_CONFIDENCE.setflags(write=False)
+_IDENTITY = np.eye(4)
+_IDENTITY.setflags(write=False)
 #: Plausible distance [m] from the wrist (0) to the middle-finger MCP (9) of a human hand in metres (an adult's
 #: is about 0.09 m); keypoints outside it are in other units or not a hand.
 HAND_SIZE_RANGE_M = (0.03, 0.3)
@@ -74,7 +79,7 @@ def check_keypoints(positions: Any, *, what: str = "keypoints") -> np.ndarray:
         raise InvalidKeypointsError(f"{what}: not a numeric array ({exc}); expected shape (21, 3) [m]") from None
     if arr.shape != (NUM_KEYPOINTS, 3):
         raise InvalidKeypointsError(f"{what}: expected shape (21, 3) [m] in MediaPipe order, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         bad = sorted({int(i) for i in np.argwhere(~np.isfinite(arr))[:, 0]})
         raise InvalidKeypointsError(f"{what}: non-finite values (NaN or inf) at keypoints {bad}; all must be finite")
     return arr
@@ -225,7 +230,8 @@ class HandKeypoints:
         frame: ``camera`` (camera frame of the estimator: x right, y down, z forward), ``world`` (any fixed
             world frame) or ``wrist`` (the canonical wrist frame, see the module docstring).
         side: ``right`` or ``left``: the operator's real hand.
-        confidence: (21,) per-point confidence or visibility in [0, 1] (1 where the source has none).
+        confidence: (21,) per-point confidence or visibility in [0, 1] (1 where the source has none: then a
+            shared read-only array).
         timestamp: [s].
         T_ref_wrist: (4, 4) pose of the canonical wrist frame in the frame the keypoints came from (set by
             :meth:`to_wrist`; identity for keypoints that started in the wrist frame).
@@ -240,7 +246,7 @@ class HandKeypoints:
     side: Literal["left", "right"] = "right"
     confidence: np.ndarray | None = None
     timestamp: float = 0.0
-    T_ref_wrist: np.ndarray = field(default_factory=lambda: np.eye(4))
+    T_ref_wrist: np.ndarray = field(default_factory=_IDENTITY.copy)
     ref_frame: str = "wrist"
     info: dict[str, Any] = field(default_factory=dict)
 
@@ -250,15 +256,20 @@ class HandKeypoints:
             raise UnknownChoiceError("keypoint frame", self.frame, FRAMES)
         if self.side not in SIDES:
             raise UnknownChoiceError("hand side", self.side, SIDES)
-        conf = np.ones(NUM_KEYPOINTS) if self.confidence is None else np.asarray(self.confidence, dtype=float)
-        if conf.shape != (NUM_KEYPOINTS,) or not np.all(np.isfinite(conf)):
-            raise InvalidKeypointsError(f"confidence: expected 21 finite values in [0, 1], got shape {conf.shape}")
-        object.__setattr__(self, "confidence", conf)
+        # Validation runs on every retargeted frame: ndarray methods (``.all()``) and ``math`` on scalars, which
+        # skip numpy's Python-level wrappers; the default confidence is a shared constant, valid as it is.
+        if self.confidence is None:
+            object.__setattr__(self, "confidence", _FULL_CONFIDENCE)
+        else:
+            conf = np.asarray(self.confidence, dtype=float)
+            if conf.shape != (NUM_KEYPOINTS,) or not np.isfinite(conf).all():
+                raise InvalidKeypointsError(f"confidence: expected 21 finite values in [0, 1], got shape {conf.shape}")
+            object.__setattr__(self, "confidence", conf)
         T = np.asarray(self.T_ref_wrist, dtype=float)
-        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        if T.shape != (4, 4) or not np.isfinite(T).all():
             raise InvalidKeypointsError(f"T_ref_wrist: expected a finite 4x4 pose, got shape {T.shape}")
         object.__setattr__(self, "T_ref_wrist", T)
-        if not np.isfinite(self.timestamp):
+        if not math.isfinite(self.timestamp):
             raise InvalidKeypointsError(f"timestamp: expected a finite time [s], got {self.timestamp}")
         self.positions.setflags(write=False)
 

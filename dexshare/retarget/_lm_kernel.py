@@ -16,8 +16,8 @@ from numba import njit
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, P, Jq, Tw):  # pragma: no cover - compiled
-    """Frame positions P (K, 3) and Jacobians Jq (nq, 3, K) at q; Tw (nj + 1, 4, 4) is scratch."""
+def _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, P, Jq, Tw, with_jac):  # pragma: no cover - compiled
+    """Frame positions P (K, 3) and, if ``with_jac``, Jacobians Jq (nq, 3, K) at q; Tw (nj + 1, 4, 4) is scratch."""
     nj = basis.shape[0]
     K = fpoint.shape[0]
     nq = q.shape[0]
@@ -44,6 +44,8 @@ def _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, P, Jq, Tw):  # pragma
         p = fparent[k]
         for a in range(3):
             P[k, a] = Tw[p, a, 0] * fpoint[k, 0] + Tw[p, a, 1] * fpoint[k, 1] + Tw[p, a, 2] * fpoint[k, 2] + Tw[p, a, 3]
+    if not with_jac:
+        return
     # Jacobian columns straight into q columns: Jq[qidx[j]] += mult[j] * (z_j x (p_k - o_j)) (mimic: mult).
     for i in range(nq):
         for a in range(3):
@@ -79,7 +81,7 @@ def _residual(
 
     Term t is ``P[ab[0, t]] - P[ab[1, t]]`` (or ``- originT[:, t]`` where ``ab[1, t] < 0``).
     """
-    _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, P, Jq, Tw)
+    _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, P, Jq, Tw, True)
     T = ab.shape[1]
     nq = q.shape[0]
     for t in range(T):
@@ -140,11 +142,12 @@ def _cholesky_solve(H, g, out):  # pragma: no cover - compiled
 @njit(cache=True, fastmath=False, nogil=True)
 def lm_solve(  # pragma: no cover - compiled
     targets, q0, q_prev, w, ab, originT, lo, hi, mu, kin_i, kin_f, basis, fpoint, axis, anc, nk,
-    joint_group, row_group, G, cfg, max_iters, q_out, P_out,
+    joint_group, row_group, G, cfg, max_iters, q_out, P_out, err_out,
 ):  # fmt: skip
-    """One frame: returns (iterations, cost, converged, evaluations); writes q_out, P_out and mu.
+    """One frame: returns (iterations, cost, converged, evaluations, finite); writes q_out, P_out, err_out and mu.
 
-    P_out (K, 3) are the frame positions at q_out; mu (G,) is the damping carried to the next frame.
+    P_out (K, 3) are the frame positions at q_out, err_out (T,) the distance [m] of each term's vector there from
+    its target (unweighted), ``finite`` whether q_out is; mu (G,) is the damping carried to the next frame.
 
     cfg = [smooth_weight, damping, max_step, rtol, atol, tol, mu_down, mu_min, mu_up].
     """
@@ -264,7 +267,19 @@ def lm_solve(  # pragma: no cover - compiled
             all_done = all_done and done[gr]
         if all_done:
             break
+    finite = True
     for i in range(nq):
         q_out[i] = q[i]
-    _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, P_out, Jq, Tw)
-    return it, cost.sum(), done.all(), evals
+        finite = finite and np.isfinite(q[i])
+    _kinematics(q, kin_i, kin_f, basis, fpoint, axis, anc, P_out, Jq, Tw, False)
+    for t in range(T):
+        ka, kb = ab[0, t], ab[1, t]
+        s = 0.0
+        for a in range(3):
+            v = P_out[ka, a] - originT[a, t]
+            if kb >= 0:
+                v -= P_out[kb, a]
+            d = v - targetsT[a, t]
+            s += d * d
+        err_out[t] = np.sqrt(s)
+    return it, cost.sum(), done.all(), evals, finite

@@ -161,8 +161,13 @@ class HandRetargeter(Retargeter):
         self.target_names = tuple(t.name for t in terms)
         self._plus = np.array([t.plus for t in terms])
         self._minus = np.array([t.minus for t in terms])
-        self._minus_index = np.maximum(self._minus, 0)  # targets(): precomputed, the per-frame cost is fixed overhead
-        self._minus_mask = (self._minus >= 0).astype(float)[:, None]
+        # targets(): h[plus] - h[minus] (or h[plus] alone) as one (T, 21) matrix of +1 / -1, built once: one
+        # product per frame instead of two gathers, a mask and a difference (the same numbers: the products by
+        # 0 and +-1 are exact).
+        self._select = np.zeros((len(terms), 21))
+        self._select[np.arange(len(terms)), self._plus] = 1.0
+        has_minus = np.flatnonzero(self._minus >= 0)
+        self._select[has_minus, self._minus[has_minus]] -= 1.0
         self._sRT = np.ascontiguousarray(self.scaling * self.R.T)
         sc = config.solver_config
         if config.self_collision and sc.collision_weight == 0:
@@ -179,8 +184,7 @@ class HandRetargeter(Retargeter):
     # ------------------------------------------------------------------------------------------ targets
     def targets(self, kp: HandKeypoints) -> np.ndarray:
         """The robot target vectors (T, 3) [m] (palm frame) of canonical keypoints, before any adjustment."""
-        h = kp.positions
-        return (h[self._plus] - h[self._minus_index] * self._minus_mask) @ self._sRT
+        return (self._select @ kp.positions) @ self._sRT
 
     def human_keypoints_for(self, q: np.ndarray) -> np.ndarray:
         """Human keypoints (21, 3) whose targets the robot reaches exactly at ``q`` (round-trip tests).
@@ -209,7 +213,7 @@ class HandRetargeter(Retargeter):
             q, stats = self.solver.solve(targets, q_prev, q_prev, weights)
         self._fresh = False
         self.q = q
-        error = np.linalg.norm(self.solver.vectors(q) - targets, axis=1)
+        error = self.solver.errors(q, targets)
         info.update(iterations=stats.iterations, converged=stats.converged, cost=stats.cost)
         if kp.info.get("degenerate_frame"):
             info["degenerate_frame"] = True

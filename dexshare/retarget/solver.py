@@ -171,6 +171,10 @@ class Solver(abc.ABC):
     def points(self, q: np.ndarray) -> np.ndarray:
         """Positions (len(frames), 3) [m] of the terms' frames at ``q``."""
 
+    def errors(self, q: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """Distance (T,) [m] of each term's robot vector at ``q`` from its target (T, 3) [m] (unweighted)."""
+        return np.linalg.norm(self.vectors(q) - np.asarray(targets, dtype=float), axis=1)
+
     def vectors(self, q: np.ndarray) -> np.ndarray:
         """The terms' robot vectors ``p_a - p_b`` (T, 3) [m] at ``q``."""
         P = self.points(q)
@@ -203,7 +207,8 @@ class LevenbergMarquardtSolver(Solver):
         self._originT = np.where((terms.b < 0)[:, None], terms.origin, 0.0).T.copy()  # (3, T)
         self._diag = np.diag_indices(robot.nq)
         self._collide = bool(terms.collision_pairs) and config.collision_weight > 0
-        self._last: tuple[bytes, np.ndarray] | None = None  # (q of the last kernel solve, its frame positions)
+        # The last kernel solve: (its answer q, its frame positions, its targets, the errors there).
+        self._last: tuple[bytes, np.ndarray, bytes, np.ndarray] | None = None
         self._make_groups()
         self._mu = np.full(self._n_groups, config.mu0)  # Marquardt damping per group, carried between frames
         #: why ``auto`` fell back to numpy, if it did (empty otherwise).
@@ -243,6 +248,10 @@ class LevenbergMarquardtSolver(Solver):
         kin_i[0, :nj], kin_i[1, :nj], kin_i[2, :nj] = kin._qidx, kin._parent, kin._prismatic
         kin_i[3, :K] = kin._fparent
         cfg = self.config
+        kcfg = [cfg.smooth_weight, cfg.damping, cfg.max_step, cfg.rtol, cfg.atol, cfg.tol]
+        kcfg += [cfg.mu_down, cfg.mu_min, cfg.mu_up]
+        # Everything but the frame's targets, starts, weights, damping and outputs, in lm_solve's order; built
+        # once (the per-frame call only unpacks it).
         self._kargs = (
             np.stack([self.terms.a, np.where(self.terms.b >= 0, self.terms.b, -1)]).astype(np.int64),
             self._originT,
@@ -254,22 +263,14 @@ class LevenbergMarquardtSolver(Solver):
             np.ascontiguousarray(kin._fpoint[:, :, 0]),
             kin._axis,
             kin.ancestry,
+            K,
             self._joint_group.astype(np.int64),
             self._row_group.astype(np.int64),
+            self._n_groups,
+            np.array(kcfg),
+            cfg.max_iters,
         )
-        self._kcfg = np.array(
-            [
-                cfg.smooth_weight,
-                cfg.damping,
-                cfg.max_step,
-                cfg.rtol,
-                cfg.atol,
-                cfg.tol,
-                cfg.mu_down,
-                cfg.mu_min,
-                cfg.mu_up,
-            ]
-        )
+        self._out = (np.empty((K, 3)), np.empty(self.terms.n))  # the kernel's frame positions and errors
         self._kernel = _lm_kernel.lm_solve
 
     def _make_groups(self) -> None:
@@ -319,6 +320,17 @@ class LevenbergMarquardtSolver(Solver):
         """The terms' robot vectors ``p_a - p_b`` (T, 3) [m] at ``q``."""
         return (self.points(q).T @ self._S - self._originT).T
 
+    def errors(self, q: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """Distance (T,) [m] of each term's robot vector at ``q`` from its target (T, 3) [m] (unweighted).
+
+        At the last solve's answer and targets, the errors the compiled solve computed there (not recomputed).
+        """
+        q, targets = np.asarray(q, dtype=float), np.asarray(targets, dtype=float)
+        last = self._last
+        if last is not None and q.tobytes() == last[0] and targets.tobytes() == last[2]:
+            return last[3].copy()
+        return super().errors(q, targets)
+
     def _residual(
         self, q: np.ndarray, targetsT: np.ndarray, w: np.ndarray, Sw: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -348,38 +360,19 @@ class LevenbergMarquardtSolver(Solver):
         if self.backend == "numpy":
             return self._solve_numpy(targets, q0, q_prev, weights)
         w = self.terms.weights if weights is None else np.asarray(weights, dtype=float)
-        (ab, originT, lo, hi, kin_i, kin_f, basis, fpoint, axis, anc, jg, rg) = self._kargs
+        targets = np.asarray(targets, dtype=float)
         q = np.empty(self.robot.nq)
-        P = np.empty((len(self.terms.frames), 3))
-        it, cost, converged, evals = self._kernel(
-            np.asarray(targets, dtype=float),
-            np.asarray(q0, dtype=float),
-            np.asarray(q_prev, dtype=float),
-            w,
-            ab,
-            originT,
-            lo,
-            hi,
-            self._mu,
-            kin_i,
-            kin_f,
-            basis,
-            fpoint,
-            axis,
-            anc,
-            len(self.terms.frames),
-            jg,
-            rg,
-            self._n_groups,
-            self._kcfg,
-            self.config.max_iters,
-            q,
-            P,
-        )
-        if not np.all(np.isfinite(q)):  # cannot happen with finite targets; never hand out a non-finite command
-            raise RetargetError(f"lm solver: non-finite joints {q} from targets {np.asarray(targets).tolist()}")
-        self._last = (q.tobytes(), P)
-        return q, SolveStats(int(it), float(cost), bool(converged), int(evals))
+        P, err = self._out  # overwritten by each solve: what _last refers to is forgotten first
+        self._last = None
+        ab, originT, lo, hi, kin_i, kin_f, basis, fpoint, axis, anc, nk, jg, rg, G, cfg, max_iters = self._kargs
+        it, cost, converged, evals, finite = self._kernel(
+            targets, np.asarray(q0, dtype=float), np.asarray(q_prev, dtype=float), w, ab, originT, lo, hi, self._mu,
+            kin_i, kin_f, basis, fpoint, axis, anc, nk, jg, rg, G, cfg, max_iters, q, P, err,
+        )  # fmt: skip
+        if not finite:  # cannot happen with finite targets; never hand out a non-finite command
+            raise RetargetError(f"lm solver: non-finite joints {q} from targets {targets.tolist()}")
+        self._last = (q.tobytes(), P, targets.tobytes(), err)
+        return q, SolveStats(it, cost, converged, evals)
 
     def _solve_numpy(
         self, targets: np.ndarray, q0: np.ndarray, q_prev: np.ndarray, weights: np.ndarray | None = None
