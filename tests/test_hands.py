@@ -115,6 +115,32 @@ def test_hand_fk_round_trip_within_half_a_millimetre(name):
     assert float(np.mean(errors)) <= 0.5e-3, float(np.mean(errors))
 
 
+def test_leap_worst_round_trip_within_half_a_millimetre():
+    """The worst of ``robots check``'s 50 round-trip poses on LEAP is within 0.5 mm: the fresh frame's restarts
+    take the fingers out of the local minima that the even-fraction starts leave them in (the thumb on another
+    branch, a finger held at a joint limit). Planted defect it catches: no restarts (``fresh_restarts=0``, what
+    the restart loop amounts to if it never queues one): 0.96 mm, asserted below."""
+    from dexshare.retarget import load_retargeter
+
+    robot = _load("leap_right")
+
+    def worst(**options):
+        rt = load_retargeter(robot, "vector", **options)
+        rng = np.random.default_rng(0)
+        held = []
+        for _ in range(50):
+            q = robot.random_q(rng)
+            human = rt.human_keypoints_for(q)
+            rt.reset()
+            for _ in range(8):
+                res = rt.retarget(human)
+            held.append(np.linalg.norm(rt.fingertip_positions(res.q) - rt.fingertip_positions(q), axis=1).mean())
+        return float(np.max(held))
+
+    assert worst() <= 0.5e-3
+    assert worst(fresh_restarts=0) > 0.5e-3  # the poses are hard ones: without restarts a finger stays stuck
+
+
 @pytest.mark.parametrize("hand", ["leap", "shadow"])
 def test_mirrored_left_hand_is_the_right_one_reflected(hand, video):
     """A left hand from a package that ships only the right one: FK mirrors, and so does retargeting."""

@@ -48,6 +48,10 @@ class RetargetConfig:
         fresh_starts: on a frame with no previous answer (the first, or after ``reset()``), a hand retargeter also
             solves from this many more starts (the joint ranges at even fractions) and keeps, finger by finger,
             the best fit; 0 starts from the neutral pose alone.
+        fresh_restarts, restart_error_m: on such a frame, while a finger's best fit still leaves one of its terms
+            farther than ``restart_error_m`` [m] from its target (another branch of its inverse kinematics, or a
+            joint held at a limit), up to ``fresh_restarts`` more starts spread over the joint box
+            (:func:`~dexshare.retarget.multistart.restart_seeds`), the best fit kept finger by finger; 0 none.
 
     """
 
@@ -64,6 +68,8 @@ class RetargetConfig:
     R_world_ref: tuple[tuple[float, float, float], ...] | None = None
     translation_scale: float = 1.0
     fresh_starts: int = 3
+    fresh_restarts: int = 12
+    restart_error_m: float = 2e-3
 
     def __post_init__(self) -> None:
         methods = (*hand_methods(), *OTHER_METHODS)
@@ -93,6 +99,10 @@ class RetargetConfig:
             raise InvalidFieldError("translation_scale", self.translation_scale, "a positive scale")
         if not 0 <= self.fresh_starts <= 16:
             raise InvalidFieldError("fresh_starts", self.fresh_starts, "an integer in 0..16")
+        if not (isinstance(self.fresh_restarts, int) and 0 <= self.fresh_restarts <= 64):
+            raise InvalidFieldError("fresh_restarts", self.fresh_restarts, "an integer in 0..64")
+        if not (np.isfinite(self.restart_error_m) and self.restart_error_m > 0):
+            raise InvalidFieldError("restart_error_m", self.restart_error_m, "a distance > 0 [m]")
 
 
 @dataclass(frozen=True)

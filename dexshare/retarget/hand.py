@@ -31,7 +31,7 @@ import numpy as np
 from dexshare.errors import RetargetError
 from dexshare.hand.keypoints import FINGER_KEYPOINTS, KEYPOINT_FINGER, HandKeypoints
 from dexshare.retarget.base import RetargetConfig, Retargeter, RetargetResult
-from dexshare.retarget.multistart import fresh_seeds, solve_multistart
+from dexshare.retarget.multistart import fresh_seeds, restart_seeds, solve_multistart
 from dexshare.retarget.objectives import HAND_OBJECTIVES, HandCorrespondence, KeypointFrame
 from dexshare.retarget.solver import Terms, make_solver
 
@@ -173,6 +173,7 @@ class HandRetargeter(Retargeter):
         if config.self_collision and sc.collision_weight == 0:
             sc = replace(sc, collision_weight=1.0)
         self.solver = make_solver(config.solver, robot, self.terms, sc)
+        self._restart_seeds = restart_seeds(robot.lower, robot.upper, config.fresh_restarts)  # built once
         self._fresh = True
 
     @property
@@ -206,9 +207,13 @@ class HandRetargeter(Retargeter):
         info: dict[str, Any] = {"method": self.method, "solver": self.config.solver}
         targets, weights = self.objective.adjust(kp, self.targets(kp), self.terms.weights, info)
         q_prev = self.q
-        if self._fresh and self.config.fresh_starts > 0:  # no previous answer: several starts, the best per finger
-            seeds = fresh_seeds(self.robot.lower, self.robot.upper, q_prev, self.config.fresh_starts)
-            q, stats = solve_multistart(self.solver, targets, seeds, weights)
+        if self._fresh and (self.config.fresh_starts > 0 or self.config.fresh_restarts > 0):  # several starts
+            cfg, lo, hi = self.config, self.robot.lower, self.robot.upper
+            seeds = fresh_seeds(lo, hi, q_prev, cfg.fresh_starts)
+            more = self._restart_seeds[: cfg.fresh_restarts]
+            q, stats = solve_multistart(
+                self.solver, targets, seeds, weights, more_seeds=more, accept_error_m=cfg.restart_error_m
+            )
         else:
             q, stats = self.solver.solve(targets, q_prev, q_prev, weights)
         self._fresh = False

@@ -4,6 +4,11 @@ Warm-started solves follow the previous answer; the first frame (or the first af
 from the neutral pose alone a finger can end in a local minimum at a joint limit (LEAP's large ranges). Each start
 is solved independently; the Levenberg-Marquardt solver's joint groups (one per finger for ``vector`` and
 ``position``) each keep the start that fits that group best, other solvers the start of the lowest total cost.
+
+The even fractions move all joints of a finger together along the diagonal of its joint box; a finger whose
+best fit still misses a term by more than a tolerance (another branch of its inverse kinematics, or a joint held
+at a limit) is given more starts (:func:`restart_seeds`, a low-discrepancy sequence over the whole box) until
+every finger is within it or they run out.
 """
 
 from __future__ import annotations
@@ -24,12 +29,35 @@ def fresh_seeds(lower: np.ndarray, upper: np.ndarray, q_neutral: np.ndarray, n: 
     return [q_neutral, *(lower + (k / (n + 1)) * (upper - lower) for k in range(1, n + 1))]
 
 
+def restart_seeds(lower: np.ndarray, upper: np.ndarray, n: int) -> list[np.ndarray]:
+    """``n`` joint vectors spread over the box ``[lower, upper]`` (Roberts' R_d sequence).
+
+    Point ``k`` is ``lower + frac(0.5 + k alpha) (upper - lower)``, ``alpha_j = phi^-(j+1)`` with ``phi`` the
+    generalised golden ratio of the dimension. Deterministic, and even in every joint and every subset of joints
+    (a finger's), unlike the box's diagonal.
+    """
+    d = int(lower.shape[0])
+    phi = 2.0
+    for _ in range(64):  # the positive root of x^(d+1) = x + 1 (fixed point, converges from 2)
+        phi = (1.0 + phi) ** (1.0 / (d + 1))
+    alpha = (1.0 / phi) ** np.arange(1, d + 1) % 1.0
+    return [lower + ((0.5 + k * alpha) % 1.0) * (upper - lower) for k in range(1, n + 1)]
+
+
 def solve_multistart(
-    solver: Solver, targets: np.ndarray, seeds: list[np.ndarray], weights: np.ndarray | None = None
+    solver: Solver,
+    targets: np.ndarray,
+    seeds: list[np.ndarray],
+    weights: np.ndarray | None = None,
+    *,
+    more_seeds: list[np.ndarray] | tuple[np.ndarray, ...] = (),
+    accept_error_m: float = np.inf,
 ) -> tuple[np.ndarray, SolveStats]:
     """Solve ``targets`` from each of ``seeds`` (smoothness towards the seed itself) and keep the best.
 
-    The stats' iterations and evaluations add up over the starts; the solver's carried state (damping) is reset.
+    Then, while a group's best fit leaves one of its terms farther than ``accept_error_m`` [m] from its target,
+    the next of ``more_seeds`` is solved the same way (its groups kept where they fit better). The stats'
+    iterations and evaluations add up over the starts; the solver's carried state (damping) is reset.
 
     Raises:
         RetargetError: ``seeds`` is empty.
@@ -46,16 +74,26 @@ def solve_multistart(
         joint_group = np.zeros(solver.robot.nq, dtype=int)
     best_q = np.asarray(seeds[0], dtype=float).copy()
     best = np.full(n_groups, np.inf)
+    worst = np.full(n_groups + 1, np.inf)  # each group's largest term error at its best fit [m]
     iterations, evals, converged = 0, 0, True
-    for seed in seeds:
+    queue = list(seeds)
+    extra = list(more_seeds)
+    while queue:
+        seed = queue.pop(0)
         solver.reset()
         q, stats = solver.solve(targets, seed, seed, w)
         iterations, evals, converged = iterations + stats.iterations, evals + stats.evaluations, stats.converged
-        term_cost = (w * np.linalg.norm(solver.vectors(q) - targets, axis=1)) ** 2
+        error = np.linalg.norm(solver.vectors(q) - targets, axis=1)
+        term_cost = (w * error) ** 2
         cost = np.bincount(term_group, term_cost, minlength=n_groups + 1)[:n_groups]
         better = cost < best
         take = better[joint_group]
         best_q[take] = q[take]
         best = np.where(better, cost, best)
+        group_worst = np.zeros(n_groups + 1)
+        np.maximum.at(group_worst, term_group, error)
+        worst[:n_groups] = np.where(better, group_worst[:n_groups], worst[:n_groups])
+        if not queue and extra and np.any(worst[:n_groups] > accept_error_m):
+            queue.append(extra.pop(0))
     solver.reset()
     return best_q, SolveStats(iterations, float(best.sum()), converged, evals)
