@@ -56,8 +56,9 @@ def solve_multistart(
     """Solve ``targets`` from each of ``seeds`` (smoothness towards the seed itself) and keep the best.
 
     Then, while a group's best fit leaves one of its terms farther than ``accept_error_m`` [m] from its target,
-    the next of ``more_seeds`` is solved the same way (its groups kept where they fit better). The stats'
-    iterations and evaluations add up over the starts; the solver's carried state (damping) is reset.
+    the next of ``more_seeds`` is solved the same way; it replaces only such a group, where its fit has both a
+    lower cost and a smaller largest term error.
+    The stats' iterations and evaluations add up over the starts; the solver's carried state (damping) is reset.
 
     Raises:
         RetargetError: ``seeds`` is empty.
@@ -76,24 +77,24 @@ def solve_multistart(
     best = np.full(n_groups, np.inf)
     worst = np.full(n_groups + 1, np.inf)  # each group's largest term error at its best fit [m]
     iterations, evals, converged = 0, 0, True
-    queue = list(seeds)
+    starts = [(seed, False) for seed in seeds]
     extra = list(more_seeds)
-    while queue:
-        seed = queue.pop(0)
+    while starts:
+        seed, restart = starts.pop(0)
         solver.reset()
         q, stats = solver.solve(targets, seed, seed, w)
         iterations, evals, converged = iterations + stats.iterations, evals + stats.evaluations, stats.converged
         error = np.linalg.norm(solver.vectors(q) - targets, axis=1)
-        term_cost = (w * error) ** 2
-        cost = np.bincount(term_group, term_cost, minlength=n_groups + 1)[:n_groups]
-        better = cost < best
-        take = better[joint_group]
-        best_q[take] = q[take]
-        best = np.where(better, cost, best)
+        cost = np.bincount(term_group, (w * error) ** 2, minlength=n_groups + 1)[:n_groups]
         group_worst = np.zeros(n_groups + 1)
         np.maximum.at(group_worst, term_group, error)
+        better = cost < best
+        if restart:  # a restart only replaces a group that still misses, with a fit that misses by less
+            better &= (worst[:n_groups] > accept_error_m) & (group_worst[:n_groups] < worst[:n_groups])
+        best_q[better[joint_group]] = q[better[joint_group]]
+        best = np.where(better, cost, best)
         worst[:n_groups] = np.where(better, group_worst[:n_groups], worst[:n_groups])
-        if not queue and extra and np.any(worst[:n_groups] > accept_error_m):
-            queue.append(extra.pop(0))
+        if not starts and extra and np.any(worst[:n_groups] > accept_error_m):
+            starts.append((extra.pop(0), True))
     solver.reset()
     return best_q, SolveStats(iterations, float(best.sum()), converged, evals)
