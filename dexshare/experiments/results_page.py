@@ -44,6 +44,7 @@ GROUPS: tuple[tuple[str, frozenset[str]], ...] = (
         frozenset(
             {
                 "bench retarget",
+                "robots",
                 "bench fk",
                 "bench blend",
                 "bench influence",
