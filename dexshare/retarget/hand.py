@@ -31,7 +31,7 @@ import numpy as np
 from dexshare.errors import RetargetError
 from dexshare.hand.keypoints import FINGER_KEYPOINTS, KEYPOINT_FINGER, HandKeypoints
 from dexshare.retarget.base import RetargetConfig, Retargeter, RetargetResult
-from dexshare.retarget.multistart import fresh_seeds, solve_multistart
+from dexshare.retarget.multistart import fresh_seeds, restart_seeds, solve_multistart
 from dexshare.retarget.objectives import HAND_OBJECTIVES, HandCorrespondence, KeypointFrame
 from dexshare.retarget.solver import Terms, make_solver
 
@@ -161,13 +161,19 @@ class HandRetargeter(Retargeter):
         self.target_names = tuple(t.name for t in terms)
         self._plus = np.array([t.plus for t in terms])
         self._minus = np.array([t.minus for t in terms])
-        self._minus_index = np.maximum(self._minus, 0)  # targets(): precomputed, the per-frame cost is fixed overhead
-        self._minus_mask = (self._minus >= 0).astype(float)[:, None]
+        # targets(): h[plus] - h[minus] (or h[plus] alone) as one (T, 21) matrix of +1 / -1, built once: one
+        # product per frame instead of two gathers, a mask and a difference (the same numbers: the products by
+        # 0 and +-1 are exact).
+        self._select = np.zeros((len(terms), 21))
+        self._select[np.arange(len(terms)), self._plus] = 1.0
+        has_minus = np.flatnonzero(self._minus >= 0)
+        self._select[has_minus, self._minus[has_minus]] -= 1.0
         self._sRT = np.ascontiguousarray(self.scaling * self.R.T)
         sc = config.solver_config
         if config.self_collision and sc.collision_weight == 0:
             sc = replace(sc, collision_weight=1.0)
         self.solver = make_solver(config.solver, robot, self.terms, sc)
+        self._restart_seeds = restart_seeds(robot.lower, robot.upper, config.fresh_restarts)  # built once
         self._fresh = True
 
     @property
@@ -179,8 +185,7 @@ class HandRetargeter(Retargeter):
     # ------------------------------------------------------------------------------------------ targets
     def targets(self, kp: HandKeypoints) -> np.ndarray:
         """The robot target vectors (T, 3) [m] (palm frame) of canonical keypoints, before any adjustment."""
-        h = kp.positions
-        return (h[self._plus] - h[self._minus_index] * self._minus_mask) @ self._sRT
+        return (self._select @ kp.positions) @ self._sRT
 
     def human_keypoints_for(self, q: np.ndarray) -> np.ndarray:
         """Human keypoints (21, 3) whose targets the robot reaches exactly at ``q`` (round-trip tests).
@@ -202,14 +207,18 @@ class HandRetargeter(Retargeter):
         info: dict[str, Any] = {"method": self.method, "solver": self.config.solver}
         targets, weights = self.objective.adjust(kp, self.targets(kp), self.terms.weights, info)
         q_prev = self.q
-        if self._fresh and self.config.fresh_starts > 0:  # no previous answer: several starts, the best per finger
-            seeds = fresh_seeds(self.robot.lower, self.robot.upper, q_prev, self.config.fresh_starts)
-            q, stats = solve_multistart(self.solver, targets, seeds, weights)
+        if self._fresh and (self.config.fresh_starts > 0 or self.config.fresh_restarts > 0):  # several starts
+            cfg, lo, hi = self.config, self.robot.lower, self.robot.upper
+            seeds = fresh_seeds(lo, hi, q_prev, cfg.fresh_starts)
+            more = self._restart_seeds[: cfg.fresh_restarts]
+            q, stats = solve_multistart(
+                self.solver, targets, seeds, weights, more_seeds=more, accept_error_m=cfg.restart_error_m
+            )
         else:
             q, stats = self.solver.solve(targets, q_prev, q_prev, weights)
         self._fresh = False
         self.q = q
-        error = np.linalg.norm(self.solver.vectors(q) - targets, axis=1)
+        error = self.solver.errors(q, targets)
         info.update(iterations=stats.iterations, converged=stats.converged, cost=stats.cost)
         if kp.info.get("degenerate_frame"):
             info["degenerate_frame"] = True
