@@ -91,8 +91,8 @@ class StudyConfig:
         skills: the operator's skill levels.
         rounds: rounds of Algorithm 1, round 0 included (>= 3 for "success non-decreasing over 3 rounds").
         episodes: attempts per round.
-        gamma: γ of the assisted rounds and of the "assisted" figure: a number in (0, 1], ``"auto"`` or
-            ``"confidence"`` (default :data:`~dexshare.learn.collect.DEFAULT_ASSIST`).
+        gamma: γ of the assisted rounds and of the "assisted" figure: a number in (0, 1] or an arbitration,
+            ``"auto"``, ``"confidence"`` or ``"outcome"`` (default :data:`~dexshare.learn.collect.DEFAULT_ASSIST`).
         gammas: the γ sweep evaluated after every round (must include 0 and 1).
         eval_episodes: held-out attempts per γ.
         seed_set: the evaluation seeds, ``heldout`` (reported figures) or ``calibration`` (to choose a setting on).
@@ -384,7 +384,8 @@ class DownstreamConfig:
         human_episodes: valid episodes of the human-only dataset (40).
         mixed_human: valid human-only episodes of the mixed dataset (10), the first of the human-only ones.
         mixed_shared: valid shared-control episodes of the mixed dataset (30).
-        gamma: γ of the shared-control collection: a number in (0, 1], ``"auto"`` or ``"confidence"`` (default
+        gamma: γ of the shared-control collection: a number in (0, 1], ``"auto"``, ``"confidence"`` or
+            ``"outcome"`` (a schedule whose evidence of the operator alone is the 10H attempts; default
             :data:`~dexshare.learn.collect.DEFAULT_ASSIST`).
         agents: agent kinds trained as policies.
         eval_episodes: held-out attempts per trained policy.
@@ -552,10 +553,17 @@ def run_downstream(
         DiffusionConfig(seed=cfg.seed, obs_horizon=cfg.obs_horizon, idle_window=AGENT_IDLE_WINDOW)
     )
     assistant.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=box)
+    schedule = None
+    if cfg.gamma == "outcome":  # the 10H attempts are the schedule's evidence of the operator alone, as in a loop
+        from dexshare.blend import OutcomeSchedule
+
+        schedule = OutcomeSchedule()
+        for e in ds_m.episodes:
+            schedule.observe(0.0, bool(e.success))
     with writer("10H+30S") as w:
         attempts_m += collect(
             w,
-            *make_assist(cfg.gamma, assistant),
+            *make_assist(cfg.gamma, assistant, schedule=schedule),
             cfg.mixed_shared,
             cfg.seed + ROUND_SEED_STRIDE,
             1,
