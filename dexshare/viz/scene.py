@@ -3,11 +3,19 @@
 Every sink keeps the scene the commands build (per path: the last object, properties and transform; the last
 animation), the same bookkeeping the meshcat server does, so that any view can be exported to a static page.
 :class:`OfflineScene` only keeps it; :class:`MeshcatScene` also forwards every command to a meshcat server.
+
+**Batches.** Commands sent inside ``with sink.batch():`` are kept at once but delivered together when the block
+ends: :class:`MeshcatScene` sends them as one ZeroMQ request (``batch``, then kind, path and data per command),
+which dexshare's own server (:mod:`dexshare.viz.server`) applies in order and acknowledges once. A server that
+does not know ``batch`` (meshcat's own) answers ``error: unrecognized``; the scene then delivers the same
+commands one by one, and every later batch too.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,6 +25,8 @@ from dexshare.errors import ViewerServerError, VizError
 from dexshare.extras import require
 
 _COMMANDS = ("set_object", "set_transform", "set_property", "set_animation", "delete")
+#: The first frame of a batched request (the kind, path and data of each command follow).
+BATCH = b"batch"
 # msgpack of {"type": "set_transform", "path": ..., "matrix": [16 float64]}, as umsgpack.packb writes it.
 _TRANSFORM_HEAD = b"\x83\xa4type\xadset_transform\xa4path"
 _MATRIX_HEAD = b"\xa6matrix\xdc\x00\x10"
@@ -59,7 +69,34 @@ class SceneSink(ABC):
     def __init__(self) -> None:
         self._nodes: dict[tuple[str, ...], _Node] = {}
         self._animation: bytes | None = None
+        self._batch: list[tuple[str, str, bytes]] | None = None
         self.sent = 0
+        #: Batches delivered (each one request to a server).
+        self.batches = 0
+
+    @contextmanager
+    def batch(self) -> Iterator[None]:
+        """Deliver the commands sent inside the block together when it ends (see the module docstring).
+
+        A batch inside a batch joins the outer one. The commands are delivered even when the block raises: the
+        kept scene already holds them, and the server must show what the sink keeps.
+        """
+        if self._batch is not None:
+            yield
+            return
+        self._batch = []
+        try:
+            yield
+        finally:
+            pending, self._batch = self._batch, None
+            if pending:
+                self.batches += 1
+                self._deliver_batch(pending)
+
+    def _deliver_batch(self, commands: list[tuple[str, str, bytes]]) -> None:
+        """Deliver ``(kind, path, packed)`` commands in order (default: one :meth:`_deliver` each)."""
+        for kind, path, packed in commands:
+            self._deliver(kind, path, packed)
 
     def send(self, command: Any) -> None:
         """Pack a meshcat command (``meshcat.commands.*``), keep its effect on the scene, and deliver it."""
@@ -93,7 +130,10 @@ class SceneSink(ABC):
                 node.transform = packed
             else:
                 node.properties[str(prop)] = packed
-        self._deliver(kind, path_text, packed)
+        if self._batch is not None:
+            self._batch.append((kind, path_text, packed))
+        else:
+            self._deliver(kind, path_text, packed)
         self.sent += 1
 
     @abstractmethod
@@ -154,6 +194,8 @@ class MeshcatScene(SceneSink):
         self._timeout_ms = int(timeout * 1000)
         self._context: Any = zmq.Context.instance()
         self._socket: Any = None
+        #: Whether the server takes batched requests (``False`` after a server answered that it does not).
+        self.batched = True
         self._connect()
 
     def _connect(self) -> None:
@@ -183,6 +225,29 @@ class MeshcatScene(SceneSink):
         reply = self._request([kind.encode(), path.encode(), packed])
         if reply != b"ok":
             raise ViewerServerError(f"the meshcat server at {self.zmq_url} rejected {kind} {path!r}: {reply!r}")
+
+    def _deliver_batch(self, commands: list[tuple[str, str, bytes]]) -> None:
+        if not self.batched:
+            super()._deliver_batch(commands)
+            return
+        frames = [BATCH]
+        for kind, path, packed in commands:
+            frames += [kind.encode(), path.encode(), packed]
+        reply = self._request(frames)
+        if reply.startswith(b"error: unrecognized"):  # meshcat's own server: one request per command
+            self.batched = False
+            super()._deliver_batch(commands)
+        elif reply != b"ok":
+            raise ViewerServerError(f"the meshcat server at {self.zmq_url} rejected a batch: {reply!r}")
+
+    def server_stats(self) -> dict[str, int]:
+        """The counters of dexshare's server (:mod:`dexshare.viz.server`): ``batches``, ``dropped`` (for slow tabs)."""
+        import json
+
+        reply = self._request([b"dexshare_stats"])
+        if reply.startswith(b"error"):
+            raise ViewerServerError(f"the meshcat server at {self.zmq_url} keeps no dexshare counters: {reply!r}")
+        return {str(k): int(v) for k, v in json.loads(reply).items()}
 
     def server_static_html(self) -> str:
         """The static page as meshcat's own server builds it (``Visualizer.static_html``), for comparison."""

@@ -10,6 +10,14 @@ watches (``--parent-fd``); the kernel closes it when the parent exits in any way
 SIGTERM, SIGKILL), the server reads end-of-file, removes its log file and exits. So no server is left
 listening on 127.0.0.1 and no ``dexshare-meshcat-*.log`` is left in the temp folder; :meth:`MeshcatServer.close`
 removes the log too.
+
+**Batches, dropped for a slow tab.** A ``batch`` request (:class:`~dexshare.viz.scene.MeshcatScene`: one per
+view update) holds several meshcat commands; the server applies them to its scene tree in order, as meshcat does
+each one, and answers once. Each browser tab (websocket) gets the batch unless it has not yet taken the previous
+one (tornado's write of its last message is still pending: the tab, or the network to it, is slow): then the
+batch is dropped for that tab, never queued, and counted; the paths it touched are remembered, and the next batch
+the tab can take is preceded by their current state from the tree, so the tab catches up on the newest scene,
+not on the frames it missed. ``dexshare_stats`` answers the counters as JSON (``batches``, ``dropped``).
 """
 
 from __future__ import annotations
@@ -41,6 +49,20 @@ def _loopback_bridge(**kwargs: Any) -> Any:
             return super().listen(port, LOOPBACK, **kw)
 
     class LoopbackBridge(zmqserver.ZMQWebSocketBridge):
+        def __init__(self, **kw: Any) -> None:
+            super().__init__(**kw)
+            self.stats = {"batches": 0, "dropped": 0}
+
+        def handle_zmq(self, frames: list[bytes]) -> None:
+            if frames and frames[0] == b"batch":
+                self.zmq_socket.send(_handle_batch(self, frames[1:]))
+            elif frames and frames[0] == b"dexshare_stats":
+                import json
+
+                self.zmq_socket.send(json.dumps(self.stats).encode())
+            else:
+                super().handle_zmq(frames)
+
         def make_app(self) -> tornado.web.Application:
             static = {"path": zmqserver.VIEWER_ROOT, "default_filename": zmqserver.VIEWER_HTML}
             return LoopbackApplication(
@@ -51,6 +73,61 @@ def _loopback_bridge(**kwargs: Any) -> Any:
             )
 
     return LoopbackBridge(host=LOOPBACK, **kwargs)
+
+
+def _handle_batch(bridge: Any, frames: list[bytes]) -> bytes:
+    """Apply a batch's commands to ``bridge``'s tree and send it to every tab ready for it; the reply to send."""
+    import tornado.websocket
+    from meshcat.servers.zmqserver import MESHCAT_COMMANDS, SceneTree, find_node
+
+    kinds = [frames[i].decode("utf-8", "replace") for i in range(0, len(frames), 3)]
+    if len(frames) % 3 or any(k not in MESHCAT_COMMANDS for k in kinds):
+        return b"error: a batch is (kind, path, data) triples, kinds: " + ", ".join(MESHCAT_COMMANDS).encode()
+    forward: list[tuple[str, bytes]] = []
+    paths: set[tuple[str, ...]] = set()
+    for i, cmd in zip(range(0, len(frames), 3), kinds, strict=True):
+        data = frames[i + 2]
+        path = [p for p in frames[i + 1].decode("utf-8").split("/") if p]
+        node = find_node(bridge.tree, path)
+        if not (cmd == "set_object" and node.object and node.object == data):  # meshcat's object cache
+            forward.append((cmd, data))
+            paths.add(tuple(path))
+        if cmd == "set_transform":
+            node.transform = data
+        elif cmd == "set_object":
+            node.object, node.properties = data, []
+        elif cmd == "set_property":
+            node.properties.append(data)
+        elif cmd == "set_animation":
+            node.animation = data
+        elif path:  # delete
+            parent = find_node(bridge.tree, path[:-1])
+            if path[-1] in parent:
+                del parent[path[-1]]
+        else:
+            bridge.tree = SceneTree()
+    bridge.stats["batches"] += 1
+    for ws in list(bridge.websocket_pool):
+        state = ws.__dict__.setdefault("dexshare", {"stale": set(), "missed": [], "pending": None})
+        if state["pending"] is not None and not state["pending"].done():
+            # The tab has not taken the last batch yet: drop this one, never queue it. Deletes and animations
+            # are events, not a node's state, so they are kept (in order) for the catch-up.
+            state["stale"] |= paths
+            state["missed"] += [d for c, d in forward if c in ("delete", "set_animation")]
+            bridge.stats["dropped"] += 1
+            continue
+        messages: list[bytes] = state["missed"]
+        for path in sorted(state["stale"] - paths):  # the catch-up: the current state of what it missed
+            node = find_node(bridge.tree, list(path))
+            messages += [m for m in (node.object, *node.properties, node.transform) if m is not None]
+        messages += [d for _, d in forward]
+        state["stale"], state["missed"] = set(), []
+        try:
+            for m in messages:
+                state["pending"] = ws.write_message(m, binary=True)
+        except tornado.websocket.WebSocketClosedError:
+            continue  # the tab went away; tornado's on_close removes it from the pool
+    return b"ok"
 
 
 class MeshcatServer:

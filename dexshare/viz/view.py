@@ -345,11 +345,18 @@ class HandView:
         ``info["stale_objects"]``; remove them with :meth:`remove_object`. A q outside the joint limits is drawn
         as given (listed in ``info["out_of_limits"]``).
 
+        The frame's commands (the transforms that changed, the skeleton, visibility) go to the sink as one batch:
+        one request to a live server.
+
         Raises:
             InvalidViewInputError: an array has the wrong shape or non-finite values.
 
         """
         frame = ViewFrame(q_human, q_shared, keypoints, T_world_wrist, T_world_wrist_shared, _objects(objects))
+        with self.sink.batch():  # one request to the server per frame
+            return self._draw(frame)
+
+    def _draw(self, frame: ViewFrame) -> ViewUpdate:
         transforms, visible, out_of_limits = self._frame_state(frame, bones=False)
         sent = self._set_visible(("human", "skeleton"), False)
         for part, on in visible.items():
