@@ -17,7 +17,7 @@ from click.testing import CliRunner
 from dexshare.blend import DiffusionBlender, IdentityBlender
 from dexshare.cli import main
 from dexshare.datasets import DatasetWriter, DexshareDataset
-from dexshare.errors import AgentRequiredError, GammaCommandError, InvalidGammaError, TeleopError
+from dexshare.errors import AgentRequiredError, GammaCommandError, InvalidGammaError, TeleopError, ViewerServerError
 from dexshare.hand.estimator import HandFrame
 from dexshare.learn.quick_agent import train_quick_agent
 from dexshare.retarget.pipeline import keypoint_frames
@@ -275,22 +275,43 @@ def test_async_view_draws_the_newest_frame_and_counts_the_rest():
         np.testing.assert_allclose(view._last[key], T)
 
 
-def test_async_view_raises_a_drawing_error_in_the_loop():
+def test_async_view_counts_a_viewer_that_disconnects_and_raises_other_errors():
+    """A dead server is counted and forgotten-sent; a bug is raised in the loop.
+
+    Planted defects caught: counting nothing (errors == 0), stopping after the first failure (the second frame is
+    not tried: errors == 1), not calling ``forget_sent`` (``view._last`` keeps the transforms the server never
+    got), or swallowing a non-server error.
+    """
     import os
     import signal
 
     import dexshare
-    from dexshare.errors import ViewerServerError
     from dexshare.teleop import AsyncView
     from dexshare.viz import HandView, MeshcatServer, ViewFrame
     from dexshare.viz.scene import MeshcatScene
 
     robot = dexshare.load_robot("allegro_right")
     server = MeshcatServer()
-    view = HandView(robot, sink=MeshcatScene(server.zmq_url, timeout=0.5))
+    view = HandView(robot, sink=MeshcatScene(server.zmq_url, timeout=0.3))
     os.kill(server.pid, signal.SIGKILL)
     server.process.wait()
     drawer = AsyncView(view)
+    drawer.submit(ViewFrame(robot.upper, robot.lower))
+    deadline = time.monotonic() + 5.0
+    while drawer.errors < 1 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    drawer.submit(ViewFrame(robot.lower, robot.upper))
+    drawer.close()
+    assert drawer.errors == 2 and drawer.drawn == 0
+    assert view._last == {}
+    server.close()
+
+    def broken(*args: object, **kw: object) -> None:
+        raise ValueError("a bug in drawing")
+
+    offline = HandView(robot)
+    offline.update = broken  # type: ignore[method-assign]
+    drawer = AsyncView(offline)
     drawer.submit(ViewFrame(robot.upper, robot.lower))
     with pytest.raises(ViewerServerError, match="stopped drawing"):
         drawer.close()
@@ -391,8 +412,9 @@ def test_ctrl_c_commits_the_episode_as_unsuccessful_or_drops_it(human_keypoints_
         frames = keypoint_frames(np.load(human_keypoints_file)[:40], fps=30.0)
         session = TeleopSession(
             _interrupting(frames, at=8, times=times), "allegro_right", task, IdentityBlender(task.action_size),
-            LiveRatio(0.0), recorder=w, config=TeleopConfig(end_on_success=False),
-        )  # fmt: skip
+            LiveRatio(0.0), recorder=w, config=TeleopConfig(end_on_success=False, pipelined=False),
+        )  # fmt: skip  # sequential: the source's SIGINTs land in the loop's thread one by one (a thread's two
+        # os.kill calls in a row reach Python's handler as one signal)
         result = session.run()
     assert result.stopped_by == "interrupt" and result.frames < 40
     ds = DexshareDataset(tmp_path / "ds")

@@ -22,6 +22,7 @@ class Prefetch:
         self._it = it
         self._q: queue.Queue[Any] = queue.Queue(maxsize=size)
         self._stop = threading.Event()
+        self._ended = False
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
 
@@ -52,6 +53,28 @@ class Prefetch:
             if isinstance(item, BaseException):
                 raise item
             yield item
+
+    def get(self, timeout: float) -> tuple[bool, Any]:
+        """``(True, the next item)``, or ``(False, None)`` when none came within ``timeout`` [s].
+
+        Raises:
+            StopIteration: the iterator has ended (again at every later call).
+            BaseException: what the iterator raised.
+
+        """
+        if self._ended:
+            raise StopIteration
+        try:
+            item = self._q.get(timeout=max(timeout, 0.0))
+        except queue.Empty:
+            return False, None
+        if item is self._END:
+            self._ended = True
+            raise StopIteration
+        if isinstance(item, BaseException):
+            self._ended = True
+            raise item
+        return True, item
 
     def close(self) -> None:
         self._stop.set()

@@ -75,6 +75,9 @@ class MediaPipeConfig:
         camera_matrix: optional 3x3 intrinsics ``((fx, 0, cx), (0, fy, cy), (0, 0, 1))`` [px].
         fps: frame rate [Hz] for timestamps where the source has none (image folders, a video without a rate).
         prefetch: frames decoded ahead by the reader thread (bounded: memory stays constant).
+        pipelined: decode and infer in background threads (:meth:`MediaPipeHandEstimator.frames`); ``False``:
+            everything in the iterating thread, one frame after the other (the same frames, the same results:
+            the reference the pipelined stream is tested against).
         max_frames: stop after this many frames (``None``: the whole source).
 
     """
@@ -90,6 +93,7 @@ class MediaPipeConfig:
     camera_matrix: tuple[tuple[float, float, float], ...] | None = None
     fps: float = 30.0
     prefetch: int = 4
+    pipelined: bool = True
     max_frames: int | None = None
 
     def __post_init__(self) -> None:
@@ -233,20 +237,29 @@ class MediaPipeHandEstimator(HandEstimator):
         Decoding (``prefetch`` frames ahead) and MediaPipe's inference each run in a background thread; the
         conversion of MediaPipe's result into :class:`HandKeypoints` (Python, holding the GIL) runs in the
         thread that iterates, so the inference thread does nothing but infer. Memory stays bounded (the queues
-        hold at most ``prefetch`` decoded and two inferred frames).
+        hold at most ``prefetch`` decoded and two inferred frames). With ``pipelined=False`` the three stages
+        run one after the other in the iterating thread.
+
+        Every frame's ``info["captured_s"]`` is the ``time.monotonic()`` [s] at which it reached the inference
+        stage: for a file, the moment a camera running at the estimator's rate would deliver it; for a camera it
+        leaves out the time the frame waited in the decode queue (at most ``prefetch`` frames).
         """
         reader = self._reader()
         if self.kind == "camera":  # open the camera now: a camera that does not open is an error, not an empty stream
             first = next(reader)
             reader = _chain_first(first, reader)
+        if not self.config.pipelined:
+            for index, t, width, height, captured, result in self._detect_stream(_with_image(reader)):
+                yield self._frame(result, width, height, t, index, captured)
+            return
         decoded = Prefetch(_with_image(reader), self.config.prefetch, name="dexshare-decode")
         detected = Prefetch(self._detect_stream(decoded), 2, name="dexshare-detect")
         self._prefetch = [detected, decoded]
         try:
-            for index, t, width, height, result in detected:
+            for index, t, width, height, captured, result in detected:
                 if isinstance(result, PendingResult):
                     result = result.take()
-                yield self._frame(result, width, height, t, index)
+                yield self._frame(result, width, height, t, index, captured)
         finally:
             detected.close()
             decoded.close()
@@ -254,10 +267,12 @@ class MediaPipeHandEstimator(HandEstimator):
 
     def _detect_stream(self, decoded: Iterable[tuple[int, float, np.ndarray, Any]]) -> Iterator[tuple[Any, ...]]:
         limit = self.config.max_frames
+        convert = not self.config.pipelined
         for n, (index, t, rgb, image) in enumerate(decoded):
             if limit is not None and n >= limit:
                 return
-            yield index, t, rgb.shape[1], rgb.shape[0], self._detect(rgb, t, index, image, convert=False)
+            captured = time.monotonic()
+            yield index, t, rgb.shape[1], rgb.shape[0], captured, self._detect(rgb, t, index, image, convert=convert)
 
     def estimate(self, rgb: np.ndarray, timestamp: float, index: int = 0) -> HandFrame:
         """Estimate the hand in one RGB image (H, W, 3) uint8 taken at ``timestamp`` [s].
@@ -317,8 +332,12 @@ class MediaPipeHandEstimator(HandEstimator):
                 self._K_cache[key] = np.array([[f, 0.0, width / 2.0], [0.0, f, height / 2.0], [0.0, 0.0, 1.0]])
         return self._K_cache[key]
 
-    def _frame(self, result: Any, width: int, height: int, timestamp: float, index: int) -> HandFrame:
+    def _frame(
+        self, result: Any, width: int, height: int, timestamp: float, index: int, captured: float | None = None
+    ) -> HandFrame:
         info: dict[str, Any] = {"hands": len(result.hand_world_landmarks), "mode": self.mode}
+        if captured is not None:
+            info["captured_s"] = captured
         best: HandKeypoints | None = None
         for k, world_lm in enumerate(result.hand_world_landmarks):
             category = result.handedness[k][0]

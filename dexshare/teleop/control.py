@@ -232,7 +232,10 @@ def _stderr(text: str) -> None:
 
 
 class SoftInterrupt:
-    """While active (in the main thread): the first SIGINT sets :attr:`requested`, a second raises KeyboardInterrupt."""
+    """While active (in the main thread): the first SIGINT or SIGTERM sets :attr:`requested`, a second raises.
+
+    The second raises KeyboardInterrupt; a service manager's SIGTERM ends the episode as Ctrl-C does.
+    """
 
     def __init__(self) -> None:
         self.requested = False
@@ -249,7 +252,7 @@ class SoftInterrupt:
         import threading
 
         if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._handle)
+            self._previous = {s: signal.signal(s, self._handle) for s in (signal.SIGINT, signal.SIGTERM)}
             self._installed = True
         return self
 
@@ -257,4 +260,5 @@ class SoftInterrupt:
         if self._installed:
             import signal
 
-            signal.signal(signal.SIGINT, self._previous)
+            for s, previous in self._previous.items():
+                signal.signal(s, previous)

@@ -34,6 +34,11 @@ is the one sent, before the task's clipping.
 human-only command, the operator's deltas ``a_h[:6]`` integrated from the task's initial commanded pose (with
 γ = 0 the two differ only by clipping and tracking lag).
 
+**Pipelined.** The source runs in its own thread (:class:`~dexshare.teleop.feed.FrameFeed`), concurrently with the
+stages of the previous frame; a stalled source or a frame out of order gives a hold frame (the last command held,
+counted in ``TeleopResult.info["events"]``), so the loop keeps its rate. ``TeleopStep.latency_s`` is the time from
+the frame's capture (``frame.info["captured_s"]``, ``time.monotonic()``) to the command sent to the task.
+
 **Camera to world.** The retargeter rotates the camera-frame wrist deltas into the world by
 ``TeleopConfig.R_world_camera``; the default :data:`FRONT_CAMERA` is a webcam facing the operator: moving the
 hand right in the image moves the robot along world +x, away from the camera along +y, up along +z.
@@ -43,13 +48,14 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from dexshare.errors import InvalidFieldError, TeleopError
+from dexshare.teleop.feed import FrameFeed, describe_source, index_ranges
 
 if TYPE_CHECKING:
     from dexshare.blend import Blender, ControlRatio
@@ -87,6 +93,9 @@ class TeleopConfig:
         async_view: draw in a thread, newest frame first (:class:`~dexshare.teleop.viewer.AsyncView`), so that
             the viewer does not slow the loop down; frames it could not draw in time are counted, not queued.
         operator: the operator name stored with the episode.
+        pipelined: take the frames from the source running in its own thread
+            (:class:`~dexshare.teleop.feed.FrameFeed`); ``False``: in the loop's thread, one after the other.
+        stall_after: [s] without a frame before the loop steps on with the held command (pipelined only).
 
     """
 
@@ -99,6 +108,8 @@ class TeleopConfig:
     view_every: int = 1
     async_view: bool = True
     operator: str = "teleop"
+    pipelined: bool = True
+    stall_after: float = 0.25
 
     def __post_init__(self) -> None:
         R = np.asarray(self.R_world_camera, dtype=float)
@@ -116,6 +127,10 @@ class TeleopConfig:
             raise InvalidFieldError("view_every", self.view_every, "an integer >= 1")
         if not self.operator:
             raise InvalidFieldError("operator", self.operator, "a non-empty name")
+        if not (
+            isinstance(self.stall_after, (int, float)) and math.isfinite(self.stall_after) and self.stall_after > 0
+        ):
+            raise InvalidFieldError("stall_after", self.stall_after, "a positive time [s]")
 
 
 @dataclass(frozen=True)
@@ -137,7 +152,8 @@ class TeleopStep:
         success: the task's success after the step.
         clipped: action parts the task clipped.
         seconds: wall time per stage (``retarget``, ``blend``, ``sim``, ``view``, ``record``) [s].
-        info: the pipeline's and blender's facts.
+        info: the pipeline's and blender's facts; ``event`` on a hold frame (``stalled``, ``out_of_order``).
+        latency_s: [s] from the frame's capture to the command sent (``None``: the frame has no capture time).
 
     """
 
@@ -156,6 +172,7 @@ class TeleopStep:
     clipped: tuple[str, ...]
     seconds: dict[str, float] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
+    latency_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -174,8 +191,10 @@ class TeleopResult:
         loop_hz: frames per second of wall time.
         stage_ms: mean milliseconds per frame of each stage (``source`` = waiting for the estimator).
         gamma_range: (min, max) effective γ over the episode.
-        info: clipped-part counts, the source's description; with an asynchronous view ``view_frames_drawn`` and
-            ``view_frames_replaced`` (frames the viewer skipped because a newer one came before it could draw).
+        info: clipped-part counts, the source's description, ``events`` (hold frames by cause: ``stalled``,
+            ``out_of_order``); with an asynchronous view ``view_frames_drawn``, ``view_frames_replaced`` (frames
+            the viewer skipped because a newer one came before it could draw) and ``view_errors`` (updates the
+            server did not take).
 
     """
 
@@ -354,7 +373,8 @@ class TeleopSession:
         t1 = time.perf_counter()
         sec["retarget"] = t1 - t0
         g_req = float(self.ratio.gamma)
-        info: dict[str, Any] = {k: st.info[k] for k in ("tracking_lost", "lost_frames", "reacquiring") if k in st.info}
+        keys = ("tracking_lost", "lost_frames", "reacquiring", "event")
+        info: dict[str, Any] = {k: st.info[k] for k in keys if k in st.info}
         if held:
             a_s, g_eff = a_h.copy(), 0.0
             if getattr(getattr(self.blender, "agent", None), "stateful", False):
@@ -366,6 +386,8 @@ class TeleopSession:
             info.update({k: v for k, v in res.info.items() if k in ("k", "K", "human_out_of_range", "agent_used")})
         t2 = time.perf_counter()
         sec["blend"] = t2 - t1
+        captured = frame.info.get("captured_s")
+        latency = None if captured is None else time.monotonic() - float(captured)
         obs_next, _reward, terminated, truncated, tinfo = self.task.step(a_s)
         if not held:
             self.ratio.update(a_h, a_s)
@@ -421,12 +443,14 @@ class TeleopSession:
             clipped=clipped,
             seconds=sec,
             info=info,
+            latency_s=latency,
         )
 
     # ------------------------------------------------------------------------------------------ the loop
-    def _frames(self) -> Iterator[HandFrame]:
+    def _frames(self) -> FrameFeed:
         frames = self.source.frames() if hasattr(self.source, "frames") else iter(self.source)
-        return iter(frames)
+        hz, c = float(self.task.spec.control_hz), self.config
+        return FrameFeed(iter(frames), hz, max(c.stall_after, 2.0 / hz), pipelined=c.pipelined)
 
     def run(self, on_step: Callable[[TeleopStep], None] | None = None, *, seed: int | None = None) -> TeleopResult:
         """Reset, then step through the source and commit the episode to the recorder.
@@ -496,23 +520,22 @@ class TeleopSession:
             if self.recorder is not None:
                 dropped = self.recorder.discard_episode()
         finally:
-            close = getattr(frames, "close", None)
-            if close is not None:
-                close()
+            frames.close()
         wall = time.perf_counter() - t_start
         view_info = self._close_drawer()
         extra = {
-            "source": _describe(self.source),
+            "source": describe_source(self.source),
             "frames": n,
             "detected": detected,
             "held_frames": held,
-            "held_frame_indices": _ranges(lost_frames),
+            "held_frame_indices": index_ranges(lost_frames),
             "clipped": clipped,
             "stopped_by": stopped_by,
             "control_hz": float(self.task.spec.control_hz),
             "blender": type(self.blender).__name__,
             "agent": None if self.agent is None else type(self.agent).__name__,
             "gamma_commands": [r.command for r in getattr(self.ratio, "history", [])],
+            "events": dict(frames.events),
             **view_info,
         }
         if stopped_by == "interrupt":
@@ -536,7 +559,7 @@ class TeleopSession:
             loop_hz=n / wall if wall > 0 else 0.0,
             stage_ms={k: 1000.0 * v / max(n, 1) for k, v in totals.items()},
             gamma_range=(g_lo, g_hi) if n else (0.0, 0.0),
-            info={"clipped": clipped, "source": extra["source"], **view_info}
+            info={"clipped": clipped, "source": extra["source"], "events": dict(frames.events), **view_info}
             | ({"dropped_frames": dropped} if dropped else {}),
         )
 
@@ -546,7 +569,11 @@ class TeleopSession:
         if drawer is None:
             return {}
         drawer.close()
-        return {"view_frames_drawn": drawer.drawn, "view_frames_replaced": drawer.replaced}
+        return {
+            "view_frames_drawn": drawer.drawn,
+            "view_frames_replaced": drawer.replaced,
+            "view_errors": drawer.errors,
+        }
 
     def close(self) -> None:
         """Release the source (estimator), the view thread and the view."""
@@ -562,20 +589,3 @@ class TeleopSession:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _describe(source: Any) -> str:
-    inner = getattr(source, "estimator", source)  # a wrapper around an estimator names the estimator
-    loc = getattr(inner, "source", None)
-    return f"{type(inner).__name__}({loc})" if loc is not None else type(inner).__name__
-
-
-def _ranges(indices: list[int]) -> list[list[int]]:
-    """[[first, last], ...] runs of consecutive indices (compact for the episode's JSON)."""
-    runs: list[list[int]] = []
-    for i in indices:
-        if runs and runs[-1][1] == i - 1:
-            runs[-1][1] = i
-        else:
-            runs.append([i, i])
-    return runs

@@ -4,14 +4,22 @@ Each ``HandView.update`` on a live server is a few dozen ZeroMQ round trips to t
 take longer than MediaPipe's share of a 30 Hz frame. The loop therefore hands
 each frame to this drawer and goes on; the drawer always draws the *newest* frame it was given. A frame replaced
 before it was drawn is counted in :attr:`AsyncView.replaced` (the viewer shows the latest state, at the rate it can
-draw; the dataset records every frame regardless). A drawing error (the server died) is raised in the loop's
-thread at the next :meth:`submit` or at :meth:`close`, never swallowed.
+draw; the dataset records every frame regardless). Each frame is one batched request to the server
+(:meth:`HandView.update`), and a browser tab too slow to take it gets none (:mod:`dexshare.viz.server`).
+
+**A viewer that disconnects** (the server does not answer, :class:`~dexshare.errors.ViewerServerError`) does not
+stop the loop: the update is counted in :attr:`AsyncView.errors`, the view forgets what it sent (the next update
+that the server takes redraws the whole frame), and the drawer goes on with the newest frame. Any other drawing
+error (a bug, a malformed frame) is raised in the loop's thread at the next :meth:`submit` or at :meth:`close`,
+never swallowed.
 """
 
 from __future__ import annotations
 
 import threading
 from typing import TYPE_CHECKING
+
+from dexshare.errors import ViewerServerError
 
 if TYPE_CHECKING:
     from dexshare.viz.view import HandView, ViewFrame
@@ -24,6 +32,7 @@ class AsyncView:
         self.view = view
         self.drawn = 0
         self.replaced = 0
+        self.errors = 0
         self._pending: ViewFrame | None = None
         self._error: BaseException | None = None
         self._closed = False
@@ -42,8 +51,6 @@ class AsyncView:
 
     def _raise(self) -> None:
         if self._error is not None:
-            from dexshare.errors import ViewerServerError
-
             raise ViewerServerError(f"the teleop viewer stopped drawing: {self._error}") from self._error
 
     def _run(self) -> None:
@@ -57,6 +64,11 @@ class AsyncView:
             try:
                 f = frame
                 self.view.update(f.q_human, f.q_shared, f.keypoints, f.T_world_wrist, f.T_world_wrist_shared, f.objects)
+            except ViewerServerError:  # the viewer went away: counted, and the next frame is tried in full
+                self.view.forget_sent()
+                with self._cond:
+                    self.errors += 1
+                continue
             except BaseException as exc:  # handed to the loop's thread
                 with self._cond:
                     self._error = exc

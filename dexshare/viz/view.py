@@ -382,6 +382,14 @@ class HandView:
         }
         return ViewUpdate(commands=sent, hidden=tuple(p for p, on in visible.items() if not on), info=info)
 
+    def forget_sent(self) -> None:
+        """Forget which transforms and visibilities were sent: the next :meth:`update` sends them all again.
+
+        For a server that may have missed commands (it did not answer one): the next update redraws the frame.
+        """
+        self._last.clear()
+        self._visible.clear()
+
     def remove_object(self, name: str) -> None:
         """Remove a task object from the scene."""
         from meshcat.commands import Delete
