@@ -226,16 +226,15 @@ def teleop(
         )
 
 
-def _steady_rate(times: list[float]) -> tuple[float, float]:
-    """(frames per second, ms p95) over the per-frame wall times after the warm-up frames."""
-    import numpy as np
-
-    t = np.asarray(times[WARMUP_FRAMES:] if len(times) > 2 * WARMUP_FRAMES else times, dtype=float)
-    return float(len(t) / t.sum()), float(np.percentile(t, 95) * 1000.0)
+def _steady(values: list[float]) -> list[float]:
+    """The values after the warm-up frames (all of them for a short run)."""
+    return values[WARMUP_FRAMES:] if len(values) > 2 * WARMUP_FRAMES else values
 
 
 def _timed_run(video: Path, model: str | None, frames: int, viewer: bool) -> dict[str, Any]:
     import time
+
+    import numpy as np
 
     from dexshare.blend import IdentityBlender
     from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
@@ -254,35 +253,55 @@ def _timed_run(video: Path, model: str | None, frames: int, viewer: bool) -> dic
         view = HandView(robot, live=True)
         client = WebsocketCounter(str(view.web_url))  # a browser tab stand-in: the server forwards every command
     stamps: list[float] = []
+    latency: list[float] = []
     stages: dict[str, list[float]] = {}
 
     def on_step(step: Any) -> None:
         stamps.append(time.perf_counter())
+        latency.append(np.nan if step.latency_s is None else step.latency_s)
         for k, v in step.seconds.items():
             stages.setdefault(k, []).append(v)
 
     config = TeleopConfig(max_frames=frames, end_on_success=False)
     session = TeleopSession(est, robot, task, IdentityBlender(task.action_size), LiveRatio(0.0), view=view,
                             config=config)  # fmt: skip
+    server_stats: dict[str, int] = {}
     try:
         t0 = time.perf_counter()
         result = session.run(on_step)
+        if view is not None:
+            server_stats = view.sink.server_stats()  # type: ignore[attr-defined]
     finally:
         est.close()
         if client is not None:
             client.close()
         if view is not None:
             view.close()
-    per_frame = list(__import__("numpy").diff([t0, *stamps]))
-    hz, p95 = _steady_rate(per_frame)
-    skip = WARMUP_FRAMES if len(per_frame) > 2 * WARMUP_FRAMES else 0
+    step_s = np.asarray(_steady(list(np.diff([t0, *stamps]))), dtype=float)
+    lat = np.asarray(_steady(latency), dtype=float)
+    lat = lat[np.isfinite(lat)]
+    skip = len(stamps) - len(step_s)
     ms = {k: round(1000.0 * sum(v[skip:]) / max(len(v) - skip, 1), 3) for k, v in stages.items()}
-    row = {"frames": result.frames, "fps": round(hz, 2), "ms_p95": round(p95, 2), "stage_ms": ms,
-           "mediapipe_ms": round(1000.0 * est.detect_seconds / max(result.frames, 1), 3)}  # fmt: skip
+    row: dict[str, Any] = {
+        "frames": result.frames,
+        "fps": round(float(len(step_s) / step_s.sum()), 2),
+        "ms_median": round(float(np.median(step_s) * 1000.0), 2),
+        "ms_p95": round(float(np.percentile(step_s, 95) * 1000.0), 2),
+        "latency_ms_median": round(float(np.median(lat) * 1000.0), 2) if lat.size else None,
+        "latency_ms_p95": round(float(np.percentile(lat, 95) * 1000.0), 2) if lat.size else None,
+        "stage_ms": ms,
+        "mediapipe_ms": round(1000.0 * est.detect_seconds / max(result.frames, 1), 3),
+        "events": result.info["events"],
+    }
     if viewer:
         drawn = int(result.info.get("view_frames_drawn", 0))
-        row.update(view_frames_drawn=drawn, view_frames_replaced=int(result.info.get("view_frames_replaced", 0)),
-                   view_hz=round(drawn / result.wall_s, 2) if result.wall_s > 0 else 0.0)  # fmt: skip
+        row.update(
+            view_frames_drawn=drawn,
+            view_frames_replaced=int(result.info.get("view_frames_replaced", 0)),
+            view_errors=int(result.info.get("view_errors", 0)),
+            view_hz=round(drawn / result.wall_s, 2) if result.wall_s > 0 else 0.0,
+            view_batches_dropped_for_slow_tabs=int(server_stats.get("dropped", 0)),
+        )
     return row
 
 
@@ -305,18 +324,35 @@ def video_option(help_text: str) -> Any:
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
 @dexshare_errors
 def bench_teleop(video: Path, model_path: str | None, frames: int, as_json: bool) -> None:
-    """The teleop loop's rate on a video, one core, without and with the viewer.
+    """The teleop loop's rate and latency on a video, one core for BLAS, without and with the viewer.
 
-    First headless, then with a 127.0.0.1 meshcat server and a websocket client attached. Steady state (after
-    the first frames); the video is decoded in a thread.
+    First MediaPipe alone on the same frames (decoded beforehand, as ``bench video``), then the loop headless,
+    then with a 127.0.0.1 meshcat server and a websocket client attached. Steady state (after the first frames).
+    Per run: the rate and the median and p95 step, the glass-to-command latency (from the frame reaching the
+    estimator to the command sent to the task: median, p95), the hold frames by cause (``events``); with the
+    viewer, the view's rate, the frames it replaced, the updates the server did not take and the batches dropped
+    for a slow tab. The ratios compare the viewer run with MediaPipe's own time per frame.
     """
+    from dexshare.cli.bench_video import raw_pass
+
     one_core()
+    n_raw, raw_s, _ = raw_pass(str(video), model_path, frames)
+    mp_ms = 1000.0 * raw_s / max(n_raw, 1)
     headless = _timed_run(video, model_path, frames, viewer=False)
     viewer = _timed_run(video, model_path, frames, viewer=True)
+    lat = viewer["latency_ms_median"]
     row = {"video": str(video), "robot": "allegro_right", "task": "hand_pick_place", "warmup_frames": WARMUP_FRAMES,
-           "fps_no_viewer": headless["fps"], "fps_viewer": viewer["fps"], "no_viewer": headless,
-           "viewer": viewer}  # fmt: skip
+           "mediapipe_raw_ms": round(mp_ms, 3), "fps_mediapipe_raw": round(1000.0 / mp_ms, 2),
+           "fps_no_viewer": headless["fps"], "fps_viewer": viewer["fps"],
+           "rate_viewer_over_mediapipe": round(viewer["fps"] * mp_ms / 1000.0, 3),
+           "p95_over_median_viewer": round(viewer["ms_p95"] / viewer["ms_median"], 3),
+           "latency_median_over_mediapipe": None if lat is None else round(lat / mp_ms, 3),
+           "view_hz_over_target": round(viewer["view_hz"] / min(20.0, viewer["fps"]), 3),
+           "no_viewer": headless, "viewer": viewer}  # fmt: skip
     if as_json:
         print_json(row)
     else:
-        click.echo(f"teleop loop: {row['fps_no_viewer']} frames/s headless, {row['fps_viewer']} with the viewer")
+        click.echo(
+            f"teleop loop: {row['fps_no_viewer']} frames/s headless, {row['fps_viewer']} with the viewer "
+            f"(MediaPipe alone {row['fps_mediapipe_raw']}); latency median {lat} ms"
+        )
