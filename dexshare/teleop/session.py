@@ -66,6 +66,7 @@ if TYPE_CHECKING:
     from dexshare.sim.base import Task
     from dexshare.teleop.control import SoftInterrupt
     from dexshare.teleop.viewer import AsyncView
+    from dexshare.viz.objects import ObjectTracker
     from dexshare.viz.view import HandView
 
 #: R_world_camera of a webcam facing the operator (camera x right, y down, z forward): image right -> world +x,
@@ -329,6 +330,7 @@ class TeleopSession:
         self._T_human = np.eye(4)
         self._n = 0
         self._drawer: AsyncView | None = None
+        self._objects: ObjectTracker
 
     # ------------------------------------------------------------------------------------------ control
     def stop(self) -> None:
@@ -345,6 +347,10 @@ class TeleopSession:
         self._T_human = np.array(info["T_world_wrist_cmd"], dtype=float)
         self._n = 0
         self._stop = False
+        if self.view is not None:
+            from dexshare.viz.objects import ObjectTracker
+
+            self._objects = ObjectTracker(self.task)
         if self.view is not None and self.config.async_view and self._drawer is None:
             from dexshare.teleop.viewer import AsyncView
 
@@ -396,12 +402,11 @@ class TeleopSession:
         self._T_human = apply_delta(self._T_human, a_h[:6])
         keypoints = None if st.keypoints is None else np.asarray(st.keypoints, dtype=float)
         if self.view is not None and self._n % self.config.view_every == 0:
-            from dexshare.viz.objects import task_objects
             from dexshare.viz.view import ViewFrame
 
             q_shared = np.asarray(tinfo["fingers_cmd"], dtype=float)
             T_shared = np.asarray(tinfo["T_world_wrist"], dtype=float)
-            objects = task_objects(self.task).objects
+            objects = self._objects.now()
             vf = ViewFrame(q_human, q_shared, keypoints, self._T_human.copy(), T_shared, objects)
             if self._drawer is not None:
                 self._drawer.submit(vf)

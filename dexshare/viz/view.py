@@ -193,7 +193,8 @@ class HandView:
     def _set_transform(self, path: tuple[str, ...], T: np.ndarray) -> int:
         key = "/".join(path)
         last = self._last.get(key)
-        if last is not None and np.array_equal(last, T):
+        T = np.asarray(T, dtype=float)
+        if last is not None and last.tobytes() == T.tobytes():  # bytes: much faster than array_equal; -0.0 resends
             return 0
         self._last[key] = T.copy()
         self.sink.send_transform("/meshcat/dexshare/" + key, T)
