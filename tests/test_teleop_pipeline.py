@@ -34,13 +34,22 @@ def _video_commands(video: Path, model: Path, pipelined: bool) -> tuple[list[int
     task = make_teleop_task("hand_pick_place", 30)
     config = TeleopConfig(end_on_success=False, pipelined=pipelined, stall_after=30.0)
     steps = []
+    names: set[str] = set()
+
+    def on_step(step: object) -> None:
+        steps.append(step)
+        names.update(t.name for t in threading.enumerate())
+
     try:
         session = TeleopSession(est, "allegro_right", task, IdentityBlender(task.action_size), LiveRatio(0.0),
                                 config=config)  # fmt: skip
-        result = session.run(steps.append)
+        result = session.run(on_step)
     finally:
         est.close()
     assert result.frames == PREFIX and result.info["events"] == {"stalled": 0, "out_of_order": 0}
+    # MediaPipe's stream is produced by its own threads: the loop adds none for it (one more hand-off, one more
+    # thread waiting for the GIL); the sequential loop runs none at all
+    assert ("dexshare-detect" in names) == pipelined and "dexshare-teleop-source" not in names
     return [s.frame for s in steps], np.stack([s.a_s for s in steps]), np.stack([s.obs for s in steps])
 
 
@@ -57,6 +66,30 @@ def test_pipelined_loop_sends_the_sequential_loops_commands_bit_for_bit(hand_vid
     assert idx_seq == idx_pipe == list(range(PREFIX))
     assert np.array_equal(a_seq, a_pipe) and np.array_equal(obs_seq, obs_pipe)
     assert np.ptp(a_seq[:, 6:], axis=0).max() > 0.05  # the fingers did move: not a comparison of constants
+
+
+def test_overlapped_retargeting_of_the_video_is_the_sequential_one_bit_for_bit(hand_video_file, hand_model_file):
+    """``RetargetPipeline.run(overlap=True)`` on the pipelined estimator vs ``overlap=False`` on the sequential one.
+
+    Planted defects caught: a frame dropped, repeated or reordered by the threads (the indices differ), a result
+    converted for the wrong frame (the joints differ).
+    """
+    from dexshare.hand.mediapipe_estimator import MediaPipeHandEstimator
+    from dexshare.retarget import RetargetPipeline, load_retargeter
+
+    runs = []
+    for pipelined in (False, True):
+        est = MediaPipeHandEstimator(hand_video_file, model_path=str(hand_model_file), max_frames=PREFIX,
+                                     pipelined=pipelined)  # fmt: skip
+        try:
+            pipe = RetargetPipeline(load_retargeter("allegro_right"))
+            runs.append(list(pipe.run(est.frames(), overlap=pipelined)))
+        finally:
+            est.close()
+    seq, over = runs
+    assert [s.frame for s in seq] == [s.frame for s in over] == list(range(PREFIX))
+    assert np.array_equal(np.stack([s.q for s in seq]), np.stack([s.q for s in over]))
+    assert np.array_equal(np.stack([s.action for s in seq]), np.stack([s.action for s in over]))
 
 
 def _stalling(frames: Iterator[HandFrame], at: int, seconds: float) -> Iterator[HandFrame]:

@@ -37,20 +37,34 @@ class _Primed:
     """An estimator whose first frame was already read; iterates that frame, then the rest.
 
     A source that cannot be opened (no such camera, an unreadable video) fails before the dataset folder exists.
+    Like the estimator's own stream it has ``next_frame(timeout)`` where that stream has it (produced in the
+    background: the loop adds no thread for it).
     """
 
     def __init__(self, estimator: Any) -> None:
         self.estimator = estimator
         self.source = estimator.source
         self._frames = estimator.frames()
-        self._first = next(self._frames)
+        self._first: Any = next(self._frames)
+        if callable(getattr(self._frames, "next_frame", None)):
+            self.next_frame = self._next_frame
 
-    def __iter__(self) -> Any:
-        yield self._first
-        yield from self._frames
+    def __iter__(self) -> _Primed:
+        return self
+
+    def __next__(self) -> Any:
+        first, self._first = self._first, None
+        return first if first is not None else next(self._frames)
+
+    def _next_frame(self, timeout: float | None) -> Any:
+        first, self._first = self._first, None
+        return first if first is not None else self._frames.next_frame(timeout)
 
     def close(self) -> None:
-        self._frames.close()
+        """Stop the estimator's threads and release it."""
+        close = getattr(self._frames, "close", None)
+        if close is not None:
+            close()
         self.estimator.close()
 
 

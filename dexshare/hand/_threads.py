@@ -54,8 +54,8 @@ class Prefetch:
                 raise item
             yield item
 
-    def get(self, timeout: float) -> tuple[bool, Any]:
-        """``(True, the next item)``, or ``(False, None)`` when none came within ``timeout`` [s].
+    def get(self, timeout: float | None) -> tuple[bool, Any]:
+        """``(True, the next item)``, or ``(False, None)`` when none came within ``timeout`` [s] (``None``: wait).
 
         Raises:
             StopIteration: the iterator has ended (again at every later call).
@@ -65,7 +65,7 @@ class Prefetch:
         if self._ended:
             raise StopIteration
         try:
-            item = self._q.get(timeout=max(timeout, 0.0))
+            item = self._q.get(timeout=None if timeout is None else max(timeout, 0.0))
         except queue.Empty:
             return False, None
         if item is self._END:

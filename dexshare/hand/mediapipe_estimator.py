@@ -249,21 +249,15 @@ class MediaPipeHandEstimator(HandEstimator):
             first = next(reader)
             reader = _chain_first(first, reader)
         if not self.config.pipelined:
-            for index, t, width, height, captured, result in self._detect_stream(_with_image(reader)):
-                yield self._frame(result, width, height, t, index, captured)
-            return
+            return self._sequential(reader)
         decoded = Prefetch(_with_image(reader), self.config.prefetch, name="dexshare-decode")
         detected = Prefetch(self._detect_stream(decoded), 2, name="dexshare-detect")
         self._prefetch = [detected, decoded]
-        try:
-            for index, t, width, height, captured, result in detected:
-                if isinstance(result, PendingResult):
-                    result = result.take()
-                yield self._frame(result, width, height, t, index, captured)
-        finally:
-            detected.close()
-            decoded.close()
-            self._prefetch = None
+        return PipelinedFrames(self, detected)
+
+    def _sequential(self, reader: Iterator[tuple[int, float, np.ndarray]]) -> Iterator[HandFrame]:
+        for index, t, width, height, captured, result in self._detect_stream(_with_image(reader)):
+            yield self._frame(result, width, height, t, index, captured)
 
     def _detect_stream(self, decoded: Iterable[tuple[int, float, np.ndarray, Any]]) -> Iterator[tuple[Any, ...]]:
         limit = self.config.max_frames
@@ -398,6 +392,50 @@ class MediaPipeHandEstimator(HandEstimator):
             self.close()
         except Exception:
             pass
+
+
+class PipelinedFrames:
+    """The frames of :meth:`MediaPipeHandEstimator.frames` made by its decode and inference threads.
+
+    An iterator of :class:`HandFrame`: each MediaPipe result is converted in the thread that takes it. It is
+    *produced in the background*: :meth:`next_frame` waits at most ``timeout`` [s] for the next frame, so that a
+    consumer that must not block (the live loop's :class:`~dexshare.teleop.feed.FrameFeed`) or that overlaps its
+    own work (``RetargetPipeline.run(overlap=True)``) needs no thread of its own for it. :meth:`close` stops the
+    threads.
+    """
+
+    def __init__(self, estimator: MediaPipeHandEstimator, detected: Prefetch) -> None:
+        self._estimator = estimator
+        self._detected = detected
+
+    def __iter__(self) -> PipelinedFrames:
+        return self
+
+    def __next__(self) -> HandFrame:
+        _, item = self._detected.get(None)  # without a timeout: the next item, or StopIteration
+        return self._convert(item)
+
+    def next_frame(self, timeout: float | None) -> HandFrame | None:
+        """The next frame, or ``None`` if none came within ``timeout`` [s] (``None``: wait for it).
+
+        Raises:
+            StopIteration: the source has ended.
+
+        """
+        ok, item = self._detected.get(timeout)
+        return self._convert(item) if ok else None
+
+    def _convert(self, item: tuple[Any, ...]) -> HandFrame:
+        index, t, width, height, captured, result = item
+        if isinstance(result, PendingResult):
+            result = result.take()
+        return self._estimator._frame(result, width, height, t, index, captured)
+
+    def close(self) -> None:
+        """Stop the decode and inference threads."""
+        for stage in self._estimator._prefetch or ():
+            stage.close()
+        self._estimator._prefetch = None
 
 
 class DirectDetect:

@@ -194,9 +194,11 @@ class RetargetPipeline:
 
         With ``overlap=True`` the frames are produced (decoded and estimated) in a background thread, up to
         two ahead, while this thread filters and retargets: MediaPipe's inference runs without the GIL, so the
-        retargeting of frame i overlaps the estimation of frame i + 1. Results and their order are the same.
+        retargeting of frame i overlaps the estimation of frame i + 1. Results and their order are the same. A
+        stream produced in the background already (it has ``next_frame(timeout)``, as
+        :class:`~dexshare.hand.mediapipe_estimator.PipelinedFrames`) overlaps by itself: no thread is added.
         """
-        if not overlap:
+        if not overlap or callable(getattr(frames, "next_frame", None)):
             for frame in frames:
                 yield self.step(frame)
             return

@@ -2,7 +2,10 @@
 
 The source (a :class:`~dexshare.hand.estimator.HandEstimator`'s ``frames()``, or any iterator of
 :class:`~dexshare.hand.estimator.HandFrame`) is iterated in a background thread, one frame ahead, so that the
-estimator works on frame i + 1 while the loop retargets, blends, simulates and records frame i. The loop takes
+estimator works on frame i + 1 while the loop retargets, blends, simulates and records frame i. A stream that is
+produced in the background already (it has ``next_frame(timeout)``, as
+:class:`~dexshare.hand.mediapipe_estimator.PipelinedFrames`) is taken from directly: a further thread would only
+add a hand-off, and one more thread waiting for the GIL. The loop takes
 each frame as soon as it is ready; two kinds of bad input never stop it:
 
 - **a stalled source** (no frame for ``stall_after`` seconds: a camera that froze, an estimator that hangs): the
@@ -60,10 +63,14 @@ class FrameFeed:
         self.events = dict.fromkeys(EVENTS, 0)
         self._frames = frames
         self._ahead: Any = None
-        if pipelined:
+        self._poll: Any = None
+        if pipelined and callable(getattr(frames, "next_frame", None)):
+            self._poll = frames.next_frame  # type: ignore[attr-defined]
+        elif pipelined:
             from dexshare.hand._threads import Prefetch
 
             self._ahead = Prefetch(frames, 1, name="dexshare-teleop-source")
+            self._poll = self._get
         self._last_t: float | None = None
         self._hold_t = 0.0
         self._last_at = time.monotonic()
@@ -73,12 +80,12 @@ class FrameFeed:
         return self
 
     def __next__(self) -> HandFrame:
-        if self._ahead is None:
+        if self._poll is None:
             frame = next(self._frames)
         else:
             wait = (self.period if self._stalled else self.stall_after) - (time.monotonic() - self._last_at)
-            ok, frame = self._ahead.get(wait)
-            if not ok:
+            frame = self._poll(max(wait, 0.0))
+            if frame is None:
                 self._stalled = True
                 self._last_at = time.monotonic()
                 return self._hold(STALLED)
@@ -90,6 +97,10 @@ class FrameFeed:
         self._last_t = t
         return frame
 
+    def _get(self, timeout: float) -> HandFrame | None:
+        ok, frame = self._ahead.get(timeout)
+        return frame if ok else None
+
     def _hold(self, event: str, info: dict[str, Any] | None = None) -> HandFrame:
         self.events[event] += 1
         self._hold_t = t = max(self._hold_t, self._last_t if self._last_t is not None else 0.0) + self.period
@@ -99,7 +110,7 @@ class FrameFeed:
         """Stop the source's thread and close the source's iterator."""
         if self._ahead is not None:
             self._ahead.close()
-        else:
+        else:  # iterated here, or produced in the background by the source's own threads
             close = getattr(self._frames, "close", None)
             if close is not None:
                 close()
