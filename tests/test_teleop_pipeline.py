@@ -312,3 +312,35 @@ def test_a_slow_tab_gets_batches_dropped_not_queued_and_catches_up_on_the_newest
         finally:
             fast.close()
             slow.close()
+
+
+def test_bench_teleop_reports_latency_rates_and_events(hand_video_file, hand_model_file):
+    """``bench teleop``'s JSON: the glass-to-command latency includes MediaPipe's inference, the ratios follow.
+
+    Planted defects caught: the capture time stamped after the inference instead of before it (the latency would
+    be a few ms, below MediaPipe's time per frame in the loop), the ratios computed from other fields than they
+    name, or the events / view counters missing.
+    """
+    import json
+
+    from click.testing import CliRunner
+
+    from dexshare.cli import main
+
+    args = ["bench", "teleop", "--video", str(hand_video_file), "--model", str(hand_model_file), "--frames", "40",
+            "--json"]  # fmt: skip
+    out = CliRunner().invoke(main, args, catch_exceptions=False).output
+    row = json.loads(out.strip().splitlines()[-1])
+    for run in (row["no_viewer"], row["viewer"]):
+        # mediapipe_ms is a mean over every frame, the first slow ones included: half of it is a safe floor
+        assert (
+            run["latency_ms_median"] >= 0.5 * run["mediapipe_ms"] and run["latency_ms_p95"] >= run["latency_ms_median"]
+        )
+        assert run["ms_p95"] >= run["ms_median"] > 0 and run["events"] == {"stalled": 0, "out_of_order": 0}
+    v = row["viewer"]
+    assert v["view_frames_drawn"] > 0 and v["view_errors"] == 0
+    assert row["p95_over_median_viewer"] == pytest.approx(v["ms_p95"] / v["ms_median"], abs=1e-3)
+    assert row["latency_median_over_mediapipe"] == pytest.approx(
+        v["latency_ms_median"] / row["mediapipe_raw_ms"], abs=1e-3
+    )
+    assert row["rate_viewer_over_mediapipe"] == pytest.approx(v["fps"] * row["mediapipe_raw_ms"] / 1000, abs=1e-3)

@@ -331,42 +331,62 @@ def video_option(help_text: str) -> Any:
     )
 
 
+def _ratios(mp_ms: float, viewer: dict[str, Any]) -> dict[str, Any]:
+    """The goals' ratios of one viewer run, against MediaPipe's own time per frame ``mp_ms`` [ms]."""
+    lat = viewer["latency_ms_median"]
+    return {
+        "rate_viewer_over_mediapipe": round(viewer["fps"] * mp_ms / 1000.0, 3),
+        "p95_over_median_viewer": round(viewer["ms_p95"] / viewer["ms_median"], 3),
+        "latency_median_over_mediapipe": None if lat is None else round(lat / mp_ms, 3),
+        "view_hz_over_target": round(viewer["view_hz"] / min(20.0, viewer["fps"]), 3),
+    }
+
+
 @click.command("teleop")
 @video_option("The video to run the loop on (a camera stand-in).")
 @click.option("--model", "model_path", default=None, help="hand_landmarker.task (default: the usual lookup).")
 @click.option("--frames", default=300, show_default=True, help="Frames per run.")
+@click.option("--repeats", default=1, show_default=True, help="Alternate the three passes; the best of each.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON line.")
 @dexshare_errors
-def bench_teleop(video: Path, model_path: str | None, frames: int, as_json: bool) -> None:
+def bench_teleop(video: Path, model_path: str | None, frames: int, repeats: int, as_json: bool) -> None:
     """The teleop loop's rate and latency on a video, one core for BLAS, without and with the viewer.
 
-    First MediaPipe alone on the same frames (decoded beforehand, as ``bench video``), then the loop headless,
-    then with a 127.0.0.1 meshcat server and a websocket client attached. Steady state (after the first frames).
-    Per run: the rate and the median and p95 step, the glass-to-command latency (from the frame reaching the
-    estimator to the command sent to the task: median, p95), the hold frames by cause (``events``); with the
+    Each repeat runs MediaPipe alone on the same frames (decoded beforehand, as ``bench video``), then the loop
+    headless, then with a 127.0.0.1 meshcat server and a websocket client attached; steady state (after the first
+    frames). Per run: the rate and the median and p95 step, the glass-to-command latency (from the frame reaching
+    the estimator to the command sent to the task: median, p95), the held steps by cause (``events``); with the
     viewer, the view's rate, the frames it replaced, the updates the server did not take and the batches dropped
-    for a slow tab. The ratios compare the viewer run with MediaPipe's own time per frame.
+    for a slow tab. The ratios compare a viewer run with MediaPipe's own time per frame: the best of each
+    (top level), and each repeat's viewer run with the MediaPipe pass just before it (``ratios_per_repeat``:
+    other processes on the machine slow any pass at random).
     """
     from dexshare.cli.bench_video import raw_pass
 
     one_core()
-    n_raw, raw_s, _ = raw_pass(str(video), model_path, frames)
-    mp_ms = 1000.0 * raw_s / max(n_raw, 1)
-    headless = _timed_run(video, model_path, frames, viewer=False)
-    viewer = _timed_run(video, model_path, frames, viewer=True)
-    lat = viewer["latency_ms_median"]
+    best_mp = math.inf
+    best: dict[str, dict[str, Any]] = {}
+    per_repeat = []
+    for _ in range(max(1, repeats)):
+        n_raw, raw_s, _ = raw_pass(str(video), model_path, frames)
+        mp_ms = 1000.0 * raw_s / max(n_raw, 1)
+        best_mp = min(best_mp, mp_ms)
+        runs = {"no_viewer": _timed_run(video, model_path, frames, viewer=False),
+                "viewer": _timed_run(video, model_path, frames, viewer=True)}  # fmt: skip
+        for key, run in runs.items():
+            if key not in best or run["fps"] > best[key]["fps"]:
+                best[key] = run
+        per_repeat.append({"mediapipe_raw_ms": round(mp_ms, 3), **_ratios(mp_ms, runs["viewer"])})
+    headless, viewer = best["no_viewer"], best["viewer"]
     row = {"video": str(video), "robot": "allegro_right", "task": "hand_pick_place", "warmup_frames": WARMUP_FRAMES,
-           "mediapipe_raw_ms": round(mp_ms, 3), "fps_mediapipe_raw": round(1000.0 / mp_ms, 2),
-           "fps_no_viewer": headless["fps"], "fps_viewer": viewer["fps"],
-           "rate_viewer_over_mediapipe": round(viewer["fps"] * mp_ms / 1000.0, 3),
-           "p95_over_median_viewer": round(viewer["ms_p95"] / viewer["ms_median"], 3),
-           "latency_median_over_mediapipe": None if lat is None else round(lat / mp_ms, 3),
-           "view_hz_over_target": round(viewer["view_hz"] / min(20.0, viewer["fps"]), 3),
+           "repeats": max(1, repeats), "mediapipe_raw_ms": round(best_mp, 3),
+           "fps_mediapipe_raw": round(1000.0 / best_mp, 2), "fps_no_viewer": headless["fps"],
+           "fps_viewer": viewer["fps"], **_ratios(best_mp, viewer), "ratios_per_repeat": per_repeat,
            "no_viewer": headless, "viewer": viewer}  # fmt: skip
     if as_json:
         print_json(row)
     else:
         click.echo(
             f"teleop loop: {row['fps_no_viewer']} frames/s headless, {row['fps_viewer']} with the viewer "
-            f"(MediaPipe alone {row['fps_mediapipe_raw']}); latency median {lat} ms"
+            f"(MediaPipe alone {row['fps_mediapipe_raw']}); latency median {viewer['latency_ms_median']} ms"
         )

@@ -10,7 +10,8 @@ each frame as soon as it is ready; two kinds of bad input never stop it:
 
 - **a stalled source** (no frame for ``stall_after`` seconds: a camera that froze, an estimator that hangs): the
   feed hands out a *hold frame*, one per control period for as long as the stall lasts, so that the loop keeps
-  its rate;
+  its rate. The clock starts at the first frame: before it the source is starting (a model loading, a camera
+  opening), and the loop waits;
 - **a frame out of order** (its timestamp is not after the last frame's): it is not used; a hold frame is
   handed out in its place.
 
@@ -84,7 +85,7 @@ class FrameFeed:
             frame = next(self._frames)
         else:
             wait = (self.period if self._stalled else self.stall_after) - (time.monotonic() - self._last_at)
-            frame = self._poll(max(wait, 0.0))
+            frame = self._poll(None if self._last_t is None else max(wait, 0.0))
             if frame is None:
                 self._stalled = True
                 self._last_at = time.monotonic()
