@@ -344,3 +344,37 @@ def test_bench_teleop_reports_latency_rates_and_events(hand_video_file, hand_mod
         v["latency_ms_median"] / row["mediapipe_raw_ms"], abs=1e-3
     )
     assert row["rate_viewer_over_mediapipe"] == pytest.approx(v["fps"] * row["mediapipe_raw_ms"] / 1000, abs=1e-3)
+
+
+def test_the_viewer_runs_below_the_loops_priority():
+    """The drawing thread and the local meshcat server run 5 nicer than the loop (Linux lets a process lower it).
+
+    Planted defect caught: the drawer or the server left at the loop's priority (niceness unchanged).
+    """
+    import dexshare
+    from dexshare.hand._threads import own_niceness
+    from dexshare.teleop import AsyncView
+    from dexshare.teleop.viewer import VIEW_NICENESS
+    from dexshare.viz import HandView, MeshcatServer, ViewFrame
+
+    robot = dexshare.load_robot("allegro_right")
+    mine = own_niceness()
+    if mine + VIEW_NICENESS > 19:
+        pytest.skip(f"this process already runs at niceness {mine}: nothing can run {VIEW_NICENESS} below it")
+    with MeshcatServer() as server:
+        view = HandView(robot, server=server)
+        drawer = AsyncView(view)
+        seen: list[int] = []
+        try:
+            drawer.submit(ViewFrame(robot.upper, robot.lower))
+            tid = drawer._thread.native_id
+            assert tid is not None
+            deadline = time.monotonic() + 5.0
+            while time.monotonic() < deadline and os.getpriority(os.PRIO_PROCESS, tid) < mine + VIEW_NICENESS:
+                time.sleep(0.01)
+            seen.append(os.getpriority(os.PRIO_PROCESS, tid))
+        finally:
+            drawer.close()
+        assert drawer.server_lowered is True
+        assert os.getpriority(os.PRIO_PROCESS, server.pid) == mine + VIEW_NICENESS
+        assert seen == [mine + VIEW_NICENESS] and own_niceness() == mine

@@ -2,10 +2,34 @@
 
 from __future__ import annotations
 
+import os
 import queue
 import threading
 from collections.abc import Iterator
 from typing import Any
+
+
+def own_niceness() -> int:
+    """The calling thread's niceness (0 where the system does not say)."""
+    try:
+        return os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
+    except (OSError, AttributeError):
+        return 0
+
+
+def lower_priority(native_id: int, niceness: int) -> bool:
+    """Raise the niceness of thread or process ``native_id`` to at least ``niceness`` (at most 19, Linux).
+
+    Whether it is now that low: ``False`` where the system does not allow it (the thread keeps its priority).
+    Used so that the live loop's viewer takes only the CPU that the loop leaves.
+    """
+    target = min(niceness, 19)
+    try:
+        if os.getpriority(os.PRIO_PROCESS, native_id) < target:
+            os.setpriority(os.PRIO_PROCESS, native_id, target)
+        return os.getpriority(os.PRIO_PROCESS, native_id) >= target
+    except (OSError, AttributeError):
+        return False
 
 
 class Prefetch:

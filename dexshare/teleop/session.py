@@ -34,9 +34,10 @@ is the one sent, before the task's clipping.
 human-only command, the operator's deltas ``a_h[:6]`` integrated from the task's initial commanded pose (with
 γ = 0 the two differ only by clipping and tracking lag).
 
-**Pipelined.** The source runs in its own thread (:class:`~dexshare.teleop.feed.FrameFeed`), concurrently with the
-stages of the previous frame; a stalled source or a frame out of order gives a hold frame (the last command held,
-counted in ``TeleopResult.info["events"]``), so the loop keeps its rate. ``TeleopStep.latency_s`` is the time from
+**Pipelined.** The source runs in its own threads (MediaPipe's decode and inference threads, or one of
+:class:`~dexshare.teleop.feed.FrameFeed`'s for another source), concurrently with the stages of the previous
+frame; a stalled source or a frame out of order gives a hold frame (the last command held, counted in
+``TeleopResult.info["events"]``), so the loop keeps its rate. ``TeleopStep.latency_s`` is the time from
 the frame's capture (``frame.info["captured_s"]``, ``time.monotonic()``) to the command sent to the task.
 
 **Camera to world.** The retargeter rotates the camera-frame wrist deltas into the world by

@@ -7,6 +7,10 @@ before it was drawn is counted in :attr:`AsyncView.replaced` (the viewer shows t
 draw; the dataset records every frame regardless). Each frame is one batched request to the server
 (:meth:`HandView.update`), and a browser tab too slow to take it gets none (:mod:`dexshare.viz.server`).
 
+**The viewer takes the CPU the loop leaves.** The drawing thread, and the local meshcat server process it draws
+on, run at a lower CPU priority than the loop (niceness + :data:`VIEW_NICENESS`, Linux; where the system refuses,
+they keep the loop's): on a machine short of cores the view's rate drops before MediaPipe's or the loop's does.
+
 **A viewer that disconnects** (the server does not answer, :class:`~dexshare.errors.ViewerServerError`) does not
 stop the loop: the update is counted in :attr:`AsyncView.errors`, the view forgets what it sent (the next update
 that the server takes redraws the whole frame), and the drawer goes on with the newest frame. Any other drawing
@@ -20,9 +24,14 @@ import threading
 from typing import TYPE_CHECKING
 
 from dexshare.errors import ViewerServerError
+from dexshare.hand._threads import lower_priority, own_niceness
 
 if TYPE_CHECKING:
     from dexshare.viz.view import HandView, ViewFrame
+
+
+#: Added to the niceness of the drawing thread and of the meshcat server process (see the module docstring).
+VIEW_NICENESS = 5
 
 
 class AsyncView:
@@ -37,6 +46,10 @@ class AsyncView:
         self._error: BaseException | None = None
         self._closed = False
         self._cond = threading.Condition()
+        self._niceness = own_niceness() + VIEW_NICENESS
+        server = getattr(view, "server", None)
+        #: Whether the local meshcat server runs below the loop's priority (``None``: no local server).
+        self.server_lowered = None if server is None else lower_priority(int(server.pid), self._niceness)
         self._thread = threading.Thread(target=self._run, name="dexshare-teleop-view", daemon=True)
         self._thread.start()
 
@@ -54,6 +67,7 @@ class AsyncView:
             raise ViewerServerError(f"the teleop viewer stopped drawing: {self._error}") from self._error
 
     def _run(self) -> None:
+        lower_priority(threading.get_native_id(), self._niceness)
         while True:
             with self._cond:
                 while self._pending is None and not self._closed:
