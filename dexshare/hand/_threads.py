@@ -2,10 +2,34 @@
 
 from __future__ import annotations
 
+import os
 import queue
 import threading
 from collections.abc import Iterator
 from typing import Any
+
+
+def own_niceness() -> int:
+    """The calling thread's niceness (0 where the system does not say)."""
+    try:
+        return os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
+    except (OSError, AttributeError):
+        return 0
+
+
+def lower_priority(native_id: int, niceness: int) -> bool:
+    """Raise the niceness of thread or process ``native_id`` to at least ``niceness`` (at most 19, Linux).
+
+    Whether it is now that low: ``False`` where the system does not allow it (the thread keeps its priority).
+    Used so that the live loop's viewer takes only the CPU that the loop leaves.
+    """
+    target = min(niceness, 19)
+    try:
+        if os.getpriority(os.PRIO_PROCESS, native_id) < target:
+            os.setpriority(os.PRIO_PROCESS, native_id, target)
+        return os.getpriority(os.PRIO_PROCESS, native_id) >= target
+    except (OSError, AttributeError):
+        return False
 
 
 class Prefetch:
@@ -22,6 +46,7 @@ class Prefetch:
         self._it = it
         self._q: queue.Queue[Any] = queue.Queue(maxsize=size)
         self._stop = threading.Event()
+        self._ended = False
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
 
@@ -52,6 +77,28 @@ class Prefetch:
             if isinstance(item, BaseException):
                 raise item
             yield item
+
+    def get(self, timeout: float | None) -> tuple[bool, Any]:
+        """``(True, the next item)``, or ``(False, None)`` when none came within ``timeout`` [s] (``None``: wait).
+
+        Raises:
+            StopIteration: the iterator has ended (again at every later call).
+            BaseException: what the iterator raised.
+
+        """
+        if self._ended:
+            raise StopIteration
+        try:
+            item = self._q.get(timeout=None if timeout is None else max(timeout, 0.0))
+        except queue.Empty:
+            return False, None
+        if item is self._END:
+            self._ended = True
+            raise StopIteration
+        if isinstance(item, BaseException):
+            self._ended = True
+            raise item
+        return True, item
 
     def close(self) -> None:
         self._stop.set()

@@ -193,7 +193,8 @@ class HandView:
     def _set_transform(self, path: tuple[str, ...], T: np.ndarray) -> int:
         key = "/".join(path)
         last = self._last.get(key)
-        if last is not None and np.array_equal(last, T):
+        T = np.asarray(T, dtype=float)
+        if last is not None and last.tobytes() == T.tobytes():  # bytes: much faster than array_equal; -0.0 resends
             return 0
         self._last[key] = T.copy()
         self.sink.send_transform("/meshcat/dexshare/" + key, T)
@@ -345,11 +346,18 @@ class HandView:
         ``info["stale_objects"]``; remove them with :meth:`remove_object`. A q outside the joint limits is drawn
         as given (listed in ``info["out_of_limits"]``).
 
+        The frame's commands (the transforms that changed, the skeleton, visibility) go to the sink as one batch:
+        one request to a live server.
+
         Raises:
             InvalidViewInputError: an array has the wrong shape or non-finite values.
 
         """
         frame = ViewFrame(q_human, q_shared, keypoints, T_world_wrist, T_world_wrist_shared, _objects(objects))
+        with self.sink.batch():  # one request to the server per frame
+            return self._draw(frame)
+
+    def _draw(self, frame: ViewFrame) -> ViewUpdate:
         transforms, visible, out_of_limits = self._frame_state(frame, bones=False)
         sent = self._set_visible(("human", "skeleton"), False)
         for part, on in visible.items():
@@ -374,6 +382,14 @@ class HandView:
             "stale_objects": sorted(n for n in self._objects if n not in given),
         }
         return ViewUpdate(commands=sent, hidden=tuple(p for p, on in visible.items() if not on), info=info)
+
+    def forget_sent(self) -> None:
+        """Forget which transforms and visibilities were sent: the next :meth:`update` sends them all again.
+
+        For a server that may have missed commands (it did not answer one): the next update redraws the frame.
+        """
+        self._last.clear()
+        self._visible.clear()
 
     def remove_object(self, name: str) -> None:
         """Remove a task object from the scene."""
