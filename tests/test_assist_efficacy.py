@@ -1,10 +1,10 @@
-"""Efficacy on the real path: ``collect_episodes``, SDK operators, the default assisted setting.
+"""Efficacy of the confidence blender on the collection path: ``collect_episodes``, SDK operators (slow).
 
-One MuJoCo task (``gripper_pick_place``), an agent fitted here on scripted-expert episodes (the task's action
-box, the loop's state history, a shortened fit), blended as the loop, the study and the demo blend by default
-(:func:`~dexshare.learn.collect.make_assist` of :data:`~dexshare.learn.collect.DEFAULT_ASSIST`: the
-confidence-reading diffusion blender with :data:`~dexshare.learn.collect.ASSIST_CONSENSUS` samples per step), and
-the same held-out seeds in every arm (paired). The
+The loop's default (:data:`~dexshare.learn.collect.DEFAULT_ASSIST`, the outcome schedule) is tested on the loop
+itself by ``tests/test_loop_efficacy.py``. Here: one MuJoCo task (``gripper_pick_place``), an agent fitted on
+scripted-expert episodes (the task's action box, the loop's state history, a shortened fit), blended by
+:func:`~dexshare.learn.collect.make_assist` of ``"confidence"`` (the confidence-reading diffusion blender, one
+sample per step), and the same held-out seeds in every arm (paired). The
 struggling operator is the scripted expert behind a :class:`~dexshare.operators.base.NoisyPilot` (ε = 0.6,
 random actions uniform in the task's action box); the good operator is the scripted expert itself. The
 assertions: assistance lifts the struggling operator by at least 0.2, the same measurement with the
@@ -19,7 +19,9 @@ import numpy as np
 import pytest
 
 from dexshare.blend import ConfidenceBlender, FixedRatio, IdentityBlender
-from dexshare.learn.collect import ASSIST_CONSENSUS, DEFAULT_ASSIST, EVAL_SEED_OFFSET, collect_episodes, make_assist
+from dexshare.learn.collect import EVAL_SEED_OFFSET, collect_episodes, make_assist
+
+pytestmark = pytest.mark.slow
 
 TASK = "gripper_pick_place"
 DEMOS = 20
@@ -67,8 +69,8 @@ def test_assistance_lifts_a_struggling_operator_and_costs_a_good_one_nothing(set
     task, agent = setup
     struggling, good = _operators(task)
     alone = _success(task, struggling, IdentityBlender(task.action_size))
-    default = make_assist(DEFAULT_ASSIST, agent)[0]
-    assert isinstance(default, ConfidenceBlender) and default.consensus == ASSIST_CONSENSUS
+    default = make_assist("confidence", agent, consensus=1)[0]
+    assert isinstance(default, ConfidenceBlender) and default.consensus == 1
     assisted = _success(task, struggling, default)
     gain = float(np.mean(assisted - alone))
     msg = f"noisy pilot: alone {alone.mean():.2f}, assisted {assisted.mean():.2f} (paired gain {gain:+.2f})"
@@ -95,7 +97,7 @@ def test_an_early_agent_from_three_demonstrations_costs_a_decent_operator_nothin
     """
     from dexshare.experiments.assist import AssistConfig, run_assist
 
-    arm = f"confidence*{ASSIST_CONSENSUS}"  # the default setting (parse_arms reads *1 as the arm itself)
+    arm = "confidence"  # one sample per step
     cfg = AssistConfig(task=TASK, skill="typical", arms=("0", arm), episodes=EPISODES, demos=3)
     res = run_assist(cfg)
     alone, assisted = (r for r in res["arms"])

@@ -137,7 +137,7 @@ def test_study_tiny(tmp_path):
     assert [s["skill"] for s in data["skills"]] == ["novice", "expert"]
     for s in data["skills"]:
         assert len(s["success_per_round"]) == 2 and len(s["success_vs_gamma"]) == 2
-        assert set(s["success_vs_gamma"][0]) == {"0.0", "0.25", "0.5", "0.75", "1.0", "confidence"}
+        assert set(s["success_vs_gamma"][0]) == {"0.0", "0.25", "0.5", "0.75", "1.0", DEFAULT_ASSIST}
         assert s["success_gain"] == s["assisted"]["success_rate"] - s["unassisted"]["success_rate"]
         assert set(s["goals"]) == {
             "success_gain",

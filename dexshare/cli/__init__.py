@@ -62,7 +62,7 @@ BENCHMARKS: dict[str, str] = {
     "fk": "dexshare.cli.bench:bench_fk",
     "influence": "dexshare.cli.bench_blend:bench_influence",
     "lerobot": "dexshare.cli.bench_lerobot:bench_lerobot",
-    "loop": "dexshare.cli.learn:bench_loop",
+    "loop": "dexshare.cli.bench_loop:bench_loop",
     "operator": "dexshare.cli.calibrate:bench_operator",
     "operators": "dexshare.cli.calibrate:bench_operators",
     "train": "dexshare.cli.bench_blend:bench_train",

@@ -490,7 +490,7 @@ def run_downstream(
 ) -> DownstreamResult:
     """Collect the two datasets into ``out/40H`` and ``out/10H+30S``, train every agent kind on each, evaluate."""
     from dexshare.agents import DiffusionAgent, DiffusionConfig
-    from dexshare.blend import FixedRatio, IdentityBlender, LinearBlender
+    from dexshare.blend import FixedRatio, IdentityBlender, LinearBlender, OutcomeSchedule
     from dexshare.datasets.reader import DexshareDataset
     from dexshare.datasets.writer import DatasetWriter
     from dexshare.learn.collect import make_assist, task_writer
@@ -502,7 +502,6 @@ def run_downstream(
     t0 = time.perf_counter()
     cfg = config
     task = make(cfg.task, horizon=cfg.horizon)
-    spec = task.spec
     op = build_operator(cfg.operator, task, skill=cfg.skill, seed=cfg.seed)
     op_name = cfg.operator + (f":{cfg.skill}" if cfg.skill else "")
     out = Path(out)
@@ -553,13 +552,9 @@ def run_downstream(
         DiffusionConfig(seed=cfg.seed, obs_horizon=cfg.obs_horizon, idle_window=AGENT_IDLE_WINDOW)
     )
     assistant.fit(s, a, ends, steps=cfg.train_steps or None, action_bounds=box)
-    schedule = None
-    if cfg.gamma == "outcome":  # the 10H attempts are the schedule's evidence of the operator alone, as in a loop
-        from dexshare.blend import OutcomeSchedule
-
-        schedule = OutcomeSchedule()
-        for e in ds_m.episodes:
-            schedule.observe(0.0, bool(e.success))
+    schedule = OutcomeSchedule() if cfg.gamma == "outcome" else None
+    for e in ds_m.episodes if schedule else ():  # 10H: the schedule's evidence of the operator alone, as in a loop
+        schedule.observe(0.0, bool(e.success))  # type: ignore[union-attr]
     with writer("10H+30S") as w:
         attempts_m += collect(
             w,
@@ -597,7 +592,7 @@ def run_downstream(
                 progress=progress,
                 desc=f"eval {kind} on {name}",
             )
-            stats = summarize(recs, spec.control_hz)
+            stats = summarize(recs, task.spec.control_hz)
             policies[kind][name] = stats
             say(f"{kind} on {name}: loss {res.loss_last:.3f}, policy success {stats.success_rate:.2f}")
     gap = {k: v["10H+30S"].success_rate - v["40H"].success_rate for k, v in policies.items()}

@@ -65,12 +65,14 @@ ARBITRATIONS = ("auto", "confidence", "outcome")
 """The γ settings that are not a number: the adaptive ratio, the confidence-reading blender, and the loop's
 outcome schedule (:class:`~dexshare.blend.OutcomeSchedule`, γ per attempt from the loop's labelled attempts)."""
 
-DEFAULT_ASSIST = "confidence"
-"""The default γ setting of the assisted rounds (loop, study, downstream; ``dexshare demo`` sets its own, see
-``dexshare demo --help``): the :class:`~dexshare.blend.ConfidenceBlender` at its defaults. Chosen with
-``dexshare bench assist --seed-set calibration`` (the calibration seeds, disjoint from every reported one),
-among fixed γ, ``auto`` and confidence floors, as the setting that best keeps a good operator's success while
-lifting the noisy and typical ones; the figures, on those seeds and on the held-out ones, are in ``docs/results.md``."""
+DEFAULT_ASSIST = "outcome"
+"""The default γ setting of the assisted rounds (the loop, the study, downstream and ``dexshare demo``): the
+:class:`~dexshare.blend.OutcomeSchedule`, γ per attempt from the loop's own labelled attempts. Chosen on the
+calibration seeds (``dexshare study --gamma outcome --seed-set calibration``, the ``study-cal-outcome-*`` results
+in ``docs/results.md``) by a rule set before their figures were read: the typical operator gains and the expert
+loses at most 0.05 on a task where the agent is fair (``gripper_drawer``) and on one where it is weak
+(``hand_hammer``), and the typical operator gains at least 0.15 on one of them. ``"confidence"`` (the
+:class:`~dexshare.blend.ConfidenceBlender`), ``"auto"`` (the method's adaptive γ) and fixed γ stay available."""
 
 PRIOR_SEED_OFFSET = 3_000_000
 """Prior demonstration ``i`` of :func:`collect_prior` uses task seed ``PRIOR_SEED_OFFSET + seed + i``, disjoint from
