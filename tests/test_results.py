@@ -331,6 +331,16 @@ def test_a_new_file_of_a_known_command_joins_its_table(tmp_path):
     assert rows[0].cells[4] == "0.60 [0.50, 0.70] (confidence)" and "missed: success_gain" in rows[0].cells[9]
 
 
+def test_a_study_on_the_calibration_seeds_is_no_headline_row(tmp_path):
+    """Planted: the newest file of the row ran on the calibration seeds; the row stays the held-out file."""
+    _write(tmp_path, _study("study9-gripper_drawer", "gripper_drawer", "2026-01-01T00:00:00Z", 0.9))
+    cal = _study("studyz-gripper_drawer", "gripper_drawer", "2026-01-02T00:00:00Z", 0.6)
+    cal["command"] = [*cal["command"], "--seed-set", "calibration"]
+    _write(tmp_path, cal)
+    rows = H.assistance_rows(R.load_results(tmp_path))
+    assert [r.result.name for r in rows] == ["study9-gripper_drawer"]
+
+
 def test_headline_rows_say_whether_they_are_from_the_release(tmp_path):
     _write(tmp_path, _study("s", "hand_door", "2026-01-01T00:00:00Z", 0.9) | {"version": R.release()})
     (row,) = H.assistance_rows(R.load_results(tmp_path))

@@ -136,9 +136,20 @@ def _skill(operator: Any) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- the tables
+def on_calibration_seeds(result: Result) -> bool:
+    """Whether the file's command evaluated on the calibration seeds (``--seed-set calibration``).
+
+    Such a file chose a setting; it reports none, and the headline leaves it out.
+    """
+    argv = list(result.command)
+    return any(a == "--seed-set" and argv[i + 1 : i + 2] == ["calibration"] for i, a in enumerate(argv))
+
+
 def _loop_runs(results: Sequence[Result]) -> Iterable[tuple[Result, str, str, str, Mapping[str, Any]]]:
-    """(file, task, skill, assisting γ, the skill's figures) of every study and demo, in a common shape."""
+    """(file, task, skill, assisting γ, the skill's figures) of every held-out study and demo, in a common shape."""
     for result in results:
+        if on_calibration_seeds(result):
+            continue
         if kind(result) == "study":
             for rec in result.records:
                 gamma = str((rec.get("config") or {}).get("gamma", "—"))
