@@ -6,6 +6,7 @@ import functools
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 from dexshare.errors import MissingDependencyError, OutputNotWritableError
 
@@ -123,6 +124,28 @@ def special_file_kind(path: str | os.PathLike[str]) -> str | None:
         if test(mode):
             return name
     return None if stat.S_ISREG(mode) or stat.S_ISDIR(mode) else "not a regular file"
+
+
+def write_json_atomic(path: str | os.PathLike[str], data: Any, **dump: Any) -> Path:
+    """Write ``data`` as JSON (``json.dumps(data, **dump)`` and a final newline) to ``path`` atomically.
+
+    The text goes to a temporary file beside ``path`` (``.<name>.tmp-<pid>``), is fsynced and renamed over
+    ``path``: a reader, or a process killed at any point, sees the old file or the new one, never a part. The
+    temporary file is removed if anything fails.
+    """
+    import json
+
+    out = Path(path)
+    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    try:
+        with tmp.open("w", encoding="utf-8") as fh:
+            fh.write(json.dumps(data, **dump) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return out
 
 
 def fsync_dir(path: Path) -> None:

@@ -110,7 +110,7 @@ def test_save_load_round_trip_and_refusals(tmp_path):
     bad.write_text("{not json")
     with pytest.raises(ArbitrationModelError, match="unreadable"):
         OutcomeSchedule.load(bad, task="gripper_drawer", agent_digest="a" * 64)
-    assert not list(tmp_path.glob("*.tmp"))
+    assert not list(tmp_path.glob("*.tmp*"))  # no temporary file of the atomic write is left
 
 
 @pytest.mark.parametrize(

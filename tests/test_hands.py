@@ -101,18 +101,25 @@ def test_hand_fk_round_trip_within_half_a_millimetre(name):
     if name in ROUNDTRIP_KNOWN:
         pytest.xfail(ROUNDTRIP_KNOWN[name])
     robot = _load(name)
-    rt = load_retargeter(robot, "vector")
+    errors, within = _round_trips(robot, load_retargeter(robot, "vector"), 20)
+    assert all(within)
+    assert float(np.mean(errors)) <= 0.5e-3, float(np.mean(errors))
+
+
+def _round_trips(robot, rt, poses: int) -> tuple[list[float], list[bool]]:
+    """Per random FK pose (seeded): the mean fingertip error [m] of retargeting its keypoints back (8 frames from
+    a reset), and whether the answer is within the joint limits."""
     rng = np.random.default_rng(0)
-    errors = []
-    for _ in range(20):
+    errors, within = [], []
+    for _ in range(poses):
         q = robot.random_q(rng)
         human = rt.human_keypoints_for(q)
         rt.reset()
         for _ in range(8):
             res = rt.retarget(human)
-        assert robot.within_limits(res.q, tol=0.0)
-        errors.append(np.linalg.norm(rt.fingertip_positions(res.q) - rt.fingertip_positions(q), axis=1).mean())
-    assert float(np.mean(errors)) <= 0.5e-3, float(np.mean(errors))
+        within.append(robot.within_limits(res.q, tol=0.0))
+        errors.append(float(np.linalg.norm(rt.fingertip_positions(res.q) - rt.fingertip_positions(q), axis=1).mean()))
+    return errors, within
 
 
 def test_leap_worst_round_trip_within_half_a_millimetre():
@@ -125,17 +132,7 @@ def test_leap_worst_round_trip_within_half_a_millimetre():
     robot = _load("leap_right")
 
     def worst(**options):
-        rt = load_retargeter(robot, "vector", **options)
-        rng = np.random.default_rng(0)
-        held = []
-        for _ in range(50):
-            q = robot.random_q(rng)
-            human = rt.human_keypoints_for(q)
-            rt.reset()
-            for _ in range(8):
-                res = rt.retarget(human)
-            held.append(np.linalg.norm(rt.fingertip_positions(res.q) - rt.fingertip_positions(q), axis=1).mean())
-        return float(np.max(held))
+        return max(_round_trips(robot, load_retargeter(robot, "vector", **options), 50)[0])
 
     assert worst() <= 0.5e-3
     assert worst(fresh_restarts=0) > 0.5e-3  # the poses are hard ones: without restarts a finger stays stuck

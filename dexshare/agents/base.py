@@ -405,11 +405,6 @@ class Agent(ABC):
         out |= {k: torch.from_numpy(v) for k, v in box_tensors(self.action_bounds).items()}
         return out
 
-    def _weights_bytes(self) -> bytes:
-        from safetensors.torch import save as save_bytes
-
-        return save_bytes(self._tensors(), metadata={"format": FORMAT, "kind": self.kind})
-
     def weights_digest(self) -> str:
         """A SHA-256 of the fitted tensors (names, dtypes, shapes and values, in name order).
 
@@ -445,9 +440,11 @@ class Agent(ABC):
             CheckpointError, OutputNotWritableError: see :func:`~dexshare.agents._checkpoint.check_checkpoint_target`.
 
         """
+        from safetensors.torch import save as save_bytes
+
         self._require_fitted("save")
         path = check_checkpoint_target(directory)
-        data = self._weights_bytes()
+        data = save_bytes(self._tensors(), metadata={"format": FORMAT, "kind": self.kind})
         meta = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,

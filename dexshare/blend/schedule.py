@@ -35,7 +35,6 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -44,6 +43,7 @@ import numpy as np
 
 from dexshare.blend.ratio import ControlRatio
 from dexshare.errors import ArbitrationModelError, InvalidFieldError, InvalidGammaError, StaleArbitrationError
+from dexshare.paths import write_json_atomic
 
 __all__ = [
     "SCHEDULE_ARMS",
@@ -121,11 +121,17 @@ class OutcomeSchedule(ControlRatio):
             raise InvalidGammaError(gamma, expected=f"one of the schedule's arms {list(self.arms)}")
         return self.arms.index(g)
 
-    def observe(self, gamma: float, success: bool) -> None:
-        """Record one attempt collected at share ``gamma`` (one of :attr:`arms`) and whether it succeeded."""
-        j = self._arm(gamma)
+    def _record(self, j: int, success: bool) -> None:
         self.trials[j] += 1
         self.successes[j] += bool(success)
+
+    def _tried(self, j: int) -> bool:
+        """Whether arm ``j`` has ``min_trials`` (weighed) attempts."""
+        return bool(self.trials[j] >= self.min_trials - 1e-9)
+
+    def observe(self, gamma: float, success: bool) -> None:
+        """Record one attempt collected at share ``gamma`` (one of :attr:`arms`) and whether it succeeded."""
+        self._record(self._arm(gamma), success)
 
     def new_agent(self) -> None:
         """A new agent takes over: the assisted shares' evidence is weighed by ``decay``."""
@@ -148,7 +154,7 @@ class OutcomeSchedule(ControlRatio):
         base = self.rate(0) if self.trials[0] else 1.0
         while n < len(self.arms):
             j = n - 1
-            if self.trials[j] < self.min_trials - 1e-9 or self.rate(j) < base - self.margin:
+            if not self._tried(j) or self.rate(j) < base - self.margin:
                 break
             n += 1
         return n
@@ -158,7 +164,7 @@ class OutcomeSchedule(ControlRatio):
         """The index of :attr:`chosen`."""
         best, value = 0, self.posterior_mean(0)
         for j in range(1, self.open_arms):
-            if self.trials[j] >= self.min_trials - 1e-9 and self.posterior_mean(j) > value:
+            if self._tried(j) and self.posterior_mean(j) > value:
                 best, value = j, self.posterior_mean(j)
         return best
 
@@ -170,7 +176,7 @@ class OutcomeSchedule(ControlRatio):
     def next_index(self) -> int:
         """The arm of the next attempt: the highest open arm while it is being tried, else :attr:`chosen`."""
         top = self.open_arms - 1
-        if top > 0 and self.trials[top] < self.min_trials - 1e-9:
+        if top > 0 and not self._tried(top):
             return top
         return self.chosen_index
 
@@ -185,9 +191,7 @@ class OutcomeSchedule(ControlRatio):
 
     def end_episode(self, success: bool) -> None:
         """The end of an attempt: record its outcome at the γ it was collected at."""
-        j = self.next_index() if self._current is None else self._current
-        self.trials[j] += 1
-        self.successes[j] += bool(success)
+        self._record(self.next_index() if self._current is None else self._current, success)
         self._current = None
 
     # ------------------------------------------------------------------------------------------------- I/O
@@ -206,15 +210,8 @@ class OutcomeSchedule(ControlRatio):
 
     def save(self, path: str | Path, *, task: str, agent_digest: str) -> Path:
         """Write the schedule for ``task`` and the agent with weights digest ``agent_digest`` (atomically)."""
-        p = Path(path)
         doc = {"format": FORMAT, "task": task, "agent_weights_digest": agent_digest} | self.to_dict()
-        tmp = p.with_name(p.name + ".tmp")
-        with open(tmp, "w", encoding="utf-8") as f:
-            json.dump(doc, f, indent=1)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, p)
-        return p
+        return write_json_atomic(path, doc, indent=1)
 
     @classmethod
     def load(cls, path: str | Path, *, task: str, agent_digest: str) -> OutcomeSchedule:

@@ -35,6 +35,7 @@ from typing import Any
 
 import dexshare
 from dexshare.errors import ResultCommandError, ResultFileError, ResultWithoutCommandError
+from dexshare.paths import write_json_atomic
 
 RESULTS_DIR = "results"
 ARCHIVE_DIR = "results/archive"  # superseded files and files that cannot be re-run: off the page
@@ -128,10 +129,7 @@ def save_result(result: Result, results_dir: str | Path) -> Path:
     """Write ``results_dir/NAME.json`` (indented, keys in a fixed order, a final newline)."""
     out = Path(results_dir) / f"{result.name}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_text(json.dumps(result.to_dict(), indent=1, ensure_ascii=False) + "\n")
-    os.replace(tmp, out)
-    return out
+    return write_json_atomic(out, result.to_dict(), indent=1, ensure_ascii=False)
 
 
 # ----------------------------------------------------------------------------------------------- running

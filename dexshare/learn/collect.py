@@ -341,11 +341,9 @@ def make_assist(
     """
     from dexshare.blend import ConfidenceBlender, DiffusionBlender
 
-    if gamma == "outcome":
-        if schedule is None:
-            make_ratio(gamma)  # raises ArbitrationModelError: no schedule
-        assert schedule is not None
-        return DiffusionBlender(agent, share_table=share_table, consensus=consensus), schedule
+    if gamma == "outcome":  # without the loop's schedule, make_ratio refuses "outcome" by name
+        ratio = schedule if schedule is not None else make_ratio(gamma)
+        return DiffusionBlender(agent, share_table=share_table, consensus=consensus), ratio
     if gamma == "confidence":
         return ConfidenceBlender(agent, share_table=share_table, consensus=consensus), make_ratio(gamma, agent)
     return DiffusionBlender(agent, share_table=share_table, consensus=consensus), make_ratio(gamma, agent)

@@ -449,10 +449,8 @@ class JointLearning:
             blender: Blender = IdentityBlender(self.task.action_size)
         elif self.agent is None:
             raise NoValidEpisodesError(str(self.dataset_dir), 0)
-        elif gamma == "outcome":
-            blender = self._blender(float(g))[0]
         else:
-            blender = self._blender(gamma)[0]
+            blender = self._blender(g)[0]
         return evaluate(
             self.task,
             self.operator,

@@ -24,7 +24,6 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
-import os
 import subprocess
 import time
 from collections.abc import Sequence
@@ -43,6 +42,7 @@ from dexshare.errors import (
 )
 from dexshare.operators.human import SimulatedHuman
 from dexshare.operators.skill import CALIBRATION_PATH, MAX_SEVERITY, SkillLevel, at_severity, calibrated_severity
+from dexshare.paths import write_json_atomic
 from dexshare.stats import wilson_interval
 
 if TYPE_CHECKING:
@@ -346,13 +346,4 @@ def write_calibration(
         "s by bisection on log s between the range's ends, the same seeds at every s; the evaluated s nearest "
         "the target kept"
     )
-    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-    try:
-        with tmp.open("w") as fh:
-            fh.write(json.dumps(data, indent=2, sort_keys=True) + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return out
+    return write_json_atomic(out, data, indent=2, sort_keys=True)
